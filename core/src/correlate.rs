@@ -1,0 +1,68 @@
+//! Cross-correlation of the place (transport) module (Ravens spec §12.6, thesis §3.2).
+//!
+//! The rotated query crops act as the output channels of one convolution filter applied to the
+//! padded key features with "valid" padding and no kernel flip. The direct form runs
+//! `conv2d`; the FFT form computes the same values as a circular correlation of zero-padded
+//! spectra, `irfft2(rfft2(key) · conj(rfft2(kernel)))`, which is exact for every valid output
+//! position because `i + u < H_key` there (no wrap-around). Its backward pass is much cheaper
+//! than `conv2d`'s for 65×65 kernels.
+
+use crate::CoreError;
+use tch::Tensor;
+
+/// How [`correlate`] is computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CorrelationMethod {
+    /// Through the 2-D real FFT (fast).
+    #[default]
+    Fft,
+    /// Direct `conv2d` (the original agent's way).
+    Conv,
+}
+
+/// Valid cross-correlation of `key` with each of `kernels`.
+///
+/// `out[0, r, i, j] = Σ_c Σ_u Σ_v key[0, c, i + u, j + v] · kernels[r, c, u, v]`.
+///
+/// # Shapes
+/// `key`: `[1, C, H, W]`; `kernels`: `[R, C, kh, kw]`; returns `[1, R, H − kh + 1, W − kw + 1]`.
+pub fn correlate(
+    key: &Tensor,
+    kernels: &Tensor,
+    method: CorrelationMethod,
+) -> Result<Tensor, CoreError> {
+    let ks = key.size();
+    let ws = kernels.size();
+    let (&[1, c, h, w], &[_r, c2, kh, kw]) = (&ks[..], &ws[..]) else {
+        return Err(CoreError::Shape {
+            what: "correlate(key, kernels)",
+            expected: "key [1, C, H, W] and kernels [R, C, kh, kw]".into(),
+            got: [ks, ws].concat(),
+        });
+    };
+    if c != c2 || kh > h || kw > w {
+        return Err(CoreError::Shape {
+            what: "correlate(key, kernels)",
+            expected: format!("kernels [R, {c}, <= {h}, <= {w}]"),
+            got: ws,
+        });
+    }
+    let (oh, ow) = (h - kh + 1, w - kw + 1);
+    Ok(match method {
+        CorrelationMethod::Conv => {
+            // A non-contiguous key makes conv2d's backward pass ~60x slower on CPU.
+            key.contiguous().conv2d::<Tensor>(&kernels.contiguous(), None, 1, 0, 1, 1)
+        }
+        CorrelationMethod::Fft => {
+            // [1, C, H, W/2+1] and [R, C, H, W/2+1] complex spectra (kernels zero-padded to H×W)
+            let kf = key.fft_rfft2(Some([h, w].as_slice()), [-2, -1], "backward");
+            let wf = kernels.fft_rfft2(Some([h, w].as_slice()), [-2, -1], "backward");
+            // Σ_c K_c · conj(W_rc): [R, C, H, W/2+1] -> [R, H, W/2+1]
+            let prod = (kf * wf.conj()).sum_dim_intlist([1i64].as_slice(), false, None);
+            let full = prod.fft_irfft2(Some([h, w].as_slice()), [-2, -1], "backward");
+            // [R, H, W] -> [1, R, oh, ow]
+            full.narrow(1, 0, oh).narrow(2, 0, ow).unsqueeze(0)
+        }
+    })
+}

@@ -1,0 +1,115 @@
+//! Action decoding and labels (Ravens spec §12.3 and §12.8).
+//!
+//! Rotation index `k` means "turn the end effector by −k·2π/R about +z between pick and
+//! place": the crop rotated by +θ shows the scene turned by −θ.
+
+use crate::geometry::Pixel;
+use crate::workspace::Workspace;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+use tch::Tensor;
+
+/// A rigid pose: position in metres and quaternion `(x, y, z, w)`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Pose {
+    /// Position `(x, y, z)`.
+    pub position: [f64; 3],
+    /// Orientation quaternion `(x, y, z, w)`.
+    pub orientation: [f64; 4],
+}
+
+/// A pick-and-place action (for sweeping-piles: push start and end).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PickPlace {
+    /// Pick pose.
+    pub pose0: Pose,
+    /// Place pose.
+    pub pose1: Pose,
+}
+
+/// A location in a `[R, H, W]` logit map.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct MapIndex {
+    /// Rotation bin.
+    pub rotation: i64,
+    /// Pixel.
+    pub pixel: Pixel,
+}
+
+/// The argmax of a `[R, H, W]` logit map.
+pub fn argmax(logits: &Tensor) -> MapIndex {
+    let size = logits.size();
+    let (h, w) = (size[size.len() - 2], size[size.len() - 1]);
+    let flat = logits.flatten(0, -1).argmax(0, false).int64_value(&[]);
+    MapIndex { rotation: flat / (h * w), pixel: Pixel::new(flat % (h * w) / w, flat % w) }
+}
+
+/// Yaw-only quaternion `(0, 0, sin(yaw/2), cos(yaw/2))`.
+pub fn yaw_quaternion(yaw: f64) -> [f64; 4] {
+    let (s, c) = (yaw / 2.0).sin_cos();
+    [0.0, 0.0, s, c]
+}
+
+/// The yaw (rz) of a quaternion under the task code's `R = Ry·Rx·Rz` decomposition
+/// (spec §0): `atan2(R[1][0], R[1][1])`.
+pub fn quaternion_yaw(q: [f64; 4]) -> f64 {
+    let [x, y, z, w] = q;
+    let r10 = 2.0 * (x * y + w * z);
+    let r11 = 1.0 - 2.0 * (x * x + z * z);
+    r10.atan2(r11)
+}
+
+/// Rotation bin of a relative angle: `round(Δ / (2π/n)) mod n`.
+pub fn rotation_index(delta: f64, n: i64) -> i64 {
+    ((delta / (2.0 * PI / n as f64)).round() as i64).rem_euclid(n)
+}
+
+/// Training labels of one expert action.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Labels {
+    /// Expert pick pixel.
+    pub pick: Pixel,
+    /// Expert place pixel.
+    pub place: Pixel,
+    /// Place rotation bin of the pick-relative angle.
+    pub rotation: i64,
+}
+
+impl Labels {
+    /// Labels of an expert action (spec §12.3): pixels by `xyz_to_pix`, θ = −yaw, and the bin of
+    /// `Δ = θ1 − θ0`.
+    pub fn from_action(ws: &Workspace, action: &PickPlace, n_rotations: i64) -> Self {
+        let theta0 = -quaternion_yaw(action.pose0.orientation);
+        let theta1 = -quaternion_yaw(action.pose1.orientation);
+        Self {
+            pick: ws.xyz_to_pix(action.pose0.position),
+            place: ws.xyz_to_pix(action.pose1.position),
+            rotation: rotation_index(theta1 - theta0, n_rotations),
+        }
+    }
+}
+
+/// Turns the argmax of the pick map (`[1, H, W]`) and of the place map (`[R, H, W]`) into an
+/// action (spec §12.8): positions from the current heightmap `heights` (`[H, W]`, metres),
+/// orientations yaw-only of −θ.
+pub fn decode_action(
+    ws: &Workspace,
+    heights: &Tensor,
+    pick: MapIndex,
+    place: MapIndex,
+    n_rotations: i64,
+) -> PickPlace {
+    let height_at = |p: Pixel| heights.double_value(&[p.row, p.col]);
+    let theta0 = 0.0;
+    let theta1 = place.rotation as f64 * 2.0 * PI / n_rotations as f64;
+    PickPlace {
+        pose0: Pose {
+            position: ws.pix_to_xyz(pick.pixel, height_at(pick.pixel)),
+            orientation: yaw_quaternion(-theta0),
+        },
+        pose1: Pose {
+            position: ws.pix_to_xyz(place.pixel, height_at(place.pixel)),
+            orientation: yaw_quaternion(-theta1),
+        },
+    }
+}

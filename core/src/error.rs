@@ -1,0 +1,67 @@
+//! Error type of the shared crate.
+
+use std::path::PathBuf;
+
+/// Errors raised by the shared transport machinery.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum CoreError {
+    /// A tensor did not have the shape an operation requires.
+    #[error("{what}: expected shape {expected}, got {got:?}")]
+    Shape {
+        /// Which input was wrong.
+        what: &'static str,
+        /// A description of the expected shape.
+        expected: String,
+        /// The shape that was passed.
+        got: Vec<i64>,
+    },
+    /// A configuration value was out of range.
+    #[error("invalid config field `{field}`: {reason}")]
+    Config {
+        /// The offending field, as a dotted path.
+        field: String,
+        /// Why it is invalid.
+        reason: String,
+    },
+    /// A pixel lies outside the image it indexes.
+    #[error("pixel (row {row}, col {col}) is outside a {height}x{width} image")]
+    PixelOutOfRange {
+        /// Row of the pixel.
+        row: i64,
+        /// Column of the pixel.
+        col: i64,
+        /// Image height.
+        height: i64,
+        /// Image width.
+        width: i64,
+    },
+    /// Reading or writing a checkpoint failed.
+    #[error("checkpoint {path}: {source}")]
+    Checkpoint {
+        /// The checkpoint file.
+        path: PathBuf,
+        /// The underlying libtorch error.
+        #[source]
+        source: tch::TchError,
+    },
+    /// An I/O operation failed.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file involved.
+        path: PathBuf,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A libtorch operation failed.
+    #[error(transparent)]
+    Torch(#[from] tch::TchError),
+}
+
+impl CoreError {
+    /// Builds a [`CoreError::Config`].
+    pub fn config(field: impl Into<String>, reason: impl Into<String>) -> Self {
+        Self::Config { field: field.into(), reason: reason.into() }
+    }
+}

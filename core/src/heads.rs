@@ -1,0 +1,208 @@
+//! Pick (attention) and place (transport) heads generic over a backbone network
+//! (Ravens spec §12.5–12.6; thesis §3.2, the Transporter formulation the thesis builds on).
+//!
+//! * [`Attention`] pads the observation to a square, normalises it, runs its backbone and
+//!   removes the padding: one pick logit per pixel.
+//! * [`Transport`] pads by half the crop size, runs the key backbone on the whole image and the
+//!   query backbone on rotated crops around the pick (crops taken *before* the network, as the
+//!   original), and cross-correlates the two into `[R, H, W]` place logits.
+//!
+//! Models that share one encoder (TpTf) use the same geometry and correlation functions on
+//! their feature maps instead of these heads.
+
+use crate::complexity::{Complexity, Convention, Counter, Shape};
+use crate::correlate::{correlate, CorrelationMethod};
+use crate::geometry::{rotated_crops, rotation_angles, CropStrategy, Interp, Padding, Pixel};
+use crate::{preprocess, CoreError};
+use tch::nn::ModuleT;
+use tch::Tensor;
+
+/// A fully convolutional network usable as a head's backbone: `[N, C_in, H, W] → [N, C_out, H,
+/// W]`, countable.
+pub trait Backbone: ModuleT + Complexity {}
+impl<T: ModuleT + Complexity> Backbone for T {}
+
+/// The pick head: one logit per pixel.
+#[derive(Debug)]
+pub struct Attention<B> {
+    /// The backbone (output 1 channel).
+    pub net: B,
+}
+
+impl<B: Backbone> Attention<B> {
+    /// Wraps a backbone with one output channel.
+    pub fn new(net: B) -> Self {
+        Self { net }
+    }
+
+    /// Pick logits.
+    ///
+    /// # Shapes
+    /// `obs`: raw `[6, H, W]`; returns `[1, H, W]`.
+    pub fn forward_t(&self, obs: &Tensor, train: bool) -> Tensor {
+        let (h, w) = hw(obs);
+        let pad = Padding::to_square(h, w);
+        // [6, S, S] -> [1, 6, S, S]
+        let x = preprocess::normalize(&pad.apply(obs)).unsqueeze(0);
+        let y = self.net.forward_t(&x, train);
+        // [1, 1, S, S] -> [1, H, W]
+        pad.remove(&y).squeeze_dim(0)
+    }
+
+    /// Forward cost on a `h × w` observation. The thesis convention runs the backbone on the
+    /// unpadded observation; the true count on the padded square one.
+    pub fn count(&self, counter: &mut Counter, h: i64, w: i64) {
+        let x = match counter.convention() {
+            Convention::Thesis => Shape::new(1, preprocess::IN_CHANNELS, h, w),
+            Convention::TrueStep => {
+                let s = h.max(w);
+                counter.elementwise((preprocess::IN_CHANNELS * s * s) as f64, 2.0);
+                Shape::new(1, preprocess::IN_CHANNELS, s, s)
+            }
+        };
+        self.net.count(counter, x);
+    }
+}
+
+/// Settings of the transport head.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TransportConfig {
+    /// Side of the square crop around the pick (64 in the original).
+    pub crop_size: i64,
+    /// Number of rotation bins (36 in the original).
+    pub n_rotations: i64,
+    /// Interpolation of the rotated crops (nearest in the original).
+    pub interp: Interp,
+    /// How the rotated crops are computed.
+    #[serde(default)]
+    pub crop_strategy: CropStrategy,
+    /// How the correlation is computed.
+    #[serde(default)]
+    pub correlation: CorrelationMethod,
+}
+
+impl TransportConfig {
+    /// The original agent's settings, with the fast crop and correlation.
+    pub fn paper() -> Self {
+        Self {
+            crop_size: 64,
+            n_rotations: 36,
+            interp: Interp::Nearest,
+            crop_strategy: CropStrategy::Window,
+            correlation: CorrelationMethod::Fft,
+        }
+    }
+
+    /// Checks the ranges.
+    pub fn validate(&self, field: &str) -> Result<(), CoreError> {
+        if self.crop_size < 2 || self.crop_size % 2 != 0 {
+            return Err(CoreError::config(
+                format!("{field}.crop_size"),
+                format!("must be even and >= 2, got {}", self.crop_size),
+            ));
+        }
+        if self.n_rotations < 1 {
+            return Err(CoreError::config(
+                format!("{field}.n_rotations"),
+                format!("must be >= 1, got {}", self.n_rotations),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Zero padding around the observation: half the crop.
+    pub fn pad(&self) -> i64 {
+        self.crop_size / 2
+    }
+}
+
+/// The place head of the Transporter: key and query backbones with rotate-crop-correlate.
+#[derive(Debug)]
+pub struct Transport<K, Q> {
+    /// Backbone on the whole padded image (the original's Φ).
+    pub key: K,
+    /// Backbone on the rotated crops (the original's Ψ).
+    pub query: Q,
+    /// Settings.
+    pub cfg: TransportConfig,
+}
+
+impl<K: Backbone, Q: Backbone> Transport<K, Q> {
+    /// Assembles the head.
+    pub fn new(key: K, query: Q, cfg: TransportConfig) -> Self {
+        Self { key, query, cfg }
+    }
+
+    /// Place logits for a pick at `pick`.
+    ///
+    /// # Shapes
+    /// `obs`: raw `[6, H, W]`; returns `[R, H, W]`.
+    pub fn forward_t(&self, obs: &Tensor, pick: Pixel, train: bool) -> Result<Tensor, CoreError> {
+        let p = self.cfg.pad();
+        let c = self.cfg.crop_size;
+        // [6, H + 2p, W + 2p]
+        let img = preprocess::normalize(&Padding::uniform(p).apply(obs));
+        // [1, 6, H + 2p, W + 2p] -> [1, C_f, H + 2p, W + 2p]
+        let key = self.key.forward_t(&img.unsqueeze(0), train);
+        let center = Pixel::new(pick.row + p, pick.col + p);
+        let angles = rotation_angles(self.cfg.n_rotations);
+        // [R, 6, c, c]
+        let crops =
+            rotated_crops(&img, center, &angles, c, self.cfg.interp, self.cfg.crop_strategy)?;
+        // [R, C_f, c, c] -> [R, C_f, c + 1, c + 1]: one zero row below, one zero column right
+        let kernels = self.query.forward_t(&crops, train).constant_pad_nd([0, 1, 0, 1]);
+        // [1, R, H, W] -> [R, H, W]
+        Ok(correlate(&key, &kernels, self.cfg.correlation)?.squeeze_dim(0))
+    }
+
+    /// Forward cost on a `h × w` observation. The thesis convention runs key and query once
+    /// each on the unpadded observation; the true count adds the padding, the R crops and the
+    /// correlation as computed.
+    pub fn count(&self, counter: &mut Counter, h: i64, w: i64) {
+        let cin = preprocess::IN_CHANNELS;
+        match counter.convention() {
+            Convention::Thesis => {
+                self.key.count(counter, Shape::new(1, cin, h, w));
+                self.query.count(counter, Shape::new(1, cin, h, w));
+            }
+            Convention::TrueStep => {
+                let (p, c, r) = (self.cfg.pad(), self.cfg.crop_size, self.cfg.n_rotations);
+                let (hp, wp) = (h + 2 * p, w + 2 * p);
+                counter.elementwise((cin * hp * wp) as f64, 2.0);
+                let kf = self.key.count(counter, Shape::new(1, cin, hp, wp));
+                let qf = self.query.count(counter, Shape::new(r, cin, c, c));
+                count_correlation(counter, self.cfg.correlation, kf, qf.n, c + 1);
+            }
+        }
+    }
+}
+
+/// Counts [`correlate`] of a `key` feature map with `r` kernels of side `k`.
+pub fn count_correlation(
+    counter: &mut Counter,
+    method: CorrelationMethod,
+    key: Shape,
+    r: i64,
+    k: i64,
+) {
+    let (oh, ow) = (key.h - k + 1, key.w - k + 1);
+    match method {
+        CorrelationMethod::Conv => {
+            let macs = (r * oh * ow * key.c * k * k) as f64;
+            counter.add(crate::complexity::Counts { macs, flops: 2.0 * macs });
+        }
+        CorrelationMethod::Fft => {
+            let points = (key.h * key.w) as f64;
+            let bins = (key.h * (key.w / 2 + 1)) as f64;
+            // rfft2 of the key channels and of every kernel channel, irfft2 of every output.
+            counter.fft((key.c + r * key.c + r) as f64, points, true);
+            counter.complex_macs(r as f64 * key.c as f64 * bins);
+        }
+    }
+}
+
+fn hw(x: &Tensor) -> (i64, i64) {
+    let s = x.size();
+    (s[s.len() - 2], s[s.len() - 1])
+}

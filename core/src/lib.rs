@@ -1,0 +1,33 @@
+//! Shared transport machinery of tptf.
+//!
+//! Everything that the Transporter baseline and the thesis's TpTf/SpTpTf models have in common
+//! lives here once (thesis §3.1–3.2; Ravens spec §1, §4.3, §12):
+//!
+//! * [`workspace`]: the agent's workspace bounds, pixel size and pixel ↔ world maps;
+//! * [`geometry`]: zero padding and rotated crops about a pivot with an explicit angle convention;
+//! * [`correlate`]: cross-correlation of place features, by direct convolution or by FFT;
+//! * [`preprocess`]: the original agent's input normalisation;
+//! * [`layers`]: countable layers (convolution) shared by the backbones;
+//! * [`heads`]: pick (attention) and place (transport) heads generic over a [`heads::Backbone`];
+//! * [`model`]: the [`model::PickPlaceModel`] interface every model implements;
+//! * [`loss`]: softmax cross-entropy over all pixels and rotations;
+//! * [`decode`]: argmax → pixel → world pose and yaw, and the rotation labels;
+//! * [`train`]: one optimisation step and checkpoint I/O;
+//! * [`complexity`]: FLOP/MAC accounting under the thesis convention and the true per-step count.
+#![deny(missing_docs)]
+
+pub mod complexity;
+pub mod correlate;
+pub mod decode;
+pub mod error;
+pub mod geometry;
+pub mod heads;
+pub mod layers;
+pub mod loss;
+pub mod model;
+pub mod preprocess;
+pub mod train;
+pub mod workspace;
+
+pub use error::CoreError;
+pub use geometry::Pixel;

@@ -1,0 +1,20 @@
+//! Losses of the pick and place heads (Ravens spec §12.5–12.6): a softmax taken jointly over
+//! all pixels (and rotations) and the cross-entropy against a one-hot expert label.
+
+use crate::geometry::Pixel;
+use tch::{Kind, Tensor};
+
+/// Flat index of `(rotation, pixel)` in a `[R, H, W]` logit map of width `width` and height
+/// `height`.
+pub fn flat_index(rotation: i64, pixel: Pixel, height: i64, width: i64) -> i64 {
+    (rotation * height + pixel.row) * width + pixel.col
+}
+
+/// Softmax cross-entropy over every element of `logits` against a one-hot at flat `index`.
+///
+/// Equals `−log softmax(logits.flatten())[index]`; the mean over a batch of one.
+pub fn cross_entropy(logits: &Tensor, index: i64) -> Tensor {
+    // [..] -> [N]
+    let flat = logits.flatten(0, -1);
+    -flat.log_softmax(0, Kind::Float).get(index)
+}

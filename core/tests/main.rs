@@ -1,0 +1,7 @@
+//! Tests of the shared transport machinery: one test binary, one module per subject.
+
+mod complexity;
+mod correlate;
+mod decode;
+mod geometry;
+mod loss;
