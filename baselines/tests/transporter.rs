@@ -1,0 +1,109 @@
+//! The Transporter on a tiny config: shapes, conventions shared with the core crate,
+//! overfitting one sample, checkpoint round trip.
+
+use tch::{Kind, Tensor};
+use tptf_baselines::{Transporter, TransporterConfig};
+use tptf_core::decode::{argmax, Labels};
+use tptf_core::geometry::{rotated_crops, rotation_angles, CropStrategy, Padding, Pixel};
+use tptf_core::model::PickPlaceModel;
+use tptf_core::{preprocess, train};
+
+/// A 32×16 observation: colour in 0–255, height in metres (three copies).
+fn observation(seed: i64) -> Tensor {
+    tch::manual_seed(seed);
+    let opts = (Kind::Float, tch::Device::Cpu);
+    let color = Tensor::rand([3, 32, 16], opts) * 255.0;
+    let height = Tensor::rand([1, 32, 16], opts) * 0.05;
+    Tensor::cat(&[color, height.repeat([3, 1, 1])], 0)
+}
+
+fn tiny(seed: i64) -> Transporter {
+    tch::manual_seed(seed);
+    Transporter::new(&TransporterConfig::tiny(), tch::Device::Cpu).unwrap()
+}
+
+#[test]
+fn logits_have_pick_and_rotation_shapes() {
+    let _threads = tch::set_num_threads(1);
+    let m = tiny(0);
+    let obs = observation(1);
+    let out = m.forward_t(&obs, Some(Pixel::new(10, 5)), false).unwrap();
+    assert_eq!(out.pick.size(), [1, 32, 16]);
+    assert_eq!(out.place.size(), [4, 32, 16]);
+    assert_eq!(out.pick_pixel, Pixel::new(10, 5));
+    // Without a given pick the place map is conditioned on the pick argmax.
+    let acting = m.forward_t(&obs, None, false).unwrap();
+    assert_eq!(acting.pick_pixel, argmax(&acting.pick).pixel);
+}
+
+#[test]
+fn bad_observation_sizes_are_rejected() {
+    let m = tiny(0);
+    let obs = Tensor::zeros([6, 30, 16], (Kind::Float, tch::Device::Cpu));
+    assert!(m.forward_t(&obs, None, false).is_err());
+    let obs = Tensor::zeros([4, 32, 16], (Kind::Float, tch::Device::Cpu));
+    assert!(m.forward_t(&obs, None, false).is_err());
+}
+
+#[test]
+fn transport_uses_the_shared_crop_and_correlation_conventions() {
+    // The place logits equal correlating the key features with the query features of the
+    // shared rotated crops, computed here by hand with the core crate's functions.
+    let m = tiny(2);
+    let obs = observation(3);
+    let pick = Pixel::new(12, 7);
+    let got = m.forward_t(&obs, Some(pick), false).unwrap().place;
+    let t = m.transport();
+    let p = t.cfg.pad();
+    let img = preprocess::normalize(&Padding::uniform(p).apply(&obs));
+    let key = tptf_baselines::transporter::run_backbone(&t.key, &obs, Padding::uniform(p));
+    let crops = rotated_crops(
+        &img,
+        Pixel::new(pick.row + p, pick.col + p),
+        &rotation_angles(4),
+        8,
+        t.cfg.interp,
+        CropStrategy::FullImage,
+    )
+    .unwrap();
+    let kernels = tch::nn::ModuleT::forward_t(&t.query, &crops, false).constant_pad_nd([0, 1, 0, 1]);
+    let want = key.contiguous().conv2d::<Tensor>(&kernels, None, 1, 0, 1, 1).squeeze_dim(0);
+    assert!((got - want).abs().max().double_value(&[]) < 1e-3);
+}
+
+#[test]
+fn one_sample_is_overfit_to_the_expert_pick_and_place() {
+    let _threads = tch::set_num_threads(1);
+    let m = tiny(4);
+    let obs = observation(5);
+    let labels = Labels { pick: Pixel::new(9, 4), place: Pixel::new(22, 11), rotation: 3 };
+    let mut opt = train::adam(m.var_store(), 2e-3).unwrap();
+    let first = train::train_step(&m, &mut opt, &obs, &labels).unwrap();
+    let mut last = first;
+    for _ in 0..40 {
+        last = train::train_step(&m, &mut opt, &obs, &labels).unwrap();
+    }
+    assert!(last.pick < 0.2 * first.pick && last.place < 0.2 * first.place, "{first:?} -> {last:?}");
+    let out = m.forward_t(&obs, None, false).unwrap();
+    assert_eq!(out.pick_pixel, labels.pick);
+    let place = argmax(&out.place);
+    assert_eq!((place.pixel, place.rotation), (labels.place, labels.rotation));
+}
+
+#[test]
+fn safetensors_checkpoint_round_trip_is_bit_identical() {
+    let dir = std::env::temp_dir().join(format!("tptf-ckpt-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("model.safetensors");
+    let a = tiny(6);
+    train::save_checkpoint(a.var_store(), &path).unwrap();
+    let mut b = tiny(7);
+    let obs = observation(8);
+    let pick = Some(Pixel::new(16, 8));
+    let before = b.forward_t(&obs, pick, false).unwrap();
+    train::load_checkpoint(b.var_store_mut(), &path).unwrap();
+    let (x, y) = (a.forward_t(&obs, pick, false).unwrap(), b.forward_t(&obs, pick, false).unwrap());
+    assert!(!before.place.equal(&x.place), "differently seeded models must differ");
+    assert!(x.pick.equal(&y.pick) && x.place.equal(&y.place));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

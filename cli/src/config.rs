@@ -1,0 +1,58 @@
+//! Model configs: a tagged enum over the model kinds, read from YAML and validated.
+
+use anyhow::{Context, Result};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use tch::Device;
+use tptf_baselines::{Transporter, TransporterConfig};
+use tptf_core::model::PickPlaceModel;
+
+/// Every model the project can build, tagged by `kind`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum ModelConfig {
+    /// The Transporter Networks baseline.
+    Transporter(TransporterConfig),
+}
+
+/// The model names `tptf complexity` knows, in Table 4.3's order of `configs/models/`.
+pub const MODEL_NAMES: &[&str] = &["transporter"];
+
+impl ModelConfig {
+    /// The model's short name.
+    pub fn name(&self) -> &'static str {
+        match self {
+            ModelConfig::Transporter(_) => "transporter",
+        }
+    }
+
+    /// Checks every field.
+    pub fn validate(&self) -> Result<()> {
+        match self {
+            ModelConfig::Transporter(c) => c.validate()?,
+        }
+        Ok(())
+    }
+
+    /// Builds the model with fresh weights.
+    pub fn build(&self, device: Device) -> Result<Box<dyn PickPlaceModel>> {
+        Ok(match self {
+            ModelConfig::Transporter(c) => Box::new(Transporter::new(c, device)?),
+        })
+    }
+
+    /// Parses and validates a YAML model config.
+    pub fn from_yaml_file(path: &Path) -> Result<Self> {
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let cfg: Self =
+            serde_yaml::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
+        cfg.validate().with_context(|| format!("validating {}", path.display()))?;
+        Ok(cfg)
+    }
+
+    /// `configs/models/<name>.yaml` under `config_dir`.
+    pub fn path_for(config_dir: &Path, name: &str) -> PathBuf {
+        config_dir.join("models").join(format!("{name}.yaml"))
+    }
+}

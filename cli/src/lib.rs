@@ -1,0 +1,8 @@
+//! Library half of the `tptf` command: configs, provenance and the subcommands, so that
+//! integration tests can call them directly.
+
+pub mod commands;
+pub mod config;
+pub mod io;
+pub mod provenance;
+pub mod thesis;

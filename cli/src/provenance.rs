@@ -1,0 +1,67 @@
+//! Where a result came from: commit, machine, device, command line.
+
+use serde::Serialize;
+use std::process::Command;
+
+/// Provenance stored with every result.
+#[derive(Debug, Clone, Serialize)]
+pub struct Provenance {
+    /// `git rev-parse HEAD`, with `-dirty` when the work tree has uncommitted changes.
+    pub commit: String,
+    /// The command line that produced the result.
+    pub command: String,
+    /// Host name.
+    pub hostname: String,
+    /// CPU model name.
+    pub cpu: String,
+    /// Logical cores.
+    pub cores: usize,
+    /// libtorch intra-op threads.
+    pub torch_threads: i32,
+    /// `cpu` or `cuda:N (name)`.
+    pub device: String,
+    /// UTC time, RFC 3339.
+    pub utc: String,
+}
+
+fn output(cmd: &str, args: &[&str]) -> Option<String> {
+    let out = Command::new(cmd).args(args).output().ok()?;
+    out.status.success().then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
+}
+
+impl Provenance {
+    /// Collects provenance for a result computed on `device`.
+    pub fn collect(device: tch::Device) -> Self {
+        let commit = output("git", &["rev-parse", "HEAD"]).unwrap_or_else(|| "unknown".into());
+        let dirty = output("git", &["status", "--porcelain", "--untracked-files=no"])
+            .is_some_and(|s| !s.is_empty());
+        let cpu = std::fs::read_to_string("/proc/cpuinfo")
+            .ok()
+            .and_then(|s| {
+                s.lines()
+                    .find(|l| l.starts_with("model name"))
+                    .and_then(|l| l.split(':').nth(1))
+                    .map(|m| m.trim().to_string())
+            })
+            .unwrap_or_else(|| "unknown".into());
+        let device = match device {
+            tch::Device::Cuda(i) => {
+                let name = output("nvidia-smi", &["--query-gpu=name", "--format=csv,noheader"])
+                    .and_then(|s| s.lines().nth(i).map(str::to_string))
+                    .unwrap_or_default();
+                format!("cuda:{i} ({name})")
+            }
+            _ => "cpu".into(),
+        };
+        Self {
+            commit: if dirty { format!("{commit}-dirty") } else { commit },
+            command: std::env::args().collect::<Vec<_>>().join(" "),
+            hostname: output("hostname", &[]).unwrap_or_else(|| "unknown".into()),
+            cpu,
+            cores: std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
+            torch_threads: tch::get_num_threads(),
+            device,
+            utc: output("date", &["-u", "+%Y-%m-%dT%H:%M:%SZ"]).unwrap_or_default(),
+        }
+    }
+}

@@ -1,0 +1,205 @@
+"""Command line: run the scripted oracle (spec 7.6) and report or dump what it does.
+
+    python -m ravens_sim run --task T --seed S --out DIR [--renderer tiny|egl]
+        One episode; writes PNGs of the three agent cameras and the fused
+        colour/height maps (spec 4.2) after every step, prints step rewards.
+
+    python -m ravens_sim oracle --task T --split test --n N --json OUT
+        N episodes on the split's seeds (train even, test odd; spec 14);
+        writes success rate, mean total reward, mean steps and the wall time
+        per episode split into physics, IK, agent-camera and oracle renders.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .env import RENDERERS, Environment
+from .heightmap import fuse
+from .png import depth_to_uint8, write_png
+from .tasks import TASKS, seeds
+
+#: Height mapped to white in the height-map PNGs (m): the agent bounds' z-max.
+HEIGHT_PNG_MAX = 0.28
+
+
+def _dump_step(out: Path, index: int, obs: dict) -> None:
+    """Write one step's camera views and fused maps as PNGs."""
+    for cam, name in enumerate(("front", "left", "right")):
+        write_png(out / f"step{index:02d}_{name}_color.png", obs["color"][cam])
+        write_png(out / f"step{index:02d}_{name}_depth.png", depth_to_uint8(obs["depth"][cam], 2.0))
+    cmap, hmap = fuse(obs["color"], obs["depth"])
+    write_png(out / f"step{index:02d}_fused_color.png", cmap)
+    write_png(out / f"step{index:02d}_fused_height.png", depth_to_uint8(hmap, HEIGHT_PNG_MAX))
+
+
+def run_episode(env: Environment, task: str, seed: int, on_step=None) -> dict:
+    """Run the oracle for one episode (the collection loop of spec 10.1).
+
+    Args:
+        env: the environment.
+        task: task name.
+        seed: episode seed.
+        on_step: optional callback(step_index, step_result) after reset and every step.
+
+    Returns:
+        {"seed", "total_reward", "success", "steps", "rewards", "timed_out",
+        "physics_steps", "time": {"total", "reset", "physics", "ik",
+        "render_agent", "render_oracle", "other"}, "calls": {...}}; "calls"
+        counts the timed sections (physics steps, IK solves, renders).
+    """
+    env.timers.reset()
+    env.physics_steps = 0
+    start = time.perf_counter()
+    result = env.reset(task, seed)
+    reset_time = time.perf_counter() - start
+    if on_step:
+        on_step(0, result)
+    rewards, timed_out = [], False
+    for step in range(env.task.max_steps):
+        if result["done"]:
+            break
+        action = env.task.oracle(env)
+        result = env.step(action)
+        if action is None:
+            break
+        rewards.append(result["reward"])
+        timed_out |= result["timed_out"]
+        if on_step:
+            on_step(step + 1, result)
+    total_time = time.perf_counter() - start
+    spent = env.timers.snapshot()
+    times = {k: spent.get(k, 0.0) for k in ("physics", "ik", "render_agent", "render_oracle")}
+    times["other"] = total_time - sum(times.values())
+    times.update(total=total_time, reset=reset_time)
+    total = float(np.sum(rewards)) if rewards else 0.0
+    return {"seed": seed, "total_reward": total, "success": total > 0.99, "steps": len(rewards),
+            "rewards": rewards, "timed_out": timed_out, "physics_steps": env.physics_steps,
+            "time": times, "calls": dict(env.timers.counts)}
+
+
+def _machine() -> dict:
+    """Host name, CPU model and core count."""
+    cpu = platform.processor() or "unknown"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {"hostname": socket.gethostname(), "cpu": cpu, "cores": os.cpu_count()}
+
+
+def _git_commit() -> str | None:
+    """`git rev-parse HEAD` of the working tree, or None outside git / without commits."""
+    try:
+        out = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
+                             cwd=Path(__file__).resolve().parent, check=True)
+        return out.stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return None
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    """`run` sub-command."""
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    with Environment(assets_root=args.assets, renderer=args.renderer) as env:
+        def on_step(index, result):
+            _dump_step(out, index, result["obs"])
+            if index:
+                print(f"step {index}: reward {result['reward']:+.4f} done {result['done']}"
+                      f"{' TIMEOUT' if result['timed_out'] else ''}")
+
+        ep = run_episode(env, args.task, args.seed, on_step)
+    print(f"total reward {ep['total_reward']:.4f} success {ep['success']} steps {ep['steps']} "
+          f"wall {ep['time']['total']:.2f} s; images in {out}")
+    return 0
+
+
+def cmd_oracle(args: argparse.Namespace) -> int:
+    """`oracle` sub-command."""
+    episode_seeds = seeds(args.split, args.n)
+    episodes = []
+    with Environment(assets_root=args.assets, renderer=args.renderer,
+                     render_observations=not args.no_obs) as env:
+        for seed in episode_seeds:
+            ep = run_episode(env, args.task, seed)
+            episodes.append(ep)
+            t = ep["time"]
+            print(f"seed {seed}: reward {ep['total_reward']:.3f} steps {ep['steps']} "
+                  f"wall {t['total']:.2f} s (physics {t['physics']:.2f}, ik {t['ik']:.2f}, "
+                  f"agent render {t['render_agent']:.2f}, oracle render {t['render_oracle']:.2f})",
+                  flush=True)
+    keys = episodes[0]["time"].keys()
+    summary = {
+        "success_rate": float(np.mean([e["success"] for e in episodes])),
+        "mean_total_reward": float(np.mean([e["total_reward"] for e in episodes])),
+        "mean_steps": float(np.mean([e["steps"] for e in episodes])),
+        "timeouts": int(sum(e["timed_out"] for e in episodes)),
+        "mean_time_per_episode": {k: float(np.mean([e["time"][k] for e in episodes])) for k in keys},
+    }
+    report = {
+        "command": " ".join([Path(sys.executable).name, "-m", "ravens_sim", *sys.argv[1:]]),
+        "git_commit": _git_commit(),
+        "machine": _machine(),
+        "scale": {"task": args.task, "split": args.split, "episodes": args.n,
+                  "seeds": episode_seeds, "renderer": args.renderer,
+                  "agent_observations": not args.no_obs},
+        "summary": summary,
+        "episodes": episodes,
+    }
+    Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
+    print(json.dumps(summary, indent=2))
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Parse arguments and dispatch.
+
+    Args:
+        argv: arguments (default: sys.argv[1:]).
+
+    Returns:
+        Process exit code.
+    """
+    parser = argparse.ArgumentParser(prog="python -m ravens_sim", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="command", required=True)
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--task", required=True, choices=sorted(TASKS), help="task name")
+    common.add_argument("--renderer", choices=RENDERERS, default="tiny",
+                        help="TinyRenderer (CPU, default, as the published data) or EGL")
+    common.add_argument("--assets", default=None, help="asset cache directory")
+    run = sub.add_parser("run", parents=[common], help="one oracle episode with image dumps")
+    run.add_argument("--seed", type=int, required=True, help="episode seed")
+    run.add_argument("--out", required=True, help="output directory for PNGs")
+    run.set_defaults(func=cmd_run)
+    oracle = sub.add_parser("oracle", parents=[common], help="oracle statistics over N episodes")
+    oracle.add_argument("--split", choices=("train", "test"), default="test",
+                        help="seed split: train = even seeds, test = odd seeds")
+    oracle.add_argument("--n", type=int, required=True, help="number of episodes")
+    oracle.add_argument("--json", required=True, help="output JSON file")
+    oracle.add_argument("--no-obs", action="store_true",
+                        help="skip rendering the agent cameras (oracle-only timing)")
+    oracle.set_defaults(func=cmd_oracle)
+    args = parser.parse_args(argv)
+    if getattr(args, "n", 1) < 1:
+        parser.error("--n must be at least 1")
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
