@@ -13,7 +13,9 @@ fn main() {
     println!("cargo:rerun-if-env-changed=DEP_TCH_LIBTORCH_LIB");
     println!("cargo:rerun-if-env-changed=TPTF_LINK_CUDA");
     let Ok(lib) = std::env::var("DEP_TCH_LIBTORCH_LIB") else {
-        println!("cargo:warning=DEP_TCH_LIBTORCH_LIB is unset: torch-sys must be a direct dependency");
+        println!(
+            "cargo:warning=DEP_TCH_LIBTORCH_LIB is unset: torch-sys must be a direct dependency"
+        );
         return;
     };
     println!("cargo:rustc-link-arg=-Wl,-rpath,{lib}");

@@ -5,11 +5,11 @@
 //! `b, b, 2b, 4b, 8b, 4b, 2b, b` channels and the last stage `b/4` inner channels.
 
 use serde::{Deserialize, Serialize};
+use tch::nn::{self, Module};
+use tch::Tensor;
 use tptf_core::complexity::{Complexity, ConvSpec, Counter, Shape};
 use tptf_core::layers::{Conv2d, ConvInit};
 use tptf_core::CoreError;
-use tch::nn::{self, Module};
-use tch::Tensor;
 
 /// Hyper-parameters of one ResNet43-8s.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

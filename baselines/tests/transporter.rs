@@ -24,7 +24,6 @@ fn tiny(seed: i64) -> Transporter {
 
 #[test]
 fn logits_have_pick_and_rotation_shapes() {
-    let _threads = tch::set_num_threads(1);
     let m = tiny(0);
     let obs = observation(1);
     let out = m.forward_t(&obs, Some(Pixel::new(10, 5)), false).unwrap();
@@ -66,14 +65,14 @@ fn transport_uses_the_shared_crop_and_correlation_conventions() {
         CropStrategy::FullImage,
     )
     .unwrap();
-    let kernels = tch::nn::ModuleT::forward_t(&t.query, &crops, false).constant_pad_nd([0, 1, 0, 1]);
+    let kernels =
+        tch::nn::ModuleT::forward_t(&t.query, &crops, false).constant_pad_nd([0, 1, 0, 1]);
     let want = key.contiguous().conv2d::<Tensor>(&kernels, None, 1, 0, 1, 1).squeeze_dim(0);
     assert!((got - want).abs().max().double_value(&[]) < 1e-3);
 }
 
 #[test]
 fn one_sample_is_overfit_to_the_expert_pick_and_place() {
-    let _threads = tch::set_num_threads(1);
     let m = tiny(4);
     let obs = observation(5);
     let labels = Labels { pick: Pixel::new(9, 4), place: Pixel::new(22, 11), rotation: 3 };
@@ -83,7 +82,10 @@ fn one_sample_is_overfit_to_the_expert_pick_and_place() {
     for _ in 0..40 {
         last = train::train_step(&m, &mut opt, &obs, &labels).unwrap();
     }
-    assert!(last.pick < 0.2 * first.pick && last.place < 0.2 * first.place, "{first:?} -> {last:?}");
+    assert!(
+        last.pick < 0.2 * first.pick && last.place < 0.2 * first.place,
+        "{first:?} -> {last:?}"
+    );
     let out = m.forward_t(&obs, None, false).unwrap();
     assert_eq!(out.pick_pixel, labels.pick);
     let place = argmax(&out.place);

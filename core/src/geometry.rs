@@ -212,7 +212,12 @@ pub fn rotated_crops(
     let (h, w) = (dims[1], dims[2]);
     let win = Window::centered(center, size);
     if win.row0 < 0 || win.col0 < 0 || win.row0 + size > h || win.col0 + size > w {
-        return Err(CoreError::PixelOutOfRange { row: center.row, col: center.col, height: h, width: w });
+        return Err(CoreError::PixelOutOfRange {
+            row: center.row,
+            col: center.col,
+            height: h,
+            width: w,
+        });
     }
     let pivot = (center.col as f64, center.row as f64);
     match strategy {

@@ -40,8 +40,12 @@ pub trait PickPlaceModel: std::fmt::Debug {
     ///
     /// # Shapes
     /// `obs`: raw `[6, H, W]`; returns `[1, H, W]` and `[R, H, W]`.
-    fn forward_t(&self, obs: &Tensor, pick: Option<Pixel>, train: bool)
-        -> Result<Logits, CoreError>;
+    fn forward_t(
+        &self,
+        obs: &Tensor,
+        pick: Option<Pixel>,
+        train: bool,
+    ) -> Result<Logits, CoreError>;
 
     /// Forward cost of one training step on an `h × w` observation under `convention`.
     fn forward_counts(&self, convention: Convention, h: i64, w: i64) -> Counts;

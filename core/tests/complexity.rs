@@ -3,7 +3,7 @@
 
 use tch::nn::Module;
 use tch::{nn, Kind, Tensor};
-use tptf_core::complexity::{Complexity, Convention, ConvSpec, Counter, Shape};
+use tptf_core::complexity::{Complexity, ConvSpec, Convention, Counter, Shape};
 use tptf_core::layers::{Conv2d, ConvInit};
 
 /// Naive convolution that counts its multiply-accumulates (padding taps included, as every
@@ -67,7 +67,10 @@ fn conv_counts_equal_brute_force_for_strided_padded_and_depthwise_layers() {
         let x = Tensor::randn([2, cin, 9, 8], (Kind::Float, tch::Device::Cpu));
         let vars = vs.variables();
         let w = &vars["c.weight"];
-        let b = vars.get("c.bias").map(|b| b.shallow_clone()).unwrap_or_else(|| Tensor::zeros([spec.out_channels], (Kind::Float, tch::Device::Cpu)));
+        let b = vars
+            .get("c.bias")
+            .map(|b| b.shallow_clone())
+            .unwrap_or_else(|| Tensor::zeros([spec.out_channels], (Kind::Float, tch::Device::Cpu)));
         let (want, macs, adds) = naive_conv(&x, w, &b, spec);
         let got = conv.forward(&x);
         assert!((got - &want).abs().max().double_value(&[]) < 1e-4, "{spec:?}");

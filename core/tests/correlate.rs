@@ -20,7 +20,8 @@ fn fft_correlation_equals_conv2d_in_values_and_gradients() {
 
     let weights = Tensor::randn([1, 4, 16, 8], opts);
     let grads = |out: &Tensor| {
-        let g = Tensor::run_backward(&[(out * &weights).sum(Kind::Float)], &[&key, &ker], false, false);
+        let g =
+            Tensor::run_backward(&[(out * &weights).sum(Kind::Float)], &[&key, &ker], false, false);
         (g[0].shallow_clone(), g[1].shallow_clone())
     };
     let (gk_conv, gw_conv) = grads(&conv);

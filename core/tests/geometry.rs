@@ -82,7 +82,8 @@ fn window_crops_equal_full_image_rotation_then_slice() {
 #[test]
 fn crop_outside_the_image_is_an_error() {
     let img = ramp(1, 10, 10);
-    let err = rotated_crops(&img, Pixel::new(1, 5), &[0.0], 8, Interp::Nearest, CropStrategy::Window);
+    let err =
+        rotated_crops(&img, Pixel::new(1, 5), &[0.0], 8, Interp::Nearest, CropStrategy::Window);
     assert!(err.is_err());
 }
 

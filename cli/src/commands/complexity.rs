@@ -158,8 +158,10 @@ fn model_report(cfg: &ModelConfig, args: &Args, dev: Device) -> Result<ModelRepo
     let model = cfg.build(Device::Cpu)?;
     let params = parameter_count(model.var_store());
     let (h, w) = (args.height, args.width);
-    let thesis =
-        ComplexityRow::from_forward(Convention::Thesis, model.forward_counts(Convention::Thesis, h, w));
+    let thesis = ComplexityRow::from_forward(
+        Convention::Thesis,
+        model.forward_counts(Convention::Thesis, h, w),
+    );
     let true_step = ComplexityRow::from_forward(
         Convention::TrueStep,
         model.forward_counts(Convention::TrueStep, h, w),
@@ -231,7 +233,8 @@ fn peak_memory(cfg: &ModelConfig, h: i64, w: i64, dev: Device) -> Result<Memory>
 }
 
 fn vm_hwm_kib() -> Result<u64> {
-    let status = std::fs::read_to_string("/proc/self/status").context("reading /proc/self/status")?;
+    let status =
+        std::fs::read_to_string("/proc/self/status").context("reading /proc/self/status")?;
     status
         .lines()
         .find_map(|l| l.strip_prefix("VmHWM:"))
@@ -305,8 +308,15 @@ fn print_table(r: &Report) {
     );
     println!(
         "{:<12} {:<14} {:>11} {:>12} {:>10} {:>11} {:>9} {:>11} {:>9}",
-        "model", "accounting", "fwd GFLOPs", "total GFLOPs", "fwd GMACs", "total GMACs",
-        "params M", "memory MiB", "size MiB"
+        "model",
+        "accounting",
+        "fwd GFLOPs",
+        "total GFLOPs",
+        "fwd GMACs",
+        "total GMACs",
+        "params M",
+        "memory MiB",
+        "size MiB"
     );
     let mem = |m: &Option<Memory>| m.as_ref().map_or("-".into(), |m| format!("{:.0}", m.mib));
     for m in &r.models {
@@ -329,14 +339,27 @@ fn print_table(r: &Report) {
         if let (Some(t), Some(q)) = (&m.thesis_table_4_3, &m.ratio_to_thesis) {
             println!(
                 "{:<12} {:<14} {:>11.2} {:>12.2} {:>10.2} {:>11.2} {:>9.2} {:>11.0} {:>9.2}",
-                "", "thesis table", t.forward_gflops, t.total_gflops, t.forward_gmacs,
-                t.total_gmacs, t.params_m, t.memory_mb, t.size_mb
+                "",
+                "thesis table",
+                t.forward_gflops,
+                t.total_gflops,
+                t.forward_gmacs,
+                t.total_gmacs,
+                t.params_m,
+                t.memory_mb,
+                t.size_mb
             );
             println!(
                 "{:<12} {:<14} {:>11.3} {:>12.3} {:>10.3} {:>11.3} {:>9.3} {:>11} {:>9.3}",
-                "", "ratio",
-                q.forward_gflops, q.total_gflops, q.forward_gmacs, q.total_gmacs, q.params_m,
-                q.memory_mb.map_or("-".into(), |x| format!("{x:.3}")), q.size_mb
+                "",
+                "ratio",
+                q.forward_gflops,
+                q.total_gflops,
+                q.forward_gmacs,
+                q.total_gmacs,
+                q.params_m,
+                q.memory_mb.map_or("-".into(), |x| format!("{x:.3}")),
+                q.size_mb
             );
         }
         if let Some(mm) = &m.memory {

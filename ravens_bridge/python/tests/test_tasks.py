@@ -10,7 +10,13 @@ from ravens_sim.__main__ import run_episode
 from ravens_sim.geometry import IDENTITY_QUAT
 from ravens_sim.tasks import TASKS, make_task, seeds
 
-IMPLEMENTED = ["block-insertion", "place-red-in-green", "align-box-corner"]
+IMPLEMENTED = ["block-insertion", "place-red-in-green", "align-box-corner", "assembling-kits",
+               "packing-boxes", "towers-of-hanoi", "stack-block-pyramid", "palletizing-boxes"]
+#: Tasks whose full oracle episodes are too long for the default run: their
+#: full-episode tests are marked slow (their task test files cover short horizons).
+LONG_EPISODES = {"towers-of-hanoi", "stack-block-pyramid", "palletizing-boxes"}
+FULL_EPISODE_PARAMS = [pytest.param(t, marks=pytest.mark.slow) if t in LONG_EPISODES else t
+                       for t in IMPLEMENTED]
 
 
 def test_registry_and_unknown_name():
@@ -29,7 +35,7 @@ def test_seed_split_convention():
         seeds("val", 1)
 
 
-@pytest.mark.parametrize("task", IMPLEMENTED)
+@pytest.mark.parametrize("task", FULL_EPISODE_PARAMS)
 def test_oracle_succeeds_on_fixed_seeds(fast_env, task):
     for seed in (1, 2):
         ep = run_episode(fast_env, task, seed)
@@ -60,7 +66,7 @@ def _trajectory(env, task, seed):
     return actions, rewards, final, first_obs
 
 
-@pytest.mark.parametrize("task", IMPLEMENTED)
+@pytest.mark.parametrize("task", FULL_EPISODE_PARAMS)
 def test_same_seed_same_trajectory_bit_for_bit(fast_env, task):
     a = _trajectory(fast_env, task, 7)
     b = _trajectory(fast_env, task, 7)
@@ -92,10 +98,15 @@ def _place(env, body, target):
 @pytest.mark.parametrize("task", IMPLEMENTED)
 def test_goal_state_scores_full_credit(fast_env, task):
     fast_env.reset(task, 9)
-    goal = fast_env.task.goals[0]
-    for i, (body, _) in enumerate(goal.objects):
-        _place(fast_env, body, goal.targets[int(np.flatnonzero(goal.matches[i])[i % goal.matches.shape[1]])])
-    assert fast_env.task.reward(fast_env) == pytest.approx(1.0)
+    total = 0.0
+    for _ in range(len(fast_env.task.goals)):  # one pass per stage (multi-stage tasks)
+        goal = fast_env.task.goals[0]
+        for i, (body, _) in enumerate(goal.objects):
+            _place(fast_env, body, goal.targets[int(np.flatnonzero(goal.matches[i])[i % goal.matches[i].sum()])])
+        total += fast_env.task.reward(fast_env)
+        if fast_env.task.done():
+            break
+    assert total == pytest.approx(1.0)
     assert fast_env.task.done()
 
 

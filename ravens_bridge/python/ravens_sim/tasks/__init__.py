@@ -6,12 +6,19 @@ Add a task by writing a `Task` subclass in its own module and listing it here.
 from __future__ import annotations
 
 from .align_box_corner import AlignBoxCorner
+from .assembling_kits import AssemblingKits
 from .base import Goal, Task, seeds
 from .block_insertion import BlockInsertion
+from .manipulating_rope import ManipulatingRope
+from .packing_boxes import PackingBoxes
+from .palletizing_boxes import PalletizingBoxes
 from .place_red_in_green import PlaceRedInGreen
+from .stack_block_pyramid import StackBlockPyramid
+from .sweeping_piles import SweepingPiles
+from .towers_of_hanoi import TowersOfHanoi
 
 TASKS: dict[str, type[Task]] = {
-    cls.name: cls for cls in (BlockInsertion, PlaceRedInGreen, AlignBoxCorner)
+    cls.name: cls for cls in (BlockInsertion, PlaceRedInGreen, AlignBoxCorner, AssemblingKits, PackingBoxes, ManipulatingRope, SweepingPiles, TowersOfHanoi, StackBlockPyramid, PalletizingBoxes)
 }
 
 

@@ -1,0 +1,3 @@
+//! Workspace integration tests.
+
+mod configs;
