@@ -44,6 +44,8 @@ complexity: build
 ## Criterion benches of the training iteration and its parts (minutes on a CPU).
 bench: setup
 	$(CARGO) bench -p tptf-baselines --bench transporter
+	$(CARGO) bench -p tptf --bench tptf
+	$(CARGO) bench -p sptptf --bench sptptf
 
 clean-venv:
 	rm -rf $(VENV)

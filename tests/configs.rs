@@ -1,7 +1,9 @@
 //! Every YAML file under `configs/` parses into its schema and validates; the model configs
 //! equal the presets the crates document.
 
+use sptptf::SptptfConfig;
 use std::path::{Path, PathBuf};
+use tptf::TptfConfig;
 use tptf_baselines::TransporterConfig;
 use tptf_cli::config::{ModelConfig, MODEL_NAMES};
 
@@ -54,6 +56,16 @@ fn transporter_yaml_is_the_paper_preset() {
         ModelConfig::from_yaml_file(&path).unwrap(),
         ModelConfig::Transporter(TransporterConfig::paper())
     );
+}
+
+#[test]
+fn transformer_yamls_are_the_paper_presets() {
+    let load = |name: &str| {
+        ModelConfig::from_yaml_file(&repo().join(format!("configs/models/{name}.yaml"))).unwrap()
+    };
+    assert_eq!(load("tptf"), ModelConfig::Tptf(TptfConfig::paper()));
+    assert_eq!(load("tptf-xs"), ModelConfig::TptfXs(TptfConfig::paper_xs()));
+    assert_eq!(load("sptptf"), ModelConfig::Sptptf(SptptfConfig::paper()));
 }
 
 #[test]

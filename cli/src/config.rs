@@ -2,8 +2,10 @@
 
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
+use sptptf::SptptfConfig;
 use std::path::{Path, PathBuf};
 use tch::Device;
+use tptf::{Tptf, TptfConfig};
 use tptf_baselines::{Transporter, TransporterConfig};
 use tptf_core::model::PickPlaceModel;
 
@@ -13,16 +15,25 @@ use tptf_core::model::PickPlaceModel;
 pub enum ModelConfig {
     /// The Transporter Networks baseline.
     Transporter(TransporterConfig),
+    /// The Transporting Transformer (thesis §3.3).
+    Tptf(TptfConfig),
+    /// TpTf with a smaller embedding (same schema as `tptf`).
+    TptfXs(TptfConfig),
+    /// The Spectral Transporting Transformer (thesis §3.4).
+    Sptptf(SptptfConfig),
 }
 
 /// The model names `tptf complexity` knows, in Table 4.3's order of `configs/models/`.
-pub const MODEL_NAMES: &[&str] = &["transporter"];
+pub const MODEL_NAMES: &[&str] = &["tptf", "tptf-xs", "sptptf", "transporter"];
 
 impl ModelConfig {
     /// The model's short name.
     pub fn name(&self) -> &'static str {
         match self {
             ModelConfig::Transporter(_) => "transporter",
+            ModelConfig::Tptf(_) => "tptf",
+            ModelConfig::TptfXs(_) => "tptf-xs",
+            ModelConfig::Sptptf(_) => "sptptf",
         }
     }
 
@@ -30,6 +41,8 @@ impl ModelConfig {
     pub fn validate(&self) -> Result<()> {
         match self {
             ModelConfig::Transporter(c) => c.validate()?,
+            ModelConfig::Tptf(c) | ModelConfig::TptfXs(c) => c.validate()?,
+            ModelConfig::Sptptf(c) => c.validate()?,
         }
         Ok(())
     }
@@ -38,6 +51,10 @@ impl ModelConfig {
     pub fn build(&self, device: Device) -> Result<Box<dyn PickPlaceModel>> {
         Ok(match self {
             ModelConfig::Transporter(c) => Box::new(Transporter::new(c, device)?),
+            ModelConfig::Tptf(c) | ModelConfig::TptfXs(c) => {
+                Box::new(Tptf::from_config(self.name(), c, device)?)
+            }
+            ModelConfig::Sptptf(c) => Box::new(c.build(device)?),
         })
     }
 

@@ -51,3 +51,21 @@ fn complexity_out_writes_the_report_atomically() {
     assert!(leftovers.is_empty());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn complexity_json_lists_all_four_models_within_3_percent_of_table_4_3() {
+    let out = tptf().args(["complexity", "--json", "--no-memory"]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let models = v["models"].as_array().unwrap();
+    let names: Vec<_> = models.iter().map(|m| m["model"].as_str().unwrap()).collect();
+    assert_eq!(names, ["tptf", "tptf-xs", "sptptf", "transporter"]);
+    for m in models {
+        for column in ["params_m", "forward_gmacs"] {
+            let r = m["ratio_to_thesis"][column].as_f64().unwrap();
+            assert!((r - 1.0).abs() < 0.03, "{} {column}: ratio {r}", m["model"]);
+        }
+        let (thesis, true_step) = (&m["thesis_convention"], &m["true_step"]);
+        assert!(true_step["forward_gmacs"].as_f64() > thesis["forward_gmacs"].as_f64());
+    }
+}

@@ -7,8 +7,9 @@
 //!   query backbone on rotated crops around the pick (crops taken *before* the network, as the
 //!   original), and cross-correlates the two into `[R, H, W]` place logits.
 //!
-//! Models that share one encoder (TpTf) use the same geometry and correlation functions on
-//! their feature maps instead of these heads.
+//! Models that share one encoder (TpTf, thesis §3.3) compute key and query feature maps of the
+//! padded scene with their own networks and take the rotated crops *after* the network:
+//! [`place_from_maps`] applies the same geometry and correlation to those maps.
 
 use crate::complexity::{Complexity, Convention, Counter, Shape};
 use crate::correlate::{correlate, CorrelationMethod};
@@ -176,6 +177,55 @@ impl<K: Backbone, Q: Backbone> Transport<K, Q> {
             }
         }
     }
+}
+
+/// Place logits from key and query feature maps of the scene padded by `cfg.pad()`, with the
+/// rotated crops taken *after* the network (thesis §3.3: "one of the padded action-value maps is
+/// rotated according to discrete rotation bins and partially cropped around the pick
+/// coordinates ... then correlated with the full padded action-value map").
+///
+/// The query map is cropped with [`rotated_crops`] around the pick (shifted by the padding),
+/// padded by one zero row and column into `(c + 1)²` kernels exactly as [`Transport`] does, and
+/// cross-correlated with the key map.
+///
+/// # Shapes
+/// `key`, `query`: `[1, C, H + 2p, W + 2p]`; returns `[R, H, W]`.
+pub fn place_from_maps(
+    key: &Tensor,
+    query: &Tensor,
+    pick: Pixel,
+    cfg: &TransportConfig,
+) -> Result<Tensor, CoreError> {
+    let (ks, qs) = (key.size(), query.size());
+    if ks.len() != 4 || ks[0] != 1 || ks != qs {
+        return Err(CoreError::Shape {
+            what: "place_from_maps(key, query)",
+            expected: "key and query both [1, C, H + 2p, W + 2p]".into(),
+            got: [ks, qs].concat(),
+        });
+    }
+    let p = cfg.pad();
+    let center = Pixel::new(pick.row + p, pick.col + p);
+    let angles = rotation_angles(cfg.n_rotations);
+    // [1, C, Hp, Wp] -> [C, Hp, Wp] -> [R, C, c, c]
+    let crops = rotated_crops(
+        &query.squeeze_dim(0),
+        center,
+        &angles,
+        cfg.crop_size,
+        cfg.interp,
+        cfg.crop_strategy,
+    )?;
+    // [R, C, c, c] -> [R, C, c + 1, c + 1]: one zero row below, one zero column right
+    let kernels = crops.constant_pad_nd([0, 1, 0, 1]);
+    // [1, R, H, W] -> [R, H, W]
+    Ok(correlate(&key.contiguous(), &kernels, cfg.correlation)?.squeeze_dim(0))
+}
+
+/// Counts [`place_from_maps`] on a `key` feature map of the padded scene (the rotated crops
+/// are lookups and are not counted, as in [`Transport::count`]).
+pub fn count_place_from_maps(counter: &mut Counter, cfg: &TransportConfig, key: Shape) {
+    count_correlation(counter, cfg.correlation, key, cfg.n_rotations, cfg.crop_size + 1);
 }
 
 /// Counts [`correlate`] of a `key` feature map with `r` kernels of side `k`.

@@ -1,4 +1,9 @@
-//! Countable layers shared by the backbones: a 2-D convolution that knows its [`ConvSpec`].
+//! Countable layers shared by the backbones: a 2-D convolution that knows its [`ConvSpec`], and
+//! the token layers of the transformer backbones (thesis §3.3–3.4): a [`Linear`] layer and a
+//! [`LayerNorm`] over the last (feature) dimension.
+//!
+//! Token tensors are channels-last grids `[B, H, W, C]`; their [`Shape`] is counted as
+//! `Shape { n: B, c: C, h: H, w: W }`, so the same counter serves convolutions and tokens.
 
 use crate::complexity::{Complexity, ConvSpec, Counter, Shape};
 use tch::{nn, Tensor};
@@ -56,5 +61,78 @@ impl nn::Module for Conv2d {
 impl Complexity for Conv2d {
     fn count(&self, counter: &mut Counter, x: Shape) -> Shape {
         counter.conv2d(x, self.spec)
+    }
+}
+
+/// A linear layer over the last dimension of `[.., in_features]`, countable.
+///
+/// Initialisation is libtorch's default (Kaiming uniform weights, uniform biases), as
+/// `tch::nn::linear`. Variables `weight` `[out, in]` and, if `bias`, `bias` `[out]`.
+#[derive(Debug)]
+pub struct Linear {
+    linear: nn::Linear,
+    in_features: i64,
+    out_features: i64,
+    bias: bool,
+}
+
+impl Linear {
+    /// A linear layer `in_features → out_features` under `path`.
+    pub fn new(path: nn::Path, in_features: i64, out_features: i64, bias: bool) -> Self {
+        let cfg = nn::LinearConfig { bias, ..Default::default() };
+        let linear = nn::linear(path, in_features, out_features, cfg);
+        Self { linear, in_features, out_features, bias }
+    }
+
+    /// Input features.
+    pub fn in_features(&self) -> i64 {
+        self.in_features
+    }
+
+    /// Output features.
+    pub fn out_features(&self) -> i64 {
+        self.out_features
+    }
+}
+
+impl nn::Module for Linear {
+    fn forward(&self, xs: &Tensor) -> Tensor {
+        xs.apply(&self.linear)
+    }
+}
+
+impl Complexity for Linear {
+    /// `x` is a channels-last token grid: `x.c` features on each of `x.n · x.h · x.w` tokens.
+    fn count(&self, counter: &mut Counter, x: Shape) -> Shape {
+        counter.linear(x.n * x.h * x.w, self.in_features, self.out_features, self.bias);
+        Shape { c: self.out_features, ..x }
+    }
+}
+
+/// Layer normalisation over the last dimension (ε = 1e-5, affine), countable: not counted under
+/// the thesis convention (the `calflops` rules ignore normalisation), ~5 FLOPs per element in the
+/// true count (mean, variance, normalise, scale, shift). Variables `weight` and `bias`.
+#[derive(Debug)]
+pub struct LayerNorm {
+    norm: nn::LayerNorm,
+}
+
+impl LayerNorm {
+    /// A layer norm over `dim` features under `path`.
+    pub fn new(path: nn::Path, dim: i64) -> Self {
+        Self { norm: nn::layer_norm(path, vec![dim], Default::default()) }
+    }
+}
+
+impl nn::Module for LayerNorm {
+    fn forward(&self, xs: &Tensor) -> Tensor {
+        xs.apply(&self.norm)
+    }
+}
+
+impl Complexity for LayerNorm {
+    fn count(&self, counter: &mut Counter, x: Shape) -> Shape {
+        counter.elementwise(x.numel(), 5.0);
+        x
     }
 }

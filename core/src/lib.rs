@@ -7,7 +7,7 @@
 //! * [`geometry`]: zero padding and rotated crops about a pivot with an explicit angle convention;
 //! * [`correlate`]: cross-correlation of place features, by direct convolution or by FFT;
 //! * [`preprocess`]: the original agent's input normalisation;
-//! * [`layers`]: countable layers (convolution) shared by the backbones;
+//! * [`layers`]: countable layers (convolution, linear, layer norm) shared by the backbones;
 //! * [`heads`]: pick (attention) and place (transport) heads generic over a [`heads::Backbone`];
 //! * [`model`]: the [`model::PickPlaceModel`] interface every model implements;
 //! * [`loss`]: softmax cross-entropy over all pixels and rotations;

@@ -4,4 +4,5 @@ mod complexity;
 mod correlate;
 mod decode;
 mod geometry;
+mod layers;
 mod loss;

@@ -11,10 +11,12 @@ from ravens_sim.geometry import IDENTITY_QUAT
 from ravens_sim.tasks import TASKS, make_task, seeds
 
 IMPLEMENTED = ["block-insertion", "place-red-in-green", "align-box-corner", "assembling-kits",
-               "packing-boxes", "towers-of-hanoi", "stack-block-pyramid", "palletizing-boxes"]
+               "packing-boxes", "towers-of-hanoi", "stack-block-pyramid", "palletizing-boxes",
+               "manipulating-rope", "sweeping-piles"]
 #: Tasks whose full oracle episodes are too long for the default run: their
 #: full-episode tests are marked slow (their task test files cover short horizons).
-LONG_EPISODES = {"towers-of-hanoi", "stack-block-pyramid", "palletizing-boxes"}
+LONG_EPISODES = {"towers-of-hanoi", "stack-block-pyramid", "palletizing-boxes",
+                 "manipulating-rope", "sweeping-piles", "assembling-kits", "packing-boxes"}
 FULL_EPISODE_PARAMS = [pytest.param(t, marks=pytest.mark.slow) if t in LONG_EPISODES else t
                        for t in IMPLEMENTED]
 
@@ -102,7 +104,8 @@ def test_goal_state_scores_full_credit(fast_env, task):
     for _ in range(len(fast_env.task.goals)):  # one pass per stage (multi-stage tasks)
         goal = fast_env.task.goals[0]
         for i, (body, _) in enumerate(goal.objects):
-            _place(fast_env, body, goal.targets[int(np.flatnonzero(goal.matches[i])[i % goal.matches[i].sum()])])
+            allowed = np.flatnonzero(goal.matches[i])
+            _place(fast_env, body, goal.targets[int(allowed[i % goal.matches[i].sum()])])
         total += fast_env.task.reward(fast_env)
         if fast_env.task.done():
             break

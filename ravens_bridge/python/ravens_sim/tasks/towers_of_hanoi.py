@@ -6,7 +6,7 @@ Assets (spec 9.2) are generated here:
   with the three rods, light brown at y = -0.12, dark brown at y = +0.12),
   friction 0.5 on every link.
 * `hanoi_disk`: an annulus (inner radius 0.015, thickness 0.01, centred),
-  collision made of `DISK_SECTORS` convex sector prisms, all in one OBJ with
+  collision made of `DISK_SECTORS` (8) convex sector prisms, all in one OBJ with
   one group per sector, so PyBullet builds one convex hull per sector and the
   disk is a concave compound whose hole slides over a rod (spec 9.1). The
   visual is the same prisms in a single group.
@@ -38,8 +38,10 @@ DISK_INNER, DISK_THICKNESS = 0.015, 0.010
 DISKS = ((0.030, (*COLORS["red"], 1.0), 0.015),
          (0.035, (*COLORS["yellow"], 1.0), 0.0),
          (0.040, (*COLORS["green"], 1.0), -0.015))
-#: Convex collision pieces per disk (the original uses 8; 16 is smoother, spec 9.2).
-DISK_SECTORS = 16
+#: Convex collision pieces per disk: 8 x 45 degrees, as in the original (spec 9.2). With
+#: 16 the extra internal radial faces produced sideways contact normals when a disk
+#: was pressed onto the one below (descent overshoot, spec 17.2), tilting both.
+DISK_SECTORS = 8
 #: Outer-arc vertices per sector (the inner side of a sector is its chord).
 ARC_POINTS = 3
 

@@ -1,0 +1,77 @@
+//! The token layers (linear, layer norm) and the crop-after-the-network place helper.
+
+use tch::nn::Module;
+use tch::{nn, Kind, Tensor};
+use tptf_core::complexity::{Complexity, Convention, Counter, Shape};
+use tptf_core::correlate::{correlate, CorrelationMethod};
+use tptf_core::geometry::{rotated_crops, rotation_angles, CropStrategy, Interp, Pixel};
+use tptf_core::heads::{count_place_from_maps, place_from_maps, TransportConfig};
+use tptf_core::layers::{LayerNorm, Linear};
+
+#[test]
+fn linear_acts_on_the_last_dimension_and_counts_weights_times_tokens() {
+    tch::manual_seed(0);
+    let vs = nn::VarStore::new(tch::Device::Cpu);
+    let lin = Linear::new(vs.root() / "lin", 4, 3, true);
+    let x = Tensor::randn([1, 2, 5, 4], (Kind::Float, tch::Device::Cpu));
+    let y = lin.forward(&x);
+    assert_eq!(y.size(), [1, 2, 5, 3]);
+    let vars = vs.variables();
+    let want = x.matmul(&vars["lin.weight"].tr()) + &vars["lin.bias"];
+    assert!((y - want).abs().max().double_value(&[]) < 1e-6);
+    let mut c = Counter::new(Convention::Thesis);
+    let out = lin.count(&mut c, Shape::new(1, 4, 2, 5));
+    assert_eq!(out, Shape::new(1, 3, 2, 5));
+    // 10 tokens × 4 × 3 MACs; FLOPs 2·MACs + one add per output
+    assert_eq!(c.counts().macs, 120.0);
+    assert_eq!(c.counts().flops, 270.0);
+}
+
+#[test]
+fn layer_norm_normalises_features_and_is_free_under_the_thesis_convention() {
+    let vs = nn::VarStore::new(tch::Device::Cpu);
+    let ln = LayerNorm::new(vs.root() / "norm", 4);
+    let x = Tensor::from_slice(&[1f32, 2.0, 3.0, 4.0]).view([1, 1, 1, 4]);
+    let y = ln.forward(&x);
+    let want = Tensor::from_slice(&[-1.3416f32, -0.4472, 0.4472, 1.3416]).view([1, 1, 1, 4]);
+    assert!((y - want).abs().max().double_value(&[]) < 1e-3);
+    let mut thesis = Counter::new(Convention::Thesis);
+    ln.count(&mut thesis, Shape::new(1, 4, 3, 3));
+    assert_eq!(thesis.counts().flops, 0.0);
+    let mut true_step = Counter::new(Convention::TrueStep);
+    ln.count(&mut true_step, Shape::new(1, 4, 3, 3));
+    assert_eq!(true_step.counts().flops, 5.0 * 36.0);
+}
+
+#[test]
+fn place_from_maps_crops_the_query_map_around_the_padded_pick_and_correlates() {
+    tch::manual_seed(3);
+    let opts = (Kind::Float, tch::Device::Cpu);
+    let cfg = TransportConfig { crop_size: 8, n_rotations: 4, ..TransportConfig::paper() };
+    // a 16×12 scene padded by 4 on every side
+    let key = Tensor::randn([1, 3, 24, 20], opts);
+    let query = Tensor::randn([1, 3, 24, 20], opts);
+    let pick = Pixel::new(5, 9);
+    let got = place_from_maps(&key, &query, pick, &cfg).unwrap();
+    assert_eq!(got.size(), [4, 16, 12]);
+    let crops = rotated_crops(
+        &query.squeeze_dim(0),
+        Pixel::new(9, 13),
+        &rotation_angles(4),
+        8,
+        Interp::Nearest,
+        CropStrategy::FullImage,
+    )
+    .unwrap();
+    let kernels = crops.constant_pad_nd([0, 1, 0, 1]);
+    let want = correlate(&key, &kernels, CorrelationMethod::Conv).unwrap().squeeze_dim(0);
+    assert!((got - want).abs().max().double_value(&[]) < 1e-4);
+    assert!(place_from_maps(&key, &query.narrow(3, 0, 19), pick, &cfg).is_err());
+
+    let mut c = Counter::new(Convention::Thesis);
+    count_place_from_maps(&mut c, &cfg, Shape::new(1, 3, 24, 20));
+    assert_eq!(c.counts().flops, 0.0, "FFTs are not counted under the thesis convention");
+    let mut t = Counter::new(Convention::TrueStep);
+    count_place_from_maps(&mut t, &cfg, Shape::new(1, 3, 24, 20));
+    assert!(t.counts().macs > 0.0);
+}

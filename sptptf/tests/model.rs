@@ -1,0 +1,97 @@
+//! SpTpTf on a tiny config (shapes, overfitting one sample, checkpoint round trip) and at the
+//! paper input (Table 4.3's row).
+
+use sptptf::{Sptptf, SptptfConfig};
+use tch::{Kind, Tensor};
+use tptf_core::complexity::{parameter_count, Convention};
+use tptf_core::decode::Labels;
+use tptf_core::geometry::Pixel;
+use tptf_core::model::PickPlaceModel;
+use tptf_core::train;
+use tptf_core::workspace::Workspace;
+
+fn observation(seed: i64) -> Tensor {
+    tch::manual_seed(seed);
+    let opts = (Kind::Float, tch::Device::Cpu);
+    let color = Tensor::rand([3, 32, 16], opts) * 255.0;
+    let height = Tensor::rand([1, 32, 16], opts) * 0.05;
+    Tensor::cat(&[color, height.repeat([3, 1, 1])], 0)
+}
+
+fn tiny(seed: i64) -> Sptptf {
+    tch::set_num_threads(1);
+    tch::manual_seed(seed);
+    SptptfConfig::tiny().build(tch::Device::Cpu).unwrap()
+}
+
+#[test]
+fn logits_have_pick_and_rotation_shapes_and_filters_fit_the_grids() {
+    let m = tiny(0);
+    let out = m.forward_t(&observation(1), Some(Pixel::new(10, 5)), false).unwrap();
+    assert_eq!(out.pick.size(), [1, 32, 16]);
+    assert_eq!(out.place.size(), [4, 32, 16]);
+    let vars = m.var_store().variables();
+    // encoder grid 8×4, width 16; key head after one expansion: (8 + 2)·2 × (4 + 2)·2, width 8
+    assert_eq!(vars["encoder.blocks.0.mixer.filter"].size(), [8, 4, 16, 2]);
+    assert_eq!(vars["key.stages.0.blocks.0.mixer.filter"].size(), [20, 12, 8, 2]);
+    assert_eq!(vars["pick.stages.0.blocks.0.mixer.filter"].size(), [16, 8, 8, 2]);
+    let other = Tensor::zeros([6, 16, 16], (Kind::Float, tch::Device::Cpu));
+    assert!(m.forward_t(&other, None, false).is_err(), "filters are built for 32×16");
+}
+
+#[test]
+fn one_sample_is_overfit_and_decoded_back_to_its_labels() {
+    let m = tiny(4);
+    let obs = observation(5);
+    let labels = Labels { pick: Pixel::new(9, 4), place: Pixel::new(22, 11), rotation: 3 };
+    let mut opt = train::adam(m.var_store(), 1e-2).unwrap();
+    let first = train::train_step(&m, &mut opt, &obs, &labels).unwrap();
+    let mut last = first;
+    for _ in 0..40 {
+        last = train::train_step(&m, &mut opt, &obs, &labels).unwrap();
+    }
+    assert!(
+        last.pick < 0.2 * first.pick && last.place < 0.2 * first.place,
+        "{first:?} -> {last:?}"
+    );
+    let ws = Workspace { x: [0.25, 0.75], y: [-0.5, 0.5], z: [0.0, 0.28], pixel_size: 1.0 / 32.0 };
+    let action = m.act(&ws, &obs, &obs.get(3)).unwrap();
+    assert_eq!(Labels::from_action(&ws, &action, 4), labels);
+}
+
+#[test]
+fn safetensors_checkpoint_round_trip_is_bit_identical() {
+    let dir = std::env::temp_dir().join(format!("sptptf-ckpt-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("model.safetensors");
+    let a = tiny(6);
+    train::save_checkpoint(a.var_store(), &path).unwrap();
+    let mut b = tiny(7);
+    let obs = observation(8);
+    let pick = Some(Pixel::new(16, 8));
+    let before = b.forward_t(&obs, pick, false).unwrap();
+    train::load_checkpoint(b.var_store_mut(), &path).unwrap();
+    let (x, y) = (a.forward_t(&obs, pick, false).unwrap(), b.forward_t(&obs, pick, false).unwrap());
+    assert!(!before.place.equal(&x.place), "differently seeded models must differ");
+    assert!(x.pick.equal(&y.pick) && x.place.equal(&y.place));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn paper_sptptf_is_within_3_percent_of_table_4_3() {
+    tch::manual_seed(0);
+    let m = SptptfConfig::paper().build(tch::Device::Cpu).unwrap();
+    let p = parameter_count(m.var_store()) as f64 / 1e6;
+    let th = m.forward_counts(Convention::Thesis, 320, 160);
+    let tr = m.forward_counts(Convention::TrueStep, 320, 160);
+    println!(
+        "sptptf: {p:.3} M params, thesis {:.3} GMACs / {:.3} GFLOPs, true {:.3} GMACs / {:.3} GFLOPs",
+        th.macs / 1e9,
+        th.flops / 1e9,
+        tr.macs / 1e9,
+        tr.flops / 1e9
+    );
+    assert!((p / 15.12 - 1.0).abs() < 0.03, "params {p} M");
+    assert!((th.macs / 1e9 / 7.12 - 1.0).abs() < 0.03, "MACs {}", th.macs / 1e9);
+    assert!(tr.flops > th.flops, "the true step sees the FFTs and complex products");
+}

@@ -1,0 +1,79 @@
+//! One TpTf and one TpTf-xs training iteration at the paper input (320×160, crop 64, 36
+//! rotations), forward + backward + Adam step, and the parts of the TpTf forward pass.
+//!
+//! `cargo bench -p tptf --bench tptf` (release). Compare with
+//! `cargo bench -p tptf-baselines --bench transporter` on the same quiet machine.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use std::time::Duration;
+use tch::{Kind, Tensor};
+use tptf::{Tptf, TptfConfig};
+use tptf_core::decode::Labels;
+use tptf_core::geometry::Pixel;
+use tptf_core::heads::place_from_maps;
+use tptf_core::model::PickPlaceModel;
+use tptf_core::train;
+
+fn observation() -> Tensor {
+    tch::manual_seed(0);
+    let opts = (Kind::Float, tch::Device::Cpu);
+    let color = Tensor::rand([3, 320, 160], opts) * 255.0;
+    let height = Tensor::rand([1, 320, 160], opts) * 0.05;
+    Tensor::cat(&[color, height.repeat([3, 1, 1])], 0)
+}
+
+fn labels() -> Labels {
+    Labels { pick: Pixel::new(150, 70), place: Pixel::new(60, 110), rotation: 7 }
+}
+
+fn model(name: &str, cfg: &TptfConfig) -> Tptf {
+    tch::manual_seed(0);
+    Tptf::from_config(name, cfg, tch::Device::Cpu).unwrap()
+}
+
+fn iteration(c: &mut Criterion) {
+    let obs = observation();
+    let mut g = c.benchmark_group("tptf_iteration");
+    g.sample_size(10)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(20));
+    for (name, cfg) in [("tptf", TptfConfig::paper()), ("tptf-xs", TptfConfig::paper_xs())] {
+        let m = model(name, &cfg);
+        let mut opt = train::adam(m.var_store(), 1e-4).unwrap();
+        g.bench_function(name, |b| {
+            b.iter(|| train::train_step(&m, &mut opt, &obs, &labels()).unwrap())
+        });
+    }
+    g.finish();
+}
+
+fn parts(c: &mut Criterion) {
+    let obs = observation();
+    let m = model("tptf", &TptfConfig::paper());
+    let mut g = c.benchmark_group("tptf_parts");
+    g.sample_size(10)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(10));
+    g.bench_function("maps_fwd_bwd", |b| {
+        b.iter(|| {
+            let maps = m.maps(&obs).unwrap();
+            (maps.pick.sum(Kind::Float) + maps.key.sum(Kind::Float) + maps.query.sum(Kind::Float))
+                .backward()
+        })
+    });
+    let maps = m.maps(&obs).unwrap();
+    let (key, query) =
+        (maps.key.detach().requires_grad_(true), maps.query.detach().requires_grad_(true));
+    g.bench_function("place_from_maps_fwd_bwd", |b| {
+        b.iter(|| {
+            place_from_maps(&key, &query, labels().pick, m.transport())
+                .unwrap()
+                .sum(Kind::Float)
+                .backward()
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, iteration, parts);
+criterion_main!(benches);

@@ -1,0 +1,409 @@
+//! The blocks of the Transporting Transformer (thesis §3.3), generic over the token mixer so
+//! that SpTpTf (thesis §3.4) reuses them with its spectral mixer.
+//!
+//! Tokens travel as channels-last grids `[B, rows, cols, C]`: the token grid is never lost, so
+//! the depthwise convolution of the MLP, the grid padding of the key/query heads, the patch
+//! expansion and the spectral filters act on it directly, and every tensor stays contiguous.
+
+use crate::config::{AttentionConfig, BackboneConfig};
+use tch::nn::{self, Module};
+use tch::Tensor;
+use tptf_core::complexity::{Complexity, ConvSpec, Counter, Shape};
+use tptf_core::layers::{Conv2d, ConvInit, LayerNorm, Linear};
+use tptf_core::preprocess;
+
+/// A token grid `(rows, cols)`.
+pub type Grid = (i64, i64);
+
+/// The token-mixing half of an encoder block: `[B, rows, cols, C] → [B, rows, cols, C]`.
+pub trait TokenMixer: Module + Complexity + Sized {
+    /// Mixer-specific settings.
+    type Config: std::fmt::Debug + Clone;
+
+    /// The mixer of a block of width `dim` on a `grid` of tokens, variables under `path`.
+    fn new(path: nn::Path, cfg: &Self::Config, dim: i64, grid: Grid) -> Self;
+}
+
+/// Vanilla multi-head self-attention (thesis eq. 3.2–3.4), `MHA(Q, K, V) = concat(h_1, …,
+/// h_h) W^O`, `h_i = softmax(Q W_i^Q (K W_i^K)^T / √d_k) V W_i^V`, over all tokens of the grid.
+///
+/// The projections `W^Q, W^K, W^V` are one `qkv` linear layer; the products run through
+/// libtorch's fused `scaled_dot_product_attention` (no `N × N` matrix is kept for backward).
+#[derive(Debug)]
+pub struct Attention {
+    qkv: Linear,
+    proj: Linear,
+    head_dim: i64,
+}
+
+impl TokenMixer for Attention {
+    type Config = AttentionConfig;
+
+    fn new(path: nn::Path, cfg: &AttentionConfig, dim: i64, _grid: Grid) -> Self {
+        Self {
+            qkv: Linear::new(&path / "qkv", dim, 3 * dim, true),
+            proj: Linear::new(&path / "proj", dim, dim, true),
+            head_dim: cfg.head_dim,
+        }
+    }
+}
+
+impl Module for Attention {
+    fn forward(&self, xs: &Tensor) -> Tensor {
+        let (b, r, c, dim) = xs.size4().expect("Attention input must be [B, rows, cols, C]");
+        let (n, heads) = (r * c, dim / self.head_dim);
+        // [B, r, c, 3C] -> [B, N, 3, heads, d_k] -> [3, B, heads, N, d_k]
+        let qkv =
+            self.qkv.forward(xs).view([b, n, 3, heads, self.head_dim]).permute([2, 0, 3, 1, 4]);
+        let (q, k, v) = (qkv.get(0), qkv.get(1), qkv.get(2));
+        // [B, heads, N, d_k]
+        let y = Tensor::scaled_dot_product_attention(
+            &q,
+            &k,
+            &v,
+            None::<Tensor>,
+            0.0,
+            false,
+            None,
+            false,
+        );
+        // [B, heads, N, d_k] -> [B, N, heads, d_k] -> [B, r, c, C]
+        let y = y.transpose(1, 2).reshape([b, r, c, dim]);
+        self.proj.forward(&y)
+    }
+}
+
+impl Complexity for Attention {
+    fn count(&self, counter: &mut Counter, x: Shape) -> Shape {
+        let (n, heads) = (x.h * x.w, x.c / self.head_dim);
+        self.qkv.count(counter, x);
+        // q k^T and attn v (true count only), softmax ~5 FLOPs per score
+        counter.matmul(x.n * heads, n, self.head_dim, n);
+        counter.elementwise((x.n * heads * n * n) as f64, 5.0);
+        counter.matmul(x.n * heads, n, n, self.head_dim);
+        self.proj.count(counter, x)
+    }
+}
+
+/// The MLP of an encoder block with a depthwise convolution (thesis §3.3: "the MLP layer
+/// incorporates depthwise convolutions to facilitate close proximity interactions across
+/// channels"): `fc1 → depthwise 3×3 conv on the token grid → GELU → fc2`.
+#[derive(Debug)]
+pub struct Mlp {
+    fc1: Linear,
+    dwconv: Conv2d,
+    fc2: Linear,
+}
+
+impl Mlp {
+    /// An MLP `dim → ratio·dim → dim` under `path`.
+    pub fn new(path: nn::Path, dim: i64, ratio: i64) -> Self {
+        let hidden = ratio * dim;
+        let spec = ConvSpec {
+            out_channels: hidden,
+            kernel: 3,
+            stride: 1,
+            padding: 1,
+            groups: hidden,
+            bias: true,
+        };
+        Self {
+            fc1: Linear::new(&path / "fc1", dim, hidden, true),
+            dwconv: Conv2d::new(&path / "dwconv", hidden, spec, ConvInit::Default),
+            fc2: Linear::new(&path / "fc2", hidden, dim, true),
+        }
+    }
+}
+
+impl Module for Mlp {
+    fn forward(&self, xs: &Tensor) -> Tensor {
+        let h = self.fc1.forward(xs);
+        // [B, r, c, H] -> [B, H, r, c] (a channels-last view) -> conv -> [B, r, c, H]
+        let h = self.dwconv.forward(&h.permute([0, 3, 1, 2])).permute([0, 2, 3, 1]);
+        self.fc2.forward(&h.gelu("none"))
+    }
+}
+
+impl Complexity for Mlp {
+    fn count(&self, counter: &mut Counter, x: Shape) -> Shape {
+        let h = self.fc1.count(counter, x);
+        self.dwconv.count(counter, h);
+        counter.activation(h.numel());
+        self.fc2.count(counter, h)
+    }
+}
+
+/// A pre-norm encoder block: `x + mixer(norm1(x))`, then `x + mlp(norm2(x))` (thesis §3.3:
+/// "alternating layers of self-attention and multilayer perceptrons, with residual connections
+/// between them").
+#[derive(Debug)]
+pub struct Block<M> {
+    norm1: LayerNorm,
+    mixer: M,
+    norm2: LayerNorm,
+    mlp: Mlp,
+}
+
+impl<M: TokenMixer> Block<M> {
+    /// A block of width `dim` on `grid`, MLP ratio `ratio`.
+    pub fn new(path: nn::Path, mixer: &M::Config, dim: i64, ratio: i64, grid: Grid) -> Self {
+        Self {
+            norm1: LayerNorm::new(&path / "norm1", dim),
+            mixer: M::new(&path / "mixer", mixer, dim, grid),
+            norm2: LayerNorm::new(&path / "norm2", dim),
+            mlp: Mlp::new(&path / "mlp", dim, ratio),
+        }
+    }
+
+    /// The token mixer.
+    pub fn mixer(&self) -> &M {
+        &self.mixer
+    }
+}
+
+impl<M: TokenMixer> Module for Block<M> {
+    fn forward(&self, xs: &Tensor) -> Tensor {
+        let xs = xs + self.mixer.forward(&self.norm1.forward(xs));
+        &xs + self.mlp.forward(&self.norm2.forward(&xs))
+    }
+}
+
+impl<M: TokenMixer> Complexity for Block<M> {
+    fn count(&self, counter: &mut Counter, x: Shape) -> Shape {
+        self.norm1.count(counter, x);
+        self.mixer.count(counter, x);
+        self.norm2.count(counter, x);
+        self.mlp.count(counter, x);
+        counter.elementwise(2.0 * x.numel(), 1.0);
+        x
+    }
+}
+
+/// The convolutional stem (thesis §3.3: "a convolutional stem that divides the input into
+/// Transformer-style tokens"): a `p × p` convolution of stride `p`, then a layer norm.
+#[derive(Debug)]
+pub struct PatchEmbed {
+    conv: Conv2d,
+    norm: LayerNorm,
+}
+
+impl PatchEmbed {
+    /// The stem `6 → dim` with patches of side `patch` under `path`.
+    pub fn new(path: nn::Path, dim: i64, patch: i64) -> Self {
+        let spec = ConvSpec {
+            out_channels: dim,
+            kernel: patch,
+            stride: patch,
+            padding: 0,
+            groups: 1,
+            bias: true,
+        };
+        Self {
+            conv: Conv2d::new(&path / "conv", preprocess::IN_CHANNELS, spec, ConvInit::Default),
+            norm: LayerNorm::new(&path / "norm", dim),
+        }
+    }
+}
+
+impl Module for PatchEmbed {
+    fn forward(&self, xs: &Tensor) -> Tensor {
+        // [B, 6, H, W] -> [B, C, H/p, W/p] -> [B, H/p, W/p, C]
+        let t = self.conv.forward(xs).permute([0, 2, 3, 1]).contiguous();
+        self.norm.forward(&t)
+    }
+}
+
+impl Complexity for PatchEmbed {
+    fn count(&self, counter: &mut Counter, x: Shape) -> Shape {
+        let t = self.conv.count(counter, x);
+        self.norm.count(counter, t)
+    }
+}
+
+/// Patch expansion (thesis §3.3: the upsampling encoder layers "iteratively expand patches while
+/// reducing embedding dimensionality"): a linear layer `C → 2C` whose output is rearranged into
+/// 2×2 tokens of width `C/2`, then a layer norm. Four times the tokens, half the width.
+#[derive(Debug)]
+pub struct PatchExpand {
+    expand: Linear,
+    norm: LayerNorm,
+}
+
+impl PatchExpand {
+    /// The expansion of width-`dim` tokens under `path`.
+    pub fn new(path: nn::Path, dim: i64) -> Self {
+        Self {
+            expand: Linear::new(&path / "expand", dim, 2 * dim, false),
+            norm: LayerNorm::new(&path / "norm", dim / 2),
+        }
+    }
+}
+
+impl Module for PatchExpand {
+    fn forward(&self, xs: &Tensor) -> Tensor {
+        let (b, r, c, dim) = xs.size4().expect("PatchExpand input must be [B, rows, cols, C]");
+        let y = self.expand.forward(xs);
+        // [B, r, c, 2C] -> [B, r, c, 2, 2, C/2] -> [B, r, 2, c, 2, C/2] -> [B, 2r, 2c, C/2]
+        let y = y.view([b, r, c, 2, 2, dim / 2]).permute([0, 1, 3, 2, 4, 5]).reshape([
+            b,
+            2 * r,
+            2 * c,
+            dim / 2,
+        ]);
+        self.norm.forward(&y)
+    }
+}
+
+impl Complexity for PatchExpand {
+    fn count(&self, counter: &mut Counter, x: Shape) -> Shape {
+        let y = self.expand.count(counter, x);
+        counter.elementwise(y.numel(), 1.0); // the rearranging copy
+        self.norm.count(counter, Shape::new(x.n, x.c / 2, 2 * x.h, 2 * x.w))
+    }
+}
+
+/// One head stage: a patch expansion, then encoder blocks at the new width.
+#[derive(Debug)]
+pub struct Stage<M> {
+    expand: PatchExpand,
+    blocks: Vec<Block<M>>,
+}
+
+impl<M: TokenMixer> Stage<M> {
+    /// A stage taking width-`dim` tokens on `grid` to width `dim/2` on `2·grid`.
+    pub fn new(
+        path: nn::Path,
+        cfg: &BackboneConfig,
+        mixer: &M::Config,
+        dim: i64,
+        grid: Grid,
+    ) -> Self {
+        let out_grid = (2 * grid.0, 2 * grid.1);
+        let blocks = (0..cfg.head_blocks)
+            .map(|i| Block::new(&path / "blocks" / i, mixer, dim / 2, cfg.head_mlp_ratio, out_grid))
+            .collect();
+        Self { expand: PatchExpand::new(&path / "expand", dim), blocks }
+    }
+}
+
+impl<M: TokenMixer> Module for Stage<M> {
+    fn forward(&self, xs: &Tensor) -> Tensor {
+        self.blocks.iter().fold(self.expand.forward(xs), |x, b| b.forward(&x))
+    }
+}
+
+impl<M: TokenMixer> Complexity for Stage<M> {
+    fn count(&self, counter: &mut Counter, x: Shape) -> Shape {
+        let y = self.expand.count(counter, x);
+        self.blocks.iter().fold(y, |y, b| b.count(counter, y))
+    }
+}
+
+/// One of the three smaller heads (pick, key, query): patch-expansion stages, a layer norm, then
+/// "bilinear upsampling followed by a linear layer" (thesis §3.3) to `out` channels per pixel.
+///
+/// # Shapes
+/// `[B, rows, cols, C]` → `[B, out, rows·p, cols·p]`, `p` the patch size.
+#[derive(Debug)]
+pub struct Head<M> {
+    stages: Vec<Stage<M>>,
+    norm: LayerNorm,
+    out: Linear,
+    upsample: i64,
+}
+
+impl<M: TokenMixer> Head<M> {
+    /// A head on a `grid` of encoder tokens with `out` output channels.
+    pub fn new(
+        path: nn::Path,
+        cfg: &BackboneConfig,
+        mixer: &M::Config,
+        grid: Grid,
+        out: i64,
+    ) -> Self {
+        let stages = (0..cfg.head_stages)
+            .map(|s| {
+                let g = (grid.0 << s, grid.1 << s);
+                Stage::new(&path / "stages" / s, cfg, mixer, cfg.stage_dim(s), g)
+            })
+            .collect();
+        let last = cfg.stage_dim(cfg.head_stages);
+        Self {
+            stages,
+            norm: LayerNorm::new(&path / "norm", last),
+            out: Linear::new(&path / "out", last, out, true),
+            upsample: cfg.upsample_factor(),
+        }
+    }
+}
+
+impl<M: TokenMixer> Module for Head<M> {
+    fn forward(&self, xs: &Tensor) -> Tensor {
+        let y = self.stages.iter().fold(xs.shallow_clone(), |x, s| s.forward(&x));
+        let y = self.norm.forward(&y);
+        let (_, r, c, _) = y.size4().expect("Head tokens must be [B, rows, cols, C]");
+        let (h, w) = (r * self.upsample, c * self.upsample);
+        // [B, r, c, C] -> [B, C, r, c] (channels-last view) -> [B, C, h, w] -> [B, h, w, C]
+        let up = y
+            .permute([0, 3, 1, 2])
+            .upsample_bilinear2d([h, w], false, None, None)
+            .permute([0, 2, 3, 1]);
+        // [B, h, w, out] -> [B, out, h, w]
+        self.out.forward(&up).permute([0, 3, 1, 2]).contiguous()
+    }
+}
+
+impl<M: TokenMixer> Complexity for Head<M> {
+    fn count(&self, counter: &mut Counter, x: Shape) -> Shape {
+        let y = self.stages.iter().fold(x, |y, s| s.count(counter, y));
+        let y = self.norm.count(counter, y);
+        let up = counter.upsample_bilinear(y, y.h * self.upsample, y.w * self.upsample);
+        self.out.count(counter, up)
+    }
+}
+
+/// The single encoder (thesis §3.3: "A single transformer encoder processes a single scene
+/// copy to produce dense features"): stem, pre-norm blocks, a final layer norm.
+///
+/// # Shapes
+/// `[B, 6, H, W]` (normalised) → `[B, H/p, W/p, C]`.
+#[derive(Debug)]
+pub struct Encoder<M> {
+    stem: PatchEmbed,
+    blocks: Vec<Block<M>>,
+    norm: LayerNorm,
+}
+
+impl<M: TokenMixer> Encoder<M> {
+    /// The encoder of `cfg` under `path`.
+    pub fn new(path: nn::Path, cfg: &BackboneConfig, mixer: &M::Config) -> Self {
+        let blocks = (0..cfg.depth)
+            .map(|i| Block::new(&path / "blocks" / i, mixer, cfg.dim, cfg.mlp_ratio, cfg.grid()))
+            .collect();
+        Self {
+            stem: PatchEmbed::new(&path / "stem", cfg.dim, cfg.patch_size),
+            blocks,
+            norm: LayerNorm::new(&path / "norm", cfg.dim),
+        }
+    }
+
+    /// The encoder blocks.
+    pub fn blocks(&self) -> &[Block<M>] {
+        &self.blocks
+    }
+}
+
+impl<M: TokenMixer> Module for Encoder<M> {
+    fn forward(&self, xs: &Tensor) -> Tensor {
+        let t = self.blocks.iter().fold(self.stem.forward(xs), |t, b| b.forward(&t));
+        self.norm.forward(&t)
+    }
+}
+
+impl<M: TokenMixer> Complexity for Encoder<M> {
+    fn count(&self, counter: &mut Counter, x: Shape) -> Shape {
+        let t = self.stem.count(counter, x);
+        let t = self.blocks.iter().fold(t, |t, b| b.count(counter, t));
+        self.norm.count(counter, t)
+    }
+}

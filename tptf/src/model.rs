@@ -1,0 +1,182 @@
+//! The Transporting Transformer as a [`PickPlaceModel`] (thesis §3.3, Figure 3.2), generic over
+//! the token mixer: [`Tptf`] with self-attention; SpTpTf instantiates it with its spectral mixer.
+
+use crate::blocks::{Attention, Encoder, Head, TokenMixer};
+use crate::config::{BackboneConfig, TptfConfig};
+use tch::nn::{self, Module};
+use tch::{Device, Tensor};
+use tptf_core::complexity::{Complexity, Convention, Counter, Counts, Shape};
+use tptf_core::decode::argmax;
+use tptf_core::geometry::Pixel;
+use tptf_core::heads::{count_place_from_maps, place_from_maps, TransportConfig};
+use tptf_core::model::{Logits, PickPlaceModel};
+use tptf_core::{preprocess, CoreError};
+
+/// The maps of one forward pass, before the rotate-crop-correlate step.
+#[derive(Debug)]
+pub struct Maps {
+    /// `[1, H, W]` pick logits.
+    pub pick: Tensor,
+    /// `[1, C_f, H + 2p, W + 2p]` key map of the padded scene.
+    pub key: Tensor,
+    /// `[1, C_f, H + 2p, W + 2p]` query map of the padded scene (cropped after the network).
+    pub query: Tensor,
+}
+
+/// The Transporting Transformer with token mixer `M`: one encoder, three heads (`encoder`,
+/// `pick`, `key`, `query` in the var store).
+#[derive(Debug)]
+pub struct TransportingTransformer<M> {
+    vs: nn::VarStore,
+    name: String,
+    backbone: BackboneConfig,
+    transport: TransportConfig,
+    encoder: Encoder<M>,
+    pick: Head<M>,
+    key: Head<M>,
+    query: Head<M>,
+}
+
+/// TpTf and TpTf-xs: the Transporting Transformer with multi-head self-attention.
+pub type Tptf = TransportingTransformer<Attention>;
+
+impl Tptf {
+    /// Builds TpTf (or TpTf-xs, by its config) named `name`, with fresh weights on `device`
+    /// (initialisation follows libtorch's global seed, see `tch::manual_seed`).
+    pub fn from_config(name: &str, cfg: &TptfConfig, device: Device) -> Result<Self, CoreError> {
+        cfg.validate()?;
+        Ok(Self::new(name, &cfg.backbone, &cfg.attention, &cfg.transport, device))
+    }
+}
+
+impl<M: TokenMixer> TransportingTransformer<M> {
+    /// Builds the model from validated configs.
+    pub fn new(
+        name: &str,
+        backbone: &BackboneConfig,
+        mixer: &M::Config,
+        transport: &TransportConfig,
+        device: Device,
+    ) -> Self {
+        let vs = nn::VarStore::new(device);
+        let root = vs.root();
+        let (grid, padded) = (backbone.grid(), backbone.padded_grid(transport.pad()));
+        let f = backbone.feature_channels;
+        let encoder = Encoder::new(&root / "encoder", backbone, mixer);
+        let pick = Head::new(&root / "pick", backbone, mixer, grid, 1);
+        let key = Head::new(&root / "key", backbone, mixer, padded, f);
+        let query = Head::new(&root / "query", backbone, mixer, padded, f);
+        Self {
+            vs,
+            name: name.to_string(),
+            backbone: *backbone,
+            transport: *transport,
+            encoder,
+            pick,
+            key,
+            query,
+        }
+    }
+
+    /// The backbone config.
+    pub fn backbone(&self) -> &BackboneConfig {
+        &self.backbone
+    }
+
+    /// The transport settings.
+    pub fn transport(&self) -> &TransportConfig {
+        &self.transport
+    }
+
+    /// The encoder.
+    pub fn encoder(&self) -> &Encoder<M> {
+        &self.encoder
+    }
+
+    fn check_input(&self, obs: &Tensor) -> Result<(), CoreError> {
+        let size = obs.size();
+        let (h, w) = (self.backbone.height, self.backbone.width);
+        if size != [preprocess::IN_CHANNELS, h, w] {
+            return Err(CoreError::Shape {
+                what: "Transporting Transformer observation",
+                expected: format!("[6, {h}, {w}] (the size in the config)"),
+                got: size,
+            });
+        }
+        Ok(())
+    }
+
+    /// Runs the encoder once on the scene and the three heads on its tokens (thesis §3.3: "Two
+    /// of these layers restructure the features into a grid, pad and reflatten them back into
+    /// tokens to account for k discrete rotational bins").
+    ///
+    /// # Shapes
+    /// `obs`: raw `[6, H, W]`; see [`Maps`].
+    pub fn maps(&self, obs: &Tensor) -> Result<Maps, CoreError> {
+        self.check_input(obs)?;
+        // [6, H, W] -> [1, 6, H, W] -> [1, r, c, C]
+        let tokens = self.encoder.forward(&preprocess::normalize(obs).unsqueeze(0));
+        // [1, 1, H, W] -> [1, H, W]
+        let pick = self.pick.forward(&tokens).squeeze_dim(0);
+        // zero tokens around the grid: [1, r, c, C] -> [1, r + 2q, c + 2q, C]
+        let q = self.transport.pad() / self.backbone.patch_size;
+        let padded = tokens.constant_pad_nd([0, 0, q, q, q, q]);
+        let key = self.key.forward(&padded);
+        let query = self.query.forward(&padded);
+        Ok(Maps { pick, key, query })
+    }
+}
+
+impl<M: TokenMixer> PickPlaceModel for TransportingTransformer<M> {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn var_store(&self) -> &nn::VarStore {
+        &self.vs
+    }
+
+    fn var_store_mut(&mut self) -> &mut nn::VarStore {
+        &mut self.vs
+    }
+
+    fn n_rotations(&self) -> i64 {
+        self.transport.n_rotations
+    }
+
+    fn forward_t(
+        &self,
+        obs: &Tensor,
+        pick: Option<Pixel>,
+        _train: bool,
+    ) -> Result<Logits, CoreError> {
+        let maps = self.maps(obs)?;
+        let pick_pixel = pick.unwrap_or_else(|| argmax(&maps.pick).pixel);
+        let place = place_from_maps(&maps.key, &maps.query, pick_pixel, &self.transport)?;
+        Ok(Logits { pick: maps.pick, place, pick_pixel })
+    }
+
+    /// The thesis convention runs the encoder and each head once on the unpadded observation
+    /// (as it ran each Transporter network once); the true count runs the key and query heads
+    /// on the padded grid and adds the correlation.
+    fn forward_counts(&self, convention: Convention, h: i64, w: i64) -> Counts {
+        let mut counter = Counter::new(convention);
+        let cin = preprocess::IN_CHANNELS;
+        counter.elementwise((cin * h * w) as f64, 2.0);
+        let t = self.encoder.count(&mut counter, Shape::new(1, cin, h, w));
+        self.pick.count(&mut counter, t);
+        let padded = match convention {
+            Convention::Thesis => t,
+            Convention::TrueStep => {
+                let q = self.transport.pad() / self.backbone.patch_size;
+                Shape { h: t.h + 2 * q, w: t.w + 2 * q, ..t }
+            }
+        };
+        let key = self.key.count(&mut counter, padded);
+        self.query.count(&mut counter, padded);
+        if convention == Convention::TrueStep {
+            count_place_from_maps(&mut counter, &self.transport, key);
+        }
+        counter.counts()
+    }
+}

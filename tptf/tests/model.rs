@@ -1,0 +1,131 @@
+//! TpTf on a tiny config: shapes, the shared crop/correlation/decoding conventions,
+//! overfitting one sample, checkpoint round trip.
+
+use tch::{Kind, Tensor};
+use tptf::{Tptf, TptfConfig};
+use tptf_core::correlate::{correlate, CorrelationMethod};
+use tptf_core::decode::{argmax, Labels};
+use tptf_core::geometry::{rotated_crops, rotation_angles, CropStrategy, Pixel};
+use tptf_core::model::PickPlaceModel;
+use tptf_core::train;
+use tptf_core::workspace::Workspace;
+
+/// A 32×16 observation: colour in 0–255, height in metres (three copies).
+fn observation(seed: i64) -> Tensor {
+    tch::manual_seed(seed);
+    let opts = (Kind::Float, tch::Device::Cpu);
+    let color = Tensor::rand([3, 32, 16], opts) * 255.0;
+    let height = Tensor::rand([1, 32, 16], opts) * 0.05;
+    Tensor::cat(&[color, height.repeat([3, 1, 1])], 0)
+}
+
+fn tiny(seed: i64) -> Tptf {
+    tch::set_num_threads(1);
+    tch::manual_seed(seed);
+    Tptf::from_config("tptf", &TptfConfig::tiny(), tch::Device::Cpu).unwrap()
+}
+
+#[test]
+fn logits_have_pick_and_rotation_shapes() {
+    let m = tiny(0);
+    let obs = observation(1);
+    let out = m.forward_t(&obs, Some(Pixel::new(10, 5)), false).unwrap();
+    assert_eq!(out.pick.size(), [1, 32, 16]);
+    assert_eq!(out.place.size(), [4, 32, 16]);
+    let maps = m.maps(&obs).unwrap();
+    assert_eq!(maps.key.size(), [1, 3, 40, 24], "key map of the scene padded by 4");
+    let acting = m.forward_t(&obs, None, false).unwrap();
+    assert_eq!(acting.pick_pixel, argmax(&acting.pick).pixel);
+}
+
+#[test]
+fn bad_observations_and_configs_are_rejected() {
+    let m = tiny(0);
+    assert!(m
+        .forward_t(&Tensor::zeros([6, 32, 20], (Kind::Float, tch::Device::Cpu)), None, false)
+        .is_err());
+    assert!(m
+        .forward_t(&Tensor::zeros([4, 32, 16], (Kind::Float, tch::Device::Cpu)), None, false)
+        .is_err());
+    let mut cfg = TptfConfig::tiny();
+    cfg.attention.head_dim = 5;
+    assert!(cfg.validate().unwrap_err().to_string().contains("attention.head_dim"));
+    let mut cfg = TptfConfig::tiny();
+    cfg.backbone.patch_size = 3;
+    assert!(cfg.validate().unwrap_err().to_string().contains("backbone.patch_size"));
+}
+
+#[test]
+fn place_logits_use_the_shared_crop_and_correlation_conventions() {
+    // The query map is rotated and cropped after the network with the core crate's
+    // rotated_crops (here the original agent's full-image strategy) and correlated by conv2d.
+    let m = tiny(2);
+    let obs = observation(3);
+    let pick = Pixel::new(12, 7);
+    let got = m.forward_t(&obs, Some(pick), false).unwrap().place;
+    let maps = m.maps(&obs).unwrap();
+    let crops = rotated_crops(
+        &maps.query.squeeze_dim(0),
+        Pixel::new(pick.row + 4, pick.col + 4),
+        &rotation_angles(4),
+        8,
+        m.transport().interp,
+        CropStrategy::FullImage,
+    )
+    .unwrap();
+    let kernels = crops.constant_pad_nd([0, 1, 0, 1]);
+    let want = correlate(&maps.key, &kernels, CorrelationMethod::Conv).unwrap().squeeze_dim(0);
+    assert!((got - want).abs().max().double_value(&[]) < 1e-3);
+}
+
+/// TpTf's tiny config and a smaller-embedding (TpTf-xs-like) variant of it.
+fn tiny_variants() -> [(&'static str, TptfConfig); 2] {
+    let mut xs = TptfConfig::tiny();
+    xs.backbone.dim = 12;
+    xs.attention.head_dim = 6;
+    [("tptf", TptfConfig::tiny()), ("tptf-xs", xs)]
+}
+
+#[test]
+fn one_sample_is_overfit_and_decoded_back_to_its_labels() {
+    for (name, cfg) in tiny_variants() {
+        tch::set_num_threads(1);
+        tch::manual_seed(4);
+        let m = Tptf::from_config(name, &cfg, tch::Device::Cpu).unwrap();
+        let obs = observation(5);
+        let labels = Labels { pick: Pixel::new(9, 4), place: Pixel::new(22, 11), rotation: 3 };
+        let mut opt = train::adam(m.var_store(), 1e-2).unwrap();
+        let first = train::train_step(&m, &mut opt, &obs, &labels).unwrap();
+        let mut last = first;
+        for _ in 0..60 {
+            last = train::train_step(&m, &mut opt, &obs, &labels).unwrap();
+        }
+        assert!(
+            last.pick < 0.2 * first.pick && last.place < 0.2 * first.place,
+            "{name}: {first:?} -> {last:?}"
+        );
+        // The shared decoding (PickPlaceModel::act) maps the argmaxes back to the labels.
+        let ws =
+            Workspace { x: [0.25, 0.75], y: [-0.5, 0.5], z: [0.0, 0.28], pixel_size: 1.0 / 32.0 };
+        let action = m.act(&ws, &obs, &obs.get(3)).unwrap();
+        assert_eq!(Labels::from_action(&ws, &action, 4), labels, "{name}");
+    }
+}
+
+#[test]
+fn safetensors_checkpoint_round_trip_is_bit_identical() {
+    let dir = std::env::temp_dir().join(format!("tptf-model-ckpt-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("model.safetensors");
+    let a = tiny(6);
+    train::save_checkpoint(a.var_store(), &path).unwrap();
+    let mut b = tiny(7);
+    let obs = observation(8);
+    let pick = Some(Pixel::new(16, 8));
+    let before = b.forward_t(&obs, pick, false).unwrap();
+    train::load_checkpoint(b.var_store_mut(), &path).unwrap();
+    let (x, y) = (a.forward_t(&obs, pick, false).unwrap(), b.forward_t(&obs, pick, false).unwrap());
+    assert!(!before.place.equal(&x.place), "differently seeded models must differ");
+    assert!(x.pick.equal(&y.pick) && x.place.equal(&y.place));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
