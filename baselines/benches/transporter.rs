@@ -12,22 +12,9 @@ use tch::{Kind, Tensor};
 use tptf_baselines::transporter::run_backbone;
 use tptf_baselines::{Transporter, TransporterConfig};
 use tptf_core::correlate::{correlate, CorrelationMethod};
-use tptf_core::decode::Labels;
 use tptf_core::geometry::{rotated_crops, rotation_angles, CropStrategy, Interp, Padding, Pixel};
 use tptf_core::loss::{cross_entropy, flat_index};
-use tptf_core::{preprocess, train};
-
-fn observation() -> Tensor {
-    tch::manual_seed(0);
-    let opts = (Kind::Float, tch::Device::Cpu);
-    let color = Tensor::rand([3, 320, 160], opts) * 255.0;
-    let height = Tensor::rand([1, 320, 160], opts) * 0.05;
-    Tensor::cat(&[color, height.repeat([3, 1, 1])], 0)
-}
-
-fn labels() -> Labels {
-    Labels { pick: Pixel::new(150, 70), place: Pixel::new(60, 110), rotation: 7 }
-}
+use tptf_core::{preprocess, testing, train};
 
 fn model(crop_strategy: CropStrategy, correlation: CorrelationMethod) -> Transporter {
     tch::manual_seed(0);
@@ -42,7 +29,7 @@ fn backward(t: &Tensor) {
 }
 
 fn iteration(c: &mut Criterion) {
-    let obs = observation();
+    let obs = testing::observation(320, 160, 0);
     let mut g = c.benchmark_group("transporter_iteration");
     g.sample_size(10)
         .warm_up_time(Duration::from_secs(1))
@@ -54,14 +41,14 @@ fn iteration(c: &mut Criterion) {
         let m = model(crop, corr);
         let mut opt = train::adam(tptf_core::model::PickPlaceModel::var_store(&m), 1e-4).unwrap();
         g.bench_function(name, |b| {
-            b.iter(|| train::train_step(&m, &mut opt, &obs, &labels()).unwrap())
+            b.iter(|| train::train_step(&m, &mut opt, &obs, &testing::paper_labels()).unwrap())
         });
     }
     g.finish();
 }
 
 fn parts(c: &mut Criterion) {
-    let obs = observation();
+    let obs = testing::observation(320, 160, 0);
     let m = model(CropStrategy::Window, CorrelationMethod::Fft);
     let t = m.transport();
     let mut g = c.benchmark_group("transporter_parts");

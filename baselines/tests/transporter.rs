@@ -6,16 +6,7 @@ use tptf_baselines::{Transporter, TransporterConfig};
 use tptf_core::decode::{argmax, Labels};
 use tptf_core::geometry::{rotated_crops, rotation_angles, CropStrategy, Padding, Pixel};
 use tptf_core::model::PickPlaceModel;
-use tptf_core::{preprocess, train};
-
-/// A 32×16 observation: colour in 0–255, height in metres (three copies).
-fn observation(seed: i64) -> Tensor {
-    tch::manual_seed(seed);
-    let opts = (Kind::Float, tch::Device::Cpu);
-    let color = Tensor::rand([3, 32, 16], opts) * 255.0;
-    let height = Tensor::rand([1, 32, 16], opts) * 0.05;
-    Tensor::cat(&[color, height.repeat([3, 1, 1])], 0)
-}
+use tptf_core::{preprocess, testing};
 
 fn tiny(seed: i64) -> Transporter {
     tch::manual_seed(seed);
@@ -25,7 +16,7 @@ fn tiny(seed: i64) -> Transporter {
 #[test]
 fn logits_have_pick_and_rotation_shapes() {
     let m = tiny(0);
-    let obs = observation(1);
+    let obs = testing::observation(32, 16, 1);
     let out = m.forward_t(&obs, Some(Pixel::new(10, 5)), false).unwrap();
     assert_eq!(out.pick.size(), [1, 32, 16]);
     assert_eq!(out.place.size(), [4, 32, 16]);
@@ -49,7 +40,7 @@ fn transport_uses_the_shared_crop_and_correlation_conventions() {
     // The place logits equal correlating the key features with the query features of the
     // shared rotated crops, computed here by hand with the core crate's functions.
     let m = tiny(2);
-    let obs = observation(3);
+    let obs = testing::observation(32, 16, 3);
     let pick = Pixel::new(12, 7);
     let got = m.forward_t(&obs, Some(pick), false).unwrap().place;
     let t = m.transport();
@@ -74,14 +65,9 @@ fn transport_uses_the_shared_crop_and_correlation_conventions() {
 #[test]
 fn one_sample_is_overfit_to_the_expert_pick_and_place() {
     let m = tiny(4);
-    let obs = observation(5);
+    let obs = testing::observation(32, 16, 5);
     let labels = Labels { pick: Pixel::new(9, 4), place: Pixel::new(22, 11), rotation: 3 };
-    let mut opt = train::adam(m.var_store(), 2e-3).unwrap();
-    let first = train::train_step(&m, &mut opt, &obs, &labels).unwrap();
-    let mut last = first;
-    for _ in 0..40 {
-        last = train::train_step(&m, &mut opt, &obs, &labels).unwrap();
-    }
+    let (first, last) = testing::overfit(&m, &obs, &labels, 40, 2e-3).unwrap();
     assert!(
         last.pick < 0.2 * first.pick && last.place < 0.2 * first.place,
         "{first:?} -> {last:?}"
@@ -95,17 +81,11 @@ fn one_sample_is_overfit_to_the_expert_pick_and_place() {
 #[test]
 fn safetensors_checkpoint_round_trip_is_bit_identical() {
     let dir = std::env::temp_dir().join(format!("tptf-ckpt-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("model.safetensors");
-    let a = tiny(6);
-    train::save_checkpoint(a.var_store(), &path).unwrap();
     let mut b = tiny(7);
-    let obs = observation(8);
-    let pick = Some(Pixel::new(16, 8));
-    let before = b.forward_t(&obs, pick, false).unwrap();
-    train::load_checkpoint(b.var_store_mut(), &path).unwrap();
-    let (x, y) = (a.forward_t(&obs, pick, false).unwrap(), b.forward_t(&obs, pick, false).unwrap());
-    assert!(!before.place.equal(&x.place), "differently seeded models must differ");
-    assert!(x.pick.equal(&y.pick) && x.place.equal(&y.place));
+    let obs = testing::observation(32, 16, 8);
+    let rt =
+        testing::checkpoint_round_trip(&tiny(6), &mut b, &obs, Pixel::new(16, 8), &dir).unwrap();
+    assert!(rt.differed_before, "differently seeded models must differ");
+    assert!(rt.identical_after);
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -13,6 +13,7 @@
 //! * [`loss`]: softmax cross-entropy over all pixels and rotations;
 //! * [`decode`]: argmax → pixel → world pose and yaw, and the rotation labels;
 //! * [`train`]: one optimisation step and checkpoint I/O;
+//! * [`testing`]: fixtures and checks shared by every model crate's tests and benches;
 //! * [`complexity`]: FLOP/MAC accounting under the thesis convention and the true per-step count.
 #![deny(missing_docs)]
 
@@ -26,6 +27,7 @@ pub mod layers;
 pub mod loss;
 pub mod model;
 pub mod preprocess;
+pub mod testing;
 pub mod train;
 pub mod workspace;
 

@@ -7,23 +7,12 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use sptptf::SptptfConfig;
 use std::time::Duration;
-use tch::{Kind, Tensor};
-use tptf_core::decode::Labels;
-use tptf_core::geometry::Pixel;
 use tptf_core::model::PickPlaceModel;
-use tptf_core::train;
-
-fn observation() -> Tensor {
-    tch::manual_seed(0);
-    let opts = (Kind::Float, tch::Device::Cpu);
-    let color = Tensor::rand([3, 320, 160], opts) * 255.0;
-    let height = Tensor::rand([1, 320, 160], opts) * 0.05;
-    Tensor::cat(&[color, height.repeat([3, 1, 1])], 0)
-}
+use tptf_core::{testing, train};
 
 fn iteration(c: &mut Criterion) {
-    let obs = observation();
-    let labels = Labels { pick: Pixel::new(150, 70), place: Pixel::new(60, 110), rotation: 7 };
+    let obs = testing::observation(320, 160, 0);
+    let labels = testing::paper_labels();
     tch::manual_seed(0);
     let m = SptptfConfig::paper().build(tch::Device::Cpu).unwrap();
     let mut opt = train::adam(m.var_store(), 1e-4).unwrap();

@@ -7,16 +7,8 @@ use tptf_core::complexity::{parameter_count, Convention};
 use tptf_core::decode::Labels;
 use tptf_core::geometry::Pixel;
 use tptf_core::model::PickPlaceModel;
-use tptf_core::train;
+use tptf_core::testing;
 use tptf_core::workspace::Workspace;
-
-fn observation(seed: i64) -> Tensor {
-    tch::manual_seed(seed);
-    let opts = (Kind::Float, tch::Device::Cpu);
-    let color = Tensor::rand([3, 32, 16], opts) * 255.0;
-    let height = Tensor::rand([1, 32, 16], opts) * 0.05;
-    Tensor::cat(&[color, height.repeat([3, 1, 1])], 0)
-}
 
 fn tiny(seed: i64) -> Sptptf {
     tch::set_num_threads(1);
@@ -27,7 +19,8 @@ fn tiny(seed: i64) -> Sptptf {
 #[test]
 fn logits_have_pick_and_rotation_shapes_and_filters_fit_the_grids() {
     let m = tiny(0);
-    let out = m.forward_t(&observation(1), Some(Pixel::new(10, 5)), false).unwrap();
+    let out =
+        m.forward_t(&testing::observation(32, 16, 1), Some(Pixel::new(10, 5)), false).unwrap();
     assert_eq!(out.pick.size(), [1, 32, 16]);
     assert_eq!(out.place.size(), [4, 32, 16]);
     let vars = m.var_store().variables();
@@ -42,14 +35,9 @@ fn logits_have_pick_and_rotation_shapes_and_filters_fit_the_grids() {
 #[test]
 fn one_sample_is_overfit_and_decoded_back_to_its_labels() {
     let m = tiny(4);
-    let obs = observation(5);
+    let obs = testing::observation(32, 16, 5);
     let labels = Labels { pick: Pixel::new(9, 4), place: Pixel::new(22, 11), rotation: 3 };
-    let mut opt = train::adam(m.var_store(), 1e-2).unwrap();
-    let first = train::train_step(&m, &mut opt, &obs, &labels).unwrap();
-    let mut last = first;
-    for _ in 0..40 {
-        last = train::train_step(&m, &mut opt, &obs, &labels).unwrap();
-    }
+    let (first, last) = testing::overfit(&m, &obs, &labels, 40, 1e-2).unwrap();
     assert!(
         last.pick < 0.2 * first.pick && last.place < 0.2 * first.place,
         "{first:?} -> {last:?}"
@@ -62,18 +50,12 @@ fn one_sample_is_overfit_and_decoded_back_to_its_labels() {
 #[test]
 fn safetensors_checkpoint_round_trip_is_bit_identical() {
     let dir = std::env::temp_dir().join(format!("sptptf-ckpt-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("model.safetensors");
-    let a = tiny(6);
-    train::save_checkpoint(a.var_store(), &path).unwrap();
     let mut b = tiny(7);
-    let obs = observation(8);
-    let pick = Some(Pixel::new(16, 8));
-    let before = b.forward_t(&obs, pick, false).unwrap();
-    train::load_checkpoint(b.var_store_mut(), &path).unwrap();
-    let (x, y) = (a.forward_t(&obs, pick, false).unwrap(), b.forward_t(&obs, pick, false).unwrap());
-    assert!(!before.place.equal(&x.place), "differently seeded models must differ");
-    assert!(x.pick.equal(&y.pick) && x.place.equal(&y.place));
+    let obs = testing::observation(32, 16, 8);
+    let rt =
+        testing::checkpoint_round_trip(&tiny(6), &mut b, &obs, Pixel::new(16, 8), &dir).unwrap();
+    assert!(rt.differed_before, "differently seeded models must differ");
+    assert!(rt.identical_after);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -6,25 +6,11 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::time::Duration;
-use tch::{Kind, Tensor};
+use tch::Kind;
 use tptf::{Tptf, TptfConfig};
-use tptf_core::decode::Labels;
-use tptf_core::geometry::Pixel;
 use tptf_core::heads::place_from_maps;
 use tptf_core::model::PickPlaceModel;
-use tptf_core::train;
-
-fn observation() -> Tensor {
-    tch::manual_seed(0);
-    let opts = (Kind::Float, tch::Device::Cpu);
-    let color = Tensor::rand([3, 320, 160], opts) * 255.0;
-    let height = Tensor::rand([1, 320, 160], opts) * 0.05;
-    Tensor::cat(&[color, height.repeat([3, 1, 1])], 0)
-}
-
-fn labels() -> Labels {
-    Labels { pick: Pixel::new(150, 70), place: Pixel::new(60, 110), rotation: 7 }
-}
+use tptf_core::{testing, train};
 
 fn model(name: &str, cfg: &TptfConfig) -> Tptf {
     tch::manual_seed(0);
@@ -32,7 +18,7 @@ fn model(name: &str, cfg: &TptfConfig) -> Tptf {
 }
 
 fn iteration(c: &mut Criterion) {
-    let obs = observation();
+    let obs = testing::observation(320, 160, 0);
     let mut g = c.benchmark_group("tptf_iteration");
     g.sample_size(10)
         .warm_up_time(Duration::from_secs(1))
@@ -41,14 +27,14 @@ fn iteration(c: &mut Criterion) {
         let m = model(name, &cfg);
         let mut opt = train::adam(m.var_store(), 1e-4).unwrap();
         g.bench_function(name, |b| {
-            b.iter(|| train::train_step(&m, &mut opt, &obs, &labels()).unwrap())
+            b.iter(|| train::train_step(&m, &mut opt, &obs, &testing::paper_labels()).unwrap())
         });
     }
     g.finish();
 }
 
 fn parts(c: &mut Criterion) {
-    let obs = observation();
+    let obs = testing::observation(320, 160, 0);
     let m = model("tptf", &TptfConfig::paper());
     let mut g = c.benchmark_group("tptf_parts");
     g.sample_size(10)
@@ -66,7 +52,7 @@ fn parts(c: &mut Criterion) {
         (maps.key.detach().requires_grad_(true), maps.query.detach().requires_grad_(true));
     g.bench_function("place_from_maps_fwd_bwd", |b| {
         b.iter(|| {
-            place_from_maps(&key, &query, labels().pick, m.transport())
+            place_from_maps(&key, &query, testing::paper_labels().pick, m.transport())
                 .unwrap()
                 .sum(Kind::Float)
                 .backward()

@@ -1,0 +1,73 @@
+//! Deterministic fixtures and checks shared by the tests and benchmarks of every model crate,
+//! so that each model is held to exactly the same standard.
+
+use crate::decode::Labels;
+use crate::geometry::Pixel;
+use crate::model::PickPlaceModel;
+use crate::train::{self, StepLosses};
+use crate::CoreError;
+use std::path::Path;
+use tch::{Kind, Tensor};
+
+/// A seeded random `[6, h, w]` observation: colour uniform in 0–255, height uniform in
+/// 0–5 cm repeated three times (the layout of Ravens spec §12.1).
+pub fn observation(h: i64, w: i64, seed: i64) -> Tensor {
+    tch::manual_seed(seed);
+    let opts = (Kind::Float, tch::Device::Cpu);
+    let color = Tensor::rand([3, h, w], opts) * 255.0;
+    let height = Tensor::rand([1, h, w], opts) * 0.05;
+    Tensor::cat(&[color, height.repeat([3, 1, 1])], 0)
+}
+
+/// The labels used by the paper-input benchmarks (320×160 observation, 36 rotations).
+pub fn paper_labels() -> Labels {
+    Labels { pick: Pixel::new(150, 70), place: Pixel::new(60, 110), rotation: 7 }
+}
+
+/// Runs `steps + 1` Adam steps at `lr` on one sample; returns the first and last losses.
+pub fn overfit(
+    model: &dyn PickPlaceModel,
+    obs: &Tensor,
+    labels: &Labels,
+    steps: usize,
+    lr: f64,
+) -> Result<(StepLosses, StepLosses), CoreError> {
+    let mut opt = train::adam(model.var_store(), lr)?;
+    let first = train::train_step(model, &mut opt, obs, labels)?;
+    let mut last = first;
+    for _ in 0..steps {
+        last = train::train_step(model, &mut opt, obs, labels)?;
+    }
+    Ok((first, last))
+}
+
+/// Outcome of [`checkpoint_round_trip`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RoundTrip {
+    /// `b` gave different place logits from `a` before loading (the check is not vacuous).
+    pub differed_before: bool,
+    /// After loading `a`'s checkpoint, `b`'s pick and place logits equal `a`'s bit for bit.
+    pub identical_after: bool,
+}
+
+/// Saves `a` as safetensors under `dir`, loads it into `b` (same config, other weights) and
+/// compares their logits on `obs` with the place map conditioned on `pick`.
+pub fn checkpoint_round_trip(
+    a: &dyn PickPlaceModel,
+    b: &mut dyn PickPlaceModel,
+    obs: &Tensor,
+    pick: Pixel,
+    dir: &Path,
+) -> Result<RoundTrip, CoreError> {
+    std::fs::create_dir_all(dir).map_err(|source| CoreError::Io { path: dir.into(), source })?;
+    let path = dir.join("model.safetensors");
+    train::save_checkpoint(a.var_store(), &path)?;
+    let x = a.forward_t(obs, Some(pick), false)?;
+    let before = b.forward_t(obs, Some(pick), false)?;
+    train::load_checkpoint(b.var_store_mut(), &path)?;
+    let y = b.forward_t(obs, Some(pick), false)?;
+    Ok(RoundTrip {
+        differed_before: !before.place.equal(&x.place),
+        identical_after: x.pick.equal(&y.pick) && x.place.equal(&y.place),
+    })
+}
