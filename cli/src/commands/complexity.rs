@@ -143,7 +143,11 @@ pub fn report(args: &Args) -> Result<Report> {
         }
         let path = ModelConfig::path_for(&args.configs, name);
         let cfg = ModelConfig::from_yaml_file(&path)?;
-        models.push(model_report(&cfg, args, dev).with_context(|| format!("model {name}"))?);
+        // A process's peak RSS also holds what earlier models left in the allocator: with more
+        // than one model, each one's memory is measured in a child process of its own.
+        let isolate = names.len() > 1;
+        models
+            .push(model_report(&cfg, args, dev, isolate).with_context(|| format!("model {name}"))?);
     }
     Ok(Report {
         provenance: Provenance::collect(dev),
@@ -153,7 +157,7 @@ pub fn report(args: &Args) -> Result<Report> {
     })
 }
 
-fn model_report(cfg: &ModelConfig, args: &Args, dev: Device) -> Result<ModelReport> {
+fn model_report(cfg: &ModelConfig, args: &Args, dev: Device, isolate: bool) -> Result<ModelReport> {
     tch::manual_seed(0);
     let model = cfg.build(Device::Cpu)?;
     let params = parameter_count(model.var_store());
@@ -167,7 +171,11 @@ fn model_report(cfg: &ModelConfig, args: &Args, dev: Device) -> Result<ModelRepo
         model.forward_counts(Convention::TrueStep, h, w),
     );
     drop(model);
-    let memory = if args.no_memory { None } else { Some(peak_memory(cfg, h, w, dev)?) };
+    let memory = match (args.no_memory, isolate) {
+        (true, _) => None,
+        (false, true) => Some(peak_memory_in_child(cfg.name(), args)?),
+        (false, false) => Some(peak_memory(cfg, h, w, dev)?),
+    };
     let params_m = params as f64 / 1e6;
     let size_mib = fp32_mib(params);
     let row = table_4_3(cfg.name()).copied();
@@ -224,13 +232,37 @@ fn peak_memory(cfg: &ModelConfig, h: i64, w: i64, dev: Device) -> Result<Memory>
             std::fs::write("/proc/self/clear_refs", "5")
                 .context("resetting the peak RSS through /proc/self/clear_refs")?;
             train::train_step(model.as_ref(), &mut opt, &obs, &labels)?;
-            Ok(Memory {
-                mib: vm_hwm_kib()? as f64 / 1024.0,
-                method: "cpu: peak process RSS (VmHWM) during one training step",
-            })
+            Ok(Memory { mib: vm_hwm_kib()? as f64 / 1024.0, method: CPU_METHOD })
         }
     }
 }
+
+/// Runs `tptf complexity --model NAME --json` in a fresh process and returns its memory.
+fn peak_memory_in_child(name: &str, args: &Args) -> Result<Memory> {
+    let exe = std::env::current_exe().context("locating the tptf executable")?;
+    let out = std::process::Command::new(&exe)
+        .args(["complexity", "--json", "--model", name, "--device", &args.device])
+        .arg("--configs")
+        .arg(&args.configs)
+        .args(["--height", &args.height.to_string(), "--width", &args.width.to_string()])
+        .output()
+        .with_context(|| format!("running {}", exe.display()))?;
+    if !out.status.success() {
+        bail!("memory measurement of {name} failed: {}", String::from_utf8_lossy(&out.stderr));
+    }
+    let report: serde_json::Value =
+        serde_json::from_slice(&out.stdout).context("parsing the child's JSON report")?;
+    let m = &report["models"][0]["memory"];
+    let mib = m["mib"].as_f64().context("child report has no memory.mib")?;
+    let method = match m["method"].as_str() {
+        Some(s) if s.starts_with("cuda") => CUDA_METHOD,
+        _ => CPU_METHOD,
+    };
+    Ok(Memory { mib, method })
+}
+
+const CPU_METHOD: &str = "cpu: peak RSS (VmHWM) during one training step, one process per model";
+const CUDA_METHOD: &str = "cuda: peak process GPU memory (nvidia-smi), one process per model";
 
 fn vm_hwm_kib() -> Result<u64> {
     let status =
@@ -281,7 +313,7 @@ fn cuda_peak(work: impl FnOnce() -> Result<()>) -> Result<Memory> {
     if peak == 0 {
         bail!("nvidia-smi reported no GPU memory for process {}", std::process::id());
     }
-    Ok(Memory { mib: peak as f64, method: "cuda: peak process GPU memory (nvidia-smi)" })
+    Ok(Memory { mib: peak as f64, method: CUDA_METHOD })
 }
 
 /// Runs `tptf complexity`.
