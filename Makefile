@@ -41,11 +41,14 @@ pytest-all: setup
 complexity: build
 	$(TPTF) complexity --out results/complexity/table-4-3-$$(hostname).json
 
-## Criterion benches of the training iteration and its parts (minutes on a CPU).
+## Criterion benches of one training iteration per model and the Transporter's parts (CPU:
+## about a quarter of an hour; run on a quiet machine), collected into results/bench/.
 bench: setup
 	$(CARGO) bench -p tptf-baselines --bench transporter
 	$(CARGO) bench -p tptf --bench tptf
 	$(CARGO) bench -p sptptf --bench sptptf
+	$(VENV)/bin/python scripts/collect_bench.py transporter_iteration transporter_parts \
+	  tptf_iteration tptf_parts sptptf_iteration --command "make bench"
 
 clean-venv:
 	rm -rf $(VENV)
