@@ -1,0 +1,86 @@
+#!/usr/bin/env python3
+"""Summarises results/ravens/oracle/<task>.json (from `python -m ravens_sim oracle`) into
+results/ravens/oracle/summary.md, beside the original benchmark's figures.
+
+The "original" columns are the reference measurements of the original Ravens code quoted in the
+benchmark fact sheet (shared/spec/ravens-benchmark.md, section 18): they are the original's
+numbers, not ours, and were measured on train seeds.
+"""
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+DIR = ROOT / "results" / "ravens" / "oracle"
+
+# task: (episodes, successes, mean total reward, mean steps, max steps, original s/episode)
+ORIGINAL = {
+    "block-insertion": (10, 10, 1.00, 1.0, 3, "~7"),
+    "place-red-in-green": (10, 10, 1.00, 1.6, 10, None),
+    "towers-of-hanoi": (10, 10, 1.00, 7.2, 14, None),
+    "align-box-corner": (10, 10, 1.00, 1.0, 3, None),
+    "stack-block-pyramid": (10, 10, 1.00, 6.4, 12, None),
+    "assembling-kits": (8, 8, 1.00, 5.0, 10, None),
+    "packing-boxes": (8, 8, 1.00, 7.0, 20, None),
+    "manipulating-rope": (8, 8, 1.00, 6.4, 20, None),
+    "sweeping-piles": (10, 10, 1.00, 11.7, 20, "70-100"),
+    "palletizing-boxes": (8, 7, 0.993, 18.1, 30, "70-100"),
+}
+
+
+def main():
+    rows, commits = [], set()
+    for task in ORIGINAL:
+        path = DIR / f"{task}.json"
+        if not path.exists():
+            rows.append(f"| {task} | not run yet | | | | | | | | |")
+            continue
+        d = json.loads(path.read_text())
+        s, t = d["summary"], d["summary"]["mean_time_per_episode"]
+        commits.add(d["git_commit"])
+        n = d["scale"]["episodes"]
+        wins = sum(e["success"] for e in d["episodes"])
+        o = ORIGINAL[task]
+        rows.append(
+            f"| {task} | {wins}/{n} | {s['mean_total_reward']:.3f} | {s['mean_steps']:.2f} "
+            f"| {t['total']:.1f} | {t['physics']:.1f} / {t['ik']:.1f} / "
+            f"{t['render_agent']:.1f} / {t['render_oracle']:.1f} / {t['other']:.1f} / {t['reset']:.1f} "
+            f"| {s['timeouts']} | {o[1]}/{o[0]} | {o[2]:.3f} / {o[3]:.1f} ({o[4]}) | {o[5] or '-'} |"
+        )
+    machine = {}
+    for p in sorted(DIR.glob("*.json")):
+        machine = json.loads(p.read_text())["machine"]
+    text = "\n".join([
+        "# Oracle demonstrators on the test split (50 seeds each)",
+        "",
+        "Made by `scripts/oracle_summary.py` from the JSON files beside it; each JSON holds its",
+        "command, commit, machine and every episode. Command per task:",
+        "`python -m ravens_sim oracle --task T --split test --n 50 --json results/ravens/oracle/T.json`",
+        "(TinyRenderer, agent cameras rendered as in data collection; two tasks ran at a time,",
+        "one per core).",
+        "",
+        f"Commits: {', '.join(sorted(commits))}. Machine: {machine.get('cpu', '?')}, "
+        f"{machine.get('cores', '?')} cores.",
+        "",
+        "Time columns: wall seconds per episode (reset included); the breakdown is physics / IK /",
+        "agent cameras / oracle renders / everything else, then the reset's own wall time (its",
+        "physics and renders are inside the other columns). The `original` columns are the",
+        "original Ravens code's figures from the benchmark fact sheet (section 18, train seeds).",
+        "",
+        "| task | success | mean reward | mean steps | s/episode | breakdown | timeouts "
+        "| original success | original reward / steps (max) | original s/episode |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+        *rows,
+        "",
+    ])
+    fd, tmp = tempfile.mkstemp(dir=DIR, prefix=".summary.")
+    with os.fdopen(fd, "w") as f:
+        f.write(text)
+    os.replace(tmp, DIR / "summary.md")
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
