@@ -5,8 +5,9 @@ use tptf_core::complexity::{parameter_count, Convention};
 use tptf_core::model::PickPlaceModel;
 
 fn paper() -> Transporter {
-    tch::manual_seed(0);
-    Transporter::new(&TransporterConfig::paper(), tch::Device::Cpu).unwrap()
+    tptf_core::testing::seeded(0, || {
+        Transporter::new(&TransporterConfig::paper(), tch::Device::Cpu).unwrap()
+    })
 }
 
 #[test]

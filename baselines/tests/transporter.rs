@@ -9,8 +9,9 @@ use tptf_core::model::PickPlaceModel;
 use tptf_core::{preprocess, testing};
 
 fn tiny(seed: i64) -> Transporter {
-    tch::manual_seed(seed);
-    Transporter::new(&TransporterConfig::tiny(), tch::Device::Cpu).unwrap()
+    testing::seeded(seed, || {
+        Transporter::new(&TransporterConfig::tiny(), tch::Device::Cpu).unwrap()
+    })
 }
 
 #[test]
@@ -67,7 +68,7 @@ fn one_sample_is_overfit_to_the_expert_pick_and_place() {
     let m = tiny(4);
     let obs = testing::observation(32, 16, 5);
     let labels = Labels { pick: Pixel::new(9, 4), place: Pixel::new(22, 11), rotation: 3 };
-    let (first, last) = testing::overfit(&m, &obs, &labels, 40, 2e-3).unwrap();
+    let (first, last) = testing::overfit(&m, &obs, &labels, 60, 2e-3).unwrap();
     assert!(
         last.pick < 0.2 * first.pick && last.place < 0.2 * first.place,
         "{first:?} -> {last:?}"

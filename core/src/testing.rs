@@ -7,16 +7,33 @@ use crate::model::PickPlaceModel;
 use crate::train::{self, StepLosses};
 use crate::CoreError;
 use std::path::Path;
+use std::sync::Mutex;
 use tch::{Kind, Tensor};
+
+/// Serialises every use of libtorch's global random generator by [`seeded`].
+static RNG_LOCK: Mutex<()> = Mutex::new(());
+
+/// Runs `f` with libtorch's global generator seeded by `seed`, holding a process-wide lock.
+///
+/// Tests of one binary run in parallel threads and share that generator: without the lock a
+/// model built in one test could draw numbers in the middle of another test's initialisation,
+/// making results depend on thread timing. Every test that draws random numbers goes through
+/// here.
+pub fn seeded<T>(seed: i64, f: impl FnOnce() -> T) -> T {
+    let _guard = RNG_LOCK.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+    tch::manual_seed(seed);
+    f()
+}
 
 /// A seeded random `[6, h, w]` observation: colour uniform in 0–255, height uniform in
 /// 0–5 cm repeated three times (the layout of Ravens spec §12.1).
 pub fn observation(h: i64, w: i64, seed: i64) -> Tensor {
-    tch::manual_seed(seed);
-    let opts = (Kind::Float, tch::Device::Cpu);
-    let color = Tensor::rand([3, h, w], opts) * 255.0;
-    let height = Tensor::rand([1, h, w], opts) * 0.05;
-    Tensor::cat(&[color, height.repeat([3, 1, 1])], 0)
+    seeded(seed, || {
+        let opts = (Kind::Float, tch::Device::Cpu);
+        let color = Tensor::rand([3, h, w], opts) * 255.0;
+        let height = Tensor::rand([1, h, w], opts) * 0.05;
+        Tensor::cat(&[color, height.repeat([3, 1, 1])], 0)
+    })
 }
 
 /// The labels used by the paper-input benchmarks (320×160 observation, 36 rotations).

@@ -49,7 +49,10 @@ fn to_vec(t: &Tensor) -> Vec<f64> {
 }
 
 fn setup() -> (nn::VarStore, SpectralMixer, Tensor) {
-    tch::manual_seed(0);
+    tptf_core::testing::seeded(0, setup_unlocked)
+}
+
+fn setup_unlocked() -> (nn::VarStore, SpectralMixer, Tensor) {
     let mut vs = nn::VarStore::new(tch::Device::Cpu);
     let mixer = SpectralMixer::new(
         vs.root() / "mixer",

@@ -12,8 +12,7 @@ use tptf_core::workspace::Workspace;
 
 fn tiny(seed: i64) -> Sptptf {
     tch::set_num_threads(1);
-    tch::manual_seed(seed);
-    SptptfConfig::tiny().build(tch::Device::Cpu).unwrap()
+    testing::seeded(seed, || SptptfConfig::tiny().build(tch::Device::Cpu).unwrap())
 }
 
 #[test]
@@ -61,8 +60,7 @@ fn safetensors_checkpoint_round_trip_is_bit_identical() {
 
 #[test]
 fn paper_sptptf_is_within_3_percent_of_table_4_3() {
-    tch::manual_seed(0);
-    let m = SptptfConfig::paper().build(tch::Device::Cpu).unwrap();
+    let m = testing::seeded(0, || SptptfConfig::paper().build(tch::Device::Cpu).unwrap());
     let p = parameter_count(m.var_store()) as f64 / 1e6;
     let th = m.forward_counts(Convention::Thesis, 320, 160);
     let tr = m.forward_counts(Convention::TrueStep, 320, 160);

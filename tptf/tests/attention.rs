@@ -34,10 +34,12 @@ fn naive_attention(
 
 #[test]
 fn attention_equals_naive_softmax_attention() {
-    tch::manual_seed(0);
-    let vs = nn::VarStore::new(tch::Device::Cpu);
-    let att = Attention::new(vs.root() / "att", &AttentionConfig { head_dim: 8 }, 16, (3, 2));
-    let x = Tensor::randn([1, 3, 2, 16], (Kind::Float, tch::Device::Cpu));
+    let (vs, att, x) = tptf_core::testing::seeded(0, || {
+        let vs = nn::VarStore::new(tch::Device::Cpu);
+        let att = Attention::new(vs.root() / "att", &AttentionConfig { head_dim: 8 }, 16, (3, 2));
+        let x = Tensor::randn([1, 3, 2, 16], (Kind::Float, tch::Device::Cpu));
+        (vs, att, x)
+    });
     let got = att.forward(&x);
     let want = naive_attention(&x, &vs.variables(), 2);
     assert_eq!(got.size(), [1, 3, 2, 16]);

@@ -9,8 +9,8 @@ fn within(ours: f64, thesis: f64, tol: f64) -> bool {
 }
 
 fn check(name: &str, cfg: &TptfConfig, params_m: f64, gmacs: f64) {
-    tch::manual_seed(0);
-    let m = Tptf::from_config(name, cfg, tch::Device::Cpu).unwrap();
+    let m =
+        tptf_core::testing::seeded(0, || Tptf::from_config(name, cfg, tch::Device::Cpu).unwrap());
     let p = parameter_count(m.var_store()) as f64 / 1e6;
     let th = m.forward_counts(Convention::Thesis, 320, 160);
     let tr = m.forward_counts(Convention::TrueStep, 320, 160);

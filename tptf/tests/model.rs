@@ -12,8 +12,9 @@ use tptf_core::workspace::Workspace;
 
 fn tiny(seed: i64) -> Tptf {
     tch::set_num_threads(1);
-    tch::manual_seed(seed);
-    Tptf::from_config("tptf", &TptfConfig::tiny(), tch::Device::Cpu).unwrap()
+    testing::seeded(seed, || {
+        Tptf::from_config("tptf", &TptfConfig::tiny(), tch::Device::Cpu).unwrap()
+    })
 }
 
 #[test]
@@ -81,8 +82,7 @@ fn tiny_variants() -> [(&'static str, TptfConfig); 2] {
 fn one_sample_is_overfit_and_decoded_back_to_its_labels() {
     for (name, cfg) in tiny_variants() {
         tch::set_num_threads(1);
-        tch::manual_seed(4);
-        let m = Tptf::from_config(name, &cfg, tch::Device::Cpu).unwrap();
+        let m = testing::seeded(4, || Tptf::from_config(name, &cfg, tch::Device::Cpu).unwrap());
         let obs = testing::observation(32, 16, 5);
         let labels = Labels { pick: Pixel::new(9, 4), place: Pixel::new(22, 11), rotation: 3 };
         let (first, last) = testing::overfit(&m, &obs, &labels, 60, 1e-2).unwrap();
