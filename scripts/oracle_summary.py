@@ -78,6 +78,7 @@ def main():
     fd, tmp = tempfile.mkstemp(dir=DIR, prefix=".summary.")
     with os.fdopen(fd, "w") as f:
         f.write(text)
+    os.chmod(tmp, 0o644)
     os.replace(tmp, DIR / "summary.md")
     print(text)
 
