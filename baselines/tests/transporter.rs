@@ -81,12 +81,5 @@ fn one_sample_is_overfit_to_the_expert_pick_and_place() {
 
 #[test]
 fn safetensors_checkpoint_round_trip_is_bit_identical() {
-    let dir = std::env::temp_dir().join(format!("tptf-ckpt-{}", std::process::id()));
-    let mut b = tiny(7);
-    let obs = testing::observation(32, 16, 8);
-    let rt =
-        testing::checkpoint_round_trip(&tiny(6), &mut b, &obs, Pixel::new(16, 8), &dir).unwrap();
-    assert!(rt.differed_before, "differently seeded models must differ");
-    assert!(rt.identical_after);
-    std::fs::remove_dir_all(&dir).unwrap();
+    testing::assert_checkpoint_round_trip("transporter", tiny, 32, 16);
 }

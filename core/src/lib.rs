@@ -14,6 +14,7 @@
 //! * [`decode`]: argmax → pixel → world pose and yaw, and the rotation labels;
 //! * [`train`]: one optimisation step and checkpoint I/O;
 //! * [`testing`]: fixtures and checks shared by every model crate's tests and benches;
+//! * [`thesis`]: the numbers the thesis publishes (Table 4.3), kept apart and labelled;
 //! * [`complexity`]: FLOP/MAC accounting under the thesis convention and the true per-step count.
 #![deny(missing_docs)]
 
@@ -28,6 +29,7 @@ pub mod loss;
 pub mod model;
 pub mod preprocess;
 pub mod testing;
+pub mod thesis;
 pub mod train;
 pub mod workspace;
 

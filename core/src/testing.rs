@@ -88,3 +88,42 @@ pub fn checkpoint_round_trip(
         identical_after: x.pick.equal(&y.pick) && x.place.equal(&y.place),
     })
 }
+
+/// Asserts the safetensors round trip of a model family: a model built by `make(6)` is saved and
+/// loaded into one built by `make(7)`, which must first differ and then match bit for bit on an
+/// `h × w` observation (pick at the centre). Panics naming `what`.
+pub fn assert_checkpoint_round_trip<M: PickPlaceModel>(
+    what: &str,
+    make: impl Fn(i64) -> M,
+    h: i64,
+    w: i64,
+) {
+    let dir = std::env::temp_dir().join(format!("tptf-{what}-ckpt-{}", std::process::id()));
+    let mut b = make(7);
+    let obs = observation(h, w, 8);
+    let rt = checkpoint_round_trip(&make(6), &mut b, &obs, Pixel::new(h / 2, w / 2), &dir)
+        .unwrap_or_else(|e| panic!("{what}: {e}"));
+    std::fs::remove_dir_all(&dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
+    assert!(rt.differed_before, "{what}: differently seeded models must differ");
+    assert!(rt.identical_after, "{what}: logits changed across the checkpoint round trip");
+}
+
+/// Asserts that `model` (at the 320×160 paper input) lands within `tol` (relative) of its row
+/// of thesis Table 4.3 in parameters and forward MACs under the thesis convention, and that the
+/// true per-step count exceeds the thesis convention's. Panics naming the model.
+pub fn assert_table_4_3_row(model: &dyn PickPlaceModel, tol: f64) {
+    use crate::complexity::{parameter_count, Convention};
+    let name = model.name();
+    let row = crate::thesis::table_4_3(name)
+        .unwrap_or_else(|| panic!("{name}: no row in thesis Table 4.3"));
+    let params_m = parameter_count(model.var_store()) as f64 / 1e6;
+    let thesis = model.forward_counts(Convention::Thesis, 320, 160);
+    let truth = model.forward_counts(Convention::TrueStep, 320, 160);
+    let gmacs = thesis.macs / 1e9;
+    assert!((params_m / row.params_m - 1.0).abs() < tol, "{name}: {params_m} M params");
+    assert!((gmacs / row.forward_gmacs - 1.0).abs() < tol, "{name}: {gmacs} forward GMACs");
+    assert!(
+        truth.flops > thesis.flops && truth.macs > thesis.macs,
+        "{name}: the true step must count more than the thesis convention (padding, attention, FFTs)"
+    );
+}

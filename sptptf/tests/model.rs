@@ -3,7 +3,6 @@
 
 use sptptf::{Sptptf, SptptfConfig};
 use tch::{Kind, Tensor};
-use tptf_core::complexity::{parameter_count, Convention};
 use tptf_core::decode::Labels;
 use tptf_core::geometry::Pixel;
 use tptf_core::model::PickPlaceModel;
@@ -48,30 +47,11 @@ fn one_sample_is_overfit_and_decoded_back_to_its_labels() {
 
 #[test]
 fn safetensors_checkpoint_round_trip_is_bit_identical() {
-    let dir = std::env::temp_dir().join(format!("sptptf-ckpt-{}", std::process::id()));
-    let mut b = tiny(7);
-    let obs = testing::observation(32, 16, 8);
-    let rt =
-        testing::checkpoint_round_trip(&tiny(6), &mut b, &obs, Pixel::new(16, 8), &dir).unwrap();
-    assert!(rt.differed_before, "differently seeded models must differ");
-    assert!(rt.identical_after);
-    std::fs::remove_dir_all(&dir).unwrap();
+    testing::assert_checkpoint_round_trip("sptptf", tiny, 32, 16);
 }
 
 #[test]
 fn paper_sptptf_is_within_3_percent_of_table_4_3() {
     let m = testing::seeded(0, || SptptfConfig::paper().build(tch::Device::Cpu).unwrap());
-    let p = parameter_count(m.var_store()) as f64 / 1e6;
-    let th = m.forward_counts(Convention::Thesis, 320, 160);
-    let tr = m.forward_counts(Convention::TrueStep, 320, 160);
-    println!(
-        "sptptf: {p:.3} M params, thesis {:.3} GMACs / {:.3} GFLOPs, true {:.3} GMACs / {:.3} GFLOPs",
-        th.macs / 1e9,
-        th.flops / 1e9,
-        tr.macs / 1e9,
-        tr.flops / 1e9
-    );
-    assert!((p / 15.12 - 1.0).abs() < 0.03, "params {p} M");
-    assert!((th.macs / 1e9 / 7.12 - 1.0).abs() < 0.03, "MACs {}", th.macs / 1e9);
-    assert!(tr.flops > th.flops, "the true step sees the FFTs and complex products");
+    testing::assert_table_4_3_row(&m, 0.03);
 }

@@ -9,7 +9,6 @@
 use crate::config::{ModelConfig, MODEL_NAMES};
 use crate::io::write_atomic;
 use crate::provenance::Provenance;
-use crate::thesis::{table_4_3, Table43Row};
 use anyhow::{bail, Context, Result};
 use serde::Serialize;
 use std::path::PathBuf;
@@ -17,6 +16,7 @@ use tch::{Device, Kind, Tensor};
 use tptf_core::complexity::{fp32_mib, parameter_count, ComplexityRow, Convention};
 use tptf_core::decode::Labels;
 use tptf_core::geometry::Pixel;
+use tptf_core::thesis::{table_4_3, Table43Row};
 use tptf_core::train;
 
 /// Arguments of `tptf complexity`.

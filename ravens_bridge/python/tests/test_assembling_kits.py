@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pybullet as p
 import pytest
-from conftest import teleport
+from conftest import oracle_steps, teleport
 
 from ravens_sim import assets, assets_kits
 from ravens_sim.__main__ import run_episode
@@ -170,21 +170,10 @@ def test_oracle_over_train_and_test_seeds(fast_env):
         assert ep["rewards"] == pytest.approx([0.2] * 5), seed
 
 
-def _oracle_steps(env, seed, n):
-    """Rewards, actions and final poses of the first n oracle steps."""
-    env.reset(TASK, seed)
-    rewards, actions = [], []
-    for _ in range(n):
-        action = env.task.oracle(env)
-        rewards.append(env.step(action)["reward"])
-        actions.append(action)
-    return rewards, actions, {b: env.pose(b)[0].tobytes() for b in env.objects["rigid"]}
-
-
 def test_first_oracle_steps_earn_a_fifth_each_deterministically(fast_env):
     """Short-horizon oracle check for the default run (full episodes are in the slow tests)."""
-    a = _oracle_steps(fast_env, 7, 2)
-    b = _oracle_steps(fast_env, 7, 2)
+    a = oracle_steps(fast_env, TASK, 7, 2)
+    b = oracle_steps(fast_env, TASK, 7, 2)
     assert a[0] == pytest.approx([0.2, 0.2])
     assert a[0] == b[0] and a[2] == b[2]
     for x, y in zip(a[1], b[1], strict=True):

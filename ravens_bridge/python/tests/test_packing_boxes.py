@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pybullet as p
 import pytest
-from conftest import teleport
+from conftest import oracle_steps, teleport
 
 from ravens_sim.__main__ import run_episode
 from ravens_sim.constants import COLORS
@@ -128,24 +128,13 @@ def test_oracle_rewards_are_point_shares(fast_env):
         assert sorted(ep["rewards"]) == pytest.approx(shares, abs=0.011), seed
 
 
-def _oracle_steps(env, seed, n):
-    """Rewards, actions and final poses of the first n oracle steps."""
-    env.reset(TASK, seed)
-    rewards, actions = [], []
-    for _ in range(n):
-        action = env.task.oracle(env)
-        rewards.append(env.step(action)["reward"])
-        actions.append(action)
-    return rewards, actions, {b: env.pose(b)[0].tobytes() for b in env.objects["rigid"]}
-
-
 def test_first_oracle_steps_earn_box_shares_deterministically(fast_env):
     """Short-horizon oracle check for the default run (full episodes are in the slow tests)."""
     fast_env.reset(TASK, 7)
     goal = fast_env.task.goals[0]
     shares = _counts(fast_env.task, goal) / _counts(fast_env.task, goal).sum()
-    a = _oracle_steps(fast_env, 7, 2)
-    b = _oracle_steps(fast_env, 7, 2)
+    a = oracle_steps(fast_env, TASK, 7, 2)
+    b = oracle_steps(fast_env, TASK, 7, 2)
     assert all(min(abs(r - shares)) < 1e-9 for r in a[0]), (a[0], shares)
     assert a[0] == b[0] and a[2] == b[2]
     for x, y in zip(a[1], b[1], strict=True):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pybullet as p
 import pytest
-from conftest import teleport
+from conftest import assert_same_step, teleport
 
 from ravens_sim.__main__ import run_episode
 from ravens_sim.constants import COLORS
@@ -98,12 +98,7 @@ def test_oracle_first_step_farthest_block_and_deterministic(fast_env):
         assert result["reward"] == pytest.approx(1 / 6) and not result["timed_out"]
         farthest = goal.objects[int(np.argmax(dists))][0]
         assert any(task.is_match(fast_env.pose(farthest), t, np.pi / 2) for t in goal.targets)
-    (a, ra), (b, rb) = runs
-    for key in ("pose0", "pose1"):
-        assert a[key][0].tobytes() == b[key][0].tobytes()
-        assert a[key][1].tobytes() == b[key][1].tobytes()
-    assert {k: v[0].tobytes() for k, v in ra["info"].items()} == \
-        {k: v[0].tobytes() for k, v in rb["info"].items()}
+    assert_same_step(*runs)
 
 
 @pytest.mark.slow

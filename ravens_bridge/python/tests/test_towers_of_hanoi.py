@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pybullet as p
 import pytest
-from conftest import teleport
+from conftest import assert_same_step, teleport
 
 from ravens_sim.__main__ import run_episode
 from ravens_sim.tasks.base import seeds
@@ -94,12 +94,7 @@ def test_oracle_first_move_is_physical_and_deterministic(fast_env):
         pos = fast_env.pose(disk0)[0]
         # The disk slid down the rod onto the plate (concave compound collision).
         assert np.linalg.norm(pos[:2] - rod2[:2]) < 0.01 and pos[2] < 0.02
-    (a, ra), (b, rb) = runs
-    for key in ("pose0", "pose1"):
-        assert a[key][0].tobytes() == b[key][0].tobytes()
-        assert a[key][1].tobytes() == b[key][1].tobytes()
-    assert {k: v[0].tobytes() for k, v in ra["info"].items()} == \
-        {k: v[0].tobytes() for k, v in rb["info"].items()}
+    assert_same_step(*runs)
 
 
 @pytest.mark.slow
