@@ -1,12 +1,14 @@
-# tptf: the two commands a newcomer needs are `make complexity` (the main job for now) and
-# `make test` (everything CI runs). Both bootstrap the toolchain first (`make setup`).
+# tptf: the two commands a newcomer needs are `make quickstart` (the main job: demos, training
+# and evaluation of the Transporter on block-insertion) and `make test` (everything CI runs).
+# Both bootstrap the toolchain first (`make setup`).
 SHELL := /bin/bash
 CARGO ?= cargo
 VENV := .venv
 PYTEST := $(VENV)/bin/python -m pytest
 TPTF := target/release/tptf
 
-.PHONY: setup build test check fmt-check clippy cargo-test pytest pytest-all complexity bench clean-venv
+.PHONY: setup build test check fmt-check clippy cargo-test pytest pytest-all quickstart smoke \
+	throughput complexity bench clean-venv
 
 ## Create .venv with the pinned torch/numpy/pybullet and install ravens_sim (idempotent, fast).
 setup:
@@ -36,6 +38,21 @@ pytest: setup
 
 pytest-all: setup
 	$(PYTEST) ravens_bridge/python -q
+
+## The main command: oracle demos for block-insertion, the Transporter trained at the CPU-sized
+## config (configs/experiments/quickstart.yaml), every checkpoint evaluated on 20 test seeds;
+## resumable; results (config, losses, scores, curves, wall times) in results/quickstart/.
+quickstart: build
+	$(TPTF) run --config configs/experiments/quickstart.yaml --results results/quickstart
+
+## The same pipeline at the smoke config (1 demo, 4 iterations, 1 test episode).
+smoke: build
+	$(TPTF) run --config configs/experiments/smoke.yaml
+
+## Demo-generation and evaluation throughput with 1 and 2 simulator workers, and heightmap
+## fusion in Rust vs numpy, into results/bridge/ (needs a trained quickstart run).
+throughput: build
+	$(VENV)/bin/python scripts/throughput.py --run runs/quickstart-transporter-block-insertion
 
 ## Thesis Table 4.3 for every model, written to results/complexity/ with provenance.
 complexity: build

@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use tptf::TptfConfig;
 use tptf_baselines::TransporterConfig;
 use tptf_cli::config::{ModelConfig, MODEL_NAMES};
+use tptf_cli::experiment::ExperimentConfig;
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
@@ -33,6 +34,9 @@ fn every_yaml_in_configs_parses_and_validates() {
         match rel.components().next().and_then(|c| c.as_os_str().to_str()) {
             Some("models") => {
                 ModelConfig::from_yaml_file(&f).unwrap_or_else(|e| panic!("{e:#}"));
+            }
+            Some("experiments") => {
+                ExperimentConfig::from_yaml_file(&f).unwrap_or_else(|e| panic!("{e:#}"));
             }
             other => panic!("{}: no schema known for configs/{other:?}", f.display()),
         }
@@ -90,4 +94,31 @@ fn invalid_values_name_the_field() {
     let err = format!("{:#}", ModelConfig::from_yaml_file(&path).unwrap_err());
     assert!(err.contains("transport.crop_size") && err.contains("bad.yaml"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn experiment_configs_reject_inconsistent_counts_naming_the_field() {
+    let path = repo().join("configs/experiments/smoke.yaml");
+    let mut cfg = ExperimentConfig::from_yaml_file(&path).unwrap();
+    cfg.train.n_demos = cfg.data.train_episodes + 1;
+    let err = format!("{:#}", cfg.validate().unwrap_err());
+    assert!(err.contains("train.n_demos"), "{err}");
+    let mut cfg = ExperimentConfig::from_yaml_file(&path).unwrap();
+    cfg.task = "stack-blocks".into();
+    let err = format!("{:#}", cfg.validate().unwrap_err());
+    assert!(err.contains("`task`") && err.contains("block-insertion"), "{err}");
+    let text =
+        std::fs::read_to_string(&path).unwrap().replace("workers: 1", "workers: 1\nworkres: 2");
+    let err = serde_yaml::from_str::<ExperimentConfig>(&text).unwrap_err().to_string();
+    assert!(err.contains("workres"), "{err}");
+}
+
+#[test]
+fn checkpoint_schedule_ends_at_the_last_iteration() {
+    let mut cfg =
+        ExperimentConfig::from_yaml_file(&repo().join("configs/experiments/quickstart.yaml"))
+            .unwrap();
+    cfg.train.iterations = 1000;
+    cfg.train.interval = 300;
+    assert_eq!(cfg.checkpoint_iterations(), vec![300, 600, 900, 1000]);
 }

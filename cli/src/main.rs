@@ -1,7 +1,9 @@
 //! The `tptf` command line.
 
+use anyhow::Result;
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
+use tptf_cli::commands;
 
 /// tptf: Transporter-style pick-and-place policies (Transporter, TpTf, SpTpTf) on Ravens-10.
 #[derive(Debug, Parser)]
@@ -13,16 +15,94 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// One experiment end to end: demos, training, evaluation (resumable).
+    Run(commands::run::Args),
+    /// Oracle demonstrations of a task on a pool of simulator workers.
+    Demos(commands::demos::Args),
+    /// Inspect a demonstration dataset.
+    #[command(subcommand)]
+    Dataset(commands::dataset::Command),
+    /// Train a model on a task's demonstrations (resumable).
+    Train(commands::train::Args),
+    /// Evaluate every checkpoint of a run on held-out test episodes.
+    Eval(commands::eval::Args),
     /// Thesis Table 4.3: FLOPs, MACs, params, peak memory and size of every model.
-    Complexity(tptf_cli::commands::complexity::Args),
+    Complexity(commands::complexity::Args),
+}
+
+fn dispatch(command: Command) -> Result<()> {
+    match command {
+        Command::Run(args) => commands::run::run(&args).map(drop),
+        Command::Demos(args) => {
+            let r = commands::demos::run(&args)?;
+            println!(
+                "{}: {} episodes kept; {} attempted in {:.1} s ({:.1} episodes/min)",
+                r.dir.display(),
+                r.kept,
+                r.attempted,
+                r.seconds,
+                r.episodes_per_minute
+            );
+            Ok(())
+        }
+        Command::Dataset(cmd) => commands::dataset::run(&cmd),
+        Command::Train(args) => {
+            let r = commands::train::run(&args)?;
+            println!(
+                "{}: {} iterations in {:.1} s (resumed from {})",
+                r.run_dir.display(),
+                r.iterations,
+                r.seconds,
+                r.resumed_from
+            );
+            Ok(())
+        }
+        Command::Eval(args) => {
+            let s = commands::eval::run(&args)?;
+            for (it, score) in &s.checkpoints {
+                println!(
+                    "iteration {it:>6}: {:.1}% (SD {:.1}) over {} episodes",
+                    score.mean_percent, score.sd_percent, score.episodes
+                );
+            }
+            println!(
+                "last {}: {:.1}% (SD {:.1}); all: {:.1}% (SD {:.1})",
+                s.last_iterations.len(),
+                s.last.mean_percent,
+                s.last.sd_percent,
+                s.all.mean_percent,
+                s.all.sd_percent
+            );
+            Ok(())
+        }
+        Command::Complexity(args) => commands::complexity::run(&args),
+    }
+}
+
+/// glibc serves every buffer above its mmap threshold (im2col buffers, activations, gradients)
+/// with a fresh `mmap` and returns it on `free`, so each training step pays for zeroing new
+/// pages: about 40% of a CPU Transporter step here. Its malloc tunables are read only at
+/// process start, so the binary re-executes itself once (same PID, same arguments) with mmap
+/// allocation and heap trimming turned off. `TPTF_MALLOC_TUNING=0` skips this.
+fn tune_malloc() {
+    use std::os::unix::process::CommandExt;
+    const MARK: &str = "TPTF_MALLOC_TUNING";
+    if std::env::var_os(MARK).is_some() || !cfg!(target_env = "gnu") {
+        return;
+    }
+    let Ok(exe) = std::env::current_exe() else { return };
+    let err = std::process::Command::new(exe)
+        .args(std::env::args_os().skip(1))
+        .env(MARK, "1")
+        .env("MALLOC_MMAP_MAX_", "0")
+        .env("MALLOC_TRIM_THRESHOLD_", usize::MAX.to_string())
+        .exec();
+    eprintln!("warning: could not re-execute with malloc tuning ({err}); continuing without");
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
-    let result = match cli.command {
-        Command::Complexity(args) => tptf_cli::commands::complexity::run(&args),
-    };
-    match result {
+    tune_malloc();
+    match dispatch(Cli::parse().command) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");

@@ -54,6 +54,20 @@ pub enum CoreError {
         #[source]
         source: std::io::Error,
     },
+    /// A dataset file is missing, malformed or inconsistent, or an episode cannot be written.
+    #[error("dataset file {path}: {message}")]
+    Dataset {
+        /// The episode file involved.
+        path: PathBuf,
+        /// What is wrong, naming the array or field.
+        message: String,
+    },
+    /// Drawing a training sample or an augmentation failed.
+    #[error("sampling: {reason}")]
+    Sampling {
+        /// Why no sample could be drawn.
+        reason: String,
+    },
     /// A libtorch operation failed.
     #[error(transparent)]
     Torch(#[from] tch::TchError),

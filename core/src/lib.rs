@@ -12,14 +12,20 @@
 //! * [`model`]: the [`model::PickPlaceModel`] interface every model implements;
 //! * [`loss`]: softmax cross-entropy over all pixels and rotations;
 //! * [`decode`]: argmax → pixel → world pose and yaw, and the rotation labels;
+//! * [`rng`]: a deterministic generator with a serialisable state, for sampling and augmentation;
+//! * [`dataset`]: the on-disk demonstration episodes (`.npz`, numpy-readable) and their directory;
+//! * [`augment`]: the original agent's training sampler and SE(2) augmentation;
+//! * [`optim`]: Adam with a checkpointable state;
 //! * [`train`]: one optimisation step and checkpoint I/O;
 //! * [`testing`]: fixtures and checks shared by every model crate's tests and benches;
 //! * [`thesis`]: the numbers the thesis publishes (Table 4.3), kept apart and labelled;
 //! * [`complexity`]: FLOP/MAC accounting under the thesis convention and the true per-step count.
 #![deny(missing_docs)]
 
+pub mod augment;
 pub mod complexity;
 pub mod correlate;
+pub mod dataset;
 pub mod decode;
 pub mod error;
 pub mod geometry;
@@ -27,7 +33,9 @@ pub mod heads;
 pub mod layers;
 pub mod loss;
 pub mod model;
+pub mod optim;
 pub mod preprocess;
+pub mod rng;
 pub mod testing;
 pub mod thesis;
 pub mod train;

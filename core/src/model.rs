@@ -21,7 +21,7 @@ pub struct Logits {
 }
 
 /// A pick-and-place policy network over a fused `[6, H, W]` observation.
-pub trait PickPlaceModel: std::fmt::Debug {
+pub trait PickPlaceModel: std::fmt::Debug + Send {
     /// Short model name (`transporter`, `tptf`, ...).
     fn name(&self) -> &str;
 

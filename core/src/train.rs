@@ -8,14 +8,15 @@
 use crate::decode::Labels;
 use crate::loss::{cross_entropy, flat_index};
 use crate::model::PickPlaceModel;
+use crate::optim::Adam;
 use crate::CoreError;
 use std::path::{Path, PathBuf};
-use tch::nn::{self, OptimizerConfig};
+use tch::nn;
 use tch::Tensor;
 
-/// Adam with the original agent's moments and ε.
-pub fn adam(vs: &nn::VarStore, lr: f64) -> Result<nn::Optimizer, CoreError> {
-    Ok(nn::Adam { beta1: 0.9, beta2: 0.999, wd: 0.0, eps: 1e-7, amsgrad: false }.build(vs, lr)?)
+/// Adam with the original agent's moments and ε (checkpointable, see [`crate::optim`]).
+pub fn adam(vs: &nn::VarStore, lr: f64) -> Result<Adam, CoreError> {
+    Ok(Adam::new(vs, lr))
 }
 
 /// The two losses of one step.
@@ -44,7 +45,7 @@ pub fn losses(
 /// One Adam step on one labelled observation.
 pub fn train_step(
     model: &dyn PickPlaceModel,
-    opt: &mut nn::Optimizer,
+    opt: &mut Adam,
     obs: &Tensor,
     labels: &Labels,
 ) -> Result<StepLosses, CoreError> {
@@ -67,7 +68,7 @@ pub fn load_checkpoint(vs: &mut nn::VarStore, path: &Path) -> Result<(), CoreErr
 
 /// `dir/.name.tmp.safetensors` for `dir/name.safetensors` (tch picks the format from the
 /// extension, so the temporary file keeps it).
-fn temp_sibling(path: &Path) -> PathBuf {
+pub(crate) fn temp_sibling(path: &Path) -> PathBuf {
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     path.with_file_name(format!(".{name}.tmp.safetensors"))
 }

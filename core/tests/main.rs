@@ -1,8 +1,11 @@
 //! Tests of the shared transport machinery: one test binary, one module per subject.
 
+mod augment;
 mod complexity;
 mod correlate;
+mod dataset;
 mod decode;
 mod geometry;
 mod layers;
 mod loss;
+mod rng;

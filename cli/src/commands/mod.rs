@@ -1,3 +1,8 @@
 //! One module per subcommand.
 
 pub mod complexity;
+pub mod dataset;
+pub mod demos;
+pub mod eval;
+pub mod run;
+pub mod train;

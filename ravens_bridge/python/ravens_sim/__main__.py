@@ -8,6 +8,11 @@
         N episodes on the split's seeds (train even, test odd; spec 14);
         writes success rate, mean total reward, mean steps and the wall time
         per episode split into physics, IK, agent-camera and oracle renders.
+        The report is rewritten after every episode; --resume continues it.
+
+    python -m ravens_sim worker [--renderer tiny|egl]
+        Serves one environment over stdin/stdout for the Rust bridge
+        (framed JSON + arrays; see ravens_sim.worker).
 """
 
 from __future__ import annotations
@@ -28,6 +33,7 @@ from .env import RENDERERS, Environment
 from .heightmap import fuse
 from .png import depth_to_uint8, write_png
 from .tasks import TASKS, seeds
+from .worker import serve
 
 #: Height mapped to white in the height-map PNGs (m): the agent bounds' z-max.
 HEIGHT_PNG_MAX = 0.28
@@ -128,28 +134,16 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_oracle(args: argparse.Namespace) -> int:
-    """`oracle` sub-command."""
-    episode_seeds = seeds(args.split, args.n)
-    episodes = []
-    with Environment(assets_root=args.assets, renderer=args.renderer,
-                     render_observations=not args.no_obs) as env:
-        for seed in episode_seeds:
-            ep = run_episode(env, args.task, seed)
-            episodes.append(ep)
-            t = ep["time"]
-            print(f"seed {seed}: reward {ep['total_reward']:.3f} steps {ep['steps']} "
-                  f"wall {t['total']:.2f} s (physics {t['physics']:.2f}, ik {t['ik']:.2f}, "
-                  f"agent render {t['render_agent']:.2f}, oracle render {t['render_oracle']:.2f})",
-                  flush=True)
-    keys = episodes[0]["time"].keys()
-    summary = {
-        "success_rate": float(np.mean([e["success"] for e in episodes])),
-        "mean_total_reward": float(np.mean([e["total_reward"] for e in episodes])),
-        "mean_steps": float(np.mean([e["steps"] for e in episodes])),
-        "timeouts": int(sum(e["timed_out"] for e in episodes)),
-        "mean_time_per_episode": {k: float(np.mean([e["time"][k] for e in episodes])) for k in keys},
-    }
+def _write_json_atomic(path: Path, data: dict) -> None:
+    """Write `data` as JSON to `path` through a temporary sibling and a rename."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(json.dumps(data, indent=2) + "\n")
+    os.replace(tmp, path)
+
+
+def _oracle_report(args: argparse.Namespace, episode_seeds: list[int], episodes: list[dict]) -> dict:
+    """The `oracle` JSON report over the episodes finished so far."""
     report = {
         "command": " ".join([Path(sys.executable).name, "-m", "ravens_sim", *sys.argv[1:]]),
         "git_commit": _git_commit(),
@@ -157,12 +151,61 @@ def cmd_oracle(args: argparse.Namespace) -> int:
         "scale": {"task": args.task, "split": args.split, "episodes": args.n,
                   "seeds": episode_seeds, "renderer": args.renderer,
                   "agent_observations": not args.no_obs},
-        "summary": summary,
+        "complete": len(episodes) == len(episode_seeds),
+        "summary": None,
         "episodes": episodes,
     }
-    Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
-    print(json.dumps(summary, indent=2))
+    if episodes:
+        keys = episodes[0]["time"].keys()
+        report["summary"] = {
+            "episodes": len(episodes),
+            "success_rate": float(np.mean([e["success"] for e in episodes])),
+            "mean_total_reward": float(np.mean([e["total_reward"] for e in episodes])),
+            "mean_steps": float(np.mean([e["steps"] for e in episodes])),
+            "timeouts": int(sum(e["timed_out"] for e in episodes)),
+            "mean_time_per_episode": {k: float(np.mean([e["time"][k] for e in episodes]))
+                                      for k in keys},
+        }
+    return report
+
+
+def _resumable_episodes(path: Path, args: argparse.Namespace, episode_seeds: list[int]) -> list[dict]:
+    """Episodes of an unfinished report at `path` made with the same scale, else []."""
+    if not path.exists():
+        return []
+    try:
+        old = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError):
+        return []
+    same = (old.get("scale", {}).get("renderer") == args.renderer
+            and old.get("scale", {}).get("agent_observations") == (not args.no_obs)
+            and old.get("scale", {}).get("task") == args.task)
+    done = old.get("episodes", []) if same else []
+    return [e for e, s in zip(done, episode_seeds) if e["seed"] == s]
+
+
+def cmd_oracle(args: argparse.Namespace) -> int:
+    """`oracle` sub-command: writes the report after every episode (atomically), and with
+    `--resume` continues an unfinished report of the same task and renderer."""
+    episode_seeds = seeds(args.split, args.n)
+    out = Path(args.json)
+    episodes = _resumable_episodes(out, args, episode_seeds) if args.resume else []
+    if episodes:
+        print(f"resuming after {len(episodes)} finished episodes", flush=True)
+    with Environment(assets_root=args.assets, renderer=args.renderer,
+                     render_observations=not args.no_obs) as env:
+        for seed in episode_seeds[len(episodes):]:
+            ep = run_episode(env, args.task, seed)
+            episodes.append(ep)
+            _write_json_atomic(out, _oracle_report(args, episode_seeds, episodes))
+            t = ep["time"]
+            print(f"seed {seed}: reward {ep['total_reward']:.3f} steps {ep['steps']} "
+                  f"wall {t['total']:.2f} s (physics {t['physics']:.2f}, ik {t['ik']:.2f}, "
+                  f"agent render {t['render_agent']:.2f}, oracle render {t['render_oracle']:.2f})",
+                  flush=True)
+    report = _oracle_report(args, episode_seeds, episodes)
+    _write_json_atomic(out, report)
+    print(json.dumps(report["summary"], indent=2))
     return 0
 
 
@@ -194,7 +237,13 @@ def main(argv: list[str] | None = None) -> int:
     oracle.add_argument("--json", required=True, help="output JSON file")
     oracle.add_argument("--no-obs", action="store_true",
                         help="skip rendering the agent cameras (oracle-only timing)")
+    oracle.add_argument("--resume", action="store_true",
+                        help="continue an unfinished report at --json (same task and renderer)")
     oracle.set_defaults(func=cmd_oracle)
+    worker = sub.add_parser("worker", help="serve an environment to the Rust bridge on stdin/stdout")
+    worker.add_argument("--renderer", choices=RENDERERS, default="tiny", help="renderer")
+    worker.add_argument("--assets", default=None, help="asset cache directory")
+    worker.set_defaults(func=lambda a: serve(assets_root=a.assets, renderer=a.renderer))
     args = parser.parse_args(argv)
     if getattr(args, "n", 1) < 1:
         parser.error("--n must be at least 1")

@@ -1,0 +1,235 @@
+//! `tptf dataset inspect DIR`: statistics of a demonstration dataset and PNGs of sampled steps
+//! with the expert's pick (green) and place (red, with the place yaw as a short line) drawn on
+//! the fused colour and height maps.
+
+use anyhow::{Context, Result};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use tptf_core::dataset::Dataset;
+use tptf_core::decode::{quaternion_yaw, Labels};
+use tptf_core::rng::Rng;
+use tptf_core::workspace::AGENT;
+
+/// `tptf dataset` subcommands.
+#[derive(Debug, Clone, clap::Subcommand)]
+pub enum Command {
+    /// Print statistics of a dataset and write PNGs of sampled steps.
+    Inspect(InspectArgs),
+}
+
+/// Arguments of `tptf dataset inspect`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct InspectArgs {
+    /// Dataset directory (`<root>/<task>-<split>`).
+    pub dir: PathBuf,
+    /// Steps to draw as PNGs.
+    #[arg(long, default_value_t = 4)]
+    pub samples: usize,
+    /// Where to write the PNGs (default: `<dir>/inspect`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Seed of the step sample.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Print the statistics as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Min, mean and max of a quantity.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Range {
+    /// Smallest value.
+    pub min: f64,
+    /// Mean.
+    pub mean: f64,
+    /// Largest value.
+    pub max: f64,
+}
+
+impl Range {
+    fn of(values: &[f64]) -> Option<Self> {
+        if values.is_empty() {
+            return None;
+        }
+        let min = values.iter().copied().fold(f64::INFINITY, f64::min);
+        let max = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        Some(Self { min, mean: values.iter().sum::<f64>() / values.len() as f64, max })
+    }
+}
+
+/// Statistics of a dataset.
+#[derive(Debug, Clone, Serialize)]
+pub struct Stats {
+    /// Task and split of the first episode.
+    pub name: String,
+    /// Episodes.
+    pub episodes: usize,
+    /// Seeds, ascending.
+    pub seeds: Vec<u64>,
+    /// Actions per episode.
+    pub actions: Option<Range>,
+    /// Total reward per episode.
+    pub total_reward: Option<Range>,
+    /// Highest point of each observation, metres.
+    pub max_height: Option<Range>,
+    /// Fraction of heightmap pixels with colour (covered by some camera).
+    pub coverage: Option<Range>,
+    /// Place rotation bins (36) of the expert actions: count per bin.
+    pub rotation_bins: Vec<usize>,
+    /// Episodes that also store raw camera images.
+    pub with_raw_images: usize,
+    /// PNGs written.
+    pub images: Vec<PathBuf>,
+}
+
+/// Runs a `dataset` subcommand.
+pub fn run(cmd: &Command) -> Result<()> {
+    match cmd {
+        Command::Inspect(args) => {
+            let stats = inspect(args)?;
+            if args.json {
+                println!("{}", serde_json::to_string_pretty(&stats)?);
+            } else {
+                print_stats(&stats);
+            }
+            Ok(())
+        }
+    }
+}
+
+fn print_stats(s: &Stats) {
+    let fmt = |r: &Option<Range>, scale: f64, unit: &str| {
+        r.map(|r| {
+            format!("{:.3} / {:.3} / {:.3}{unit}", r.min * scale, r.mean * scale, r.max * scale)
+        })
+        .unwrap_or_else(|| "-".into())
+    };
+    println!("dataset {}: {} episodes", s.name, s.episodes);
+    println!("  actions per episode (min/mean/max): {}", fmt(&s.actions, 1.0, ""));
+    println!("  total reward:                       {}", fmt(&s.total_reward, 1.0, ""));
+    println!("  highest point:                      {}", fmt(&s.max_height, 100.0, " cm"));
+    println!("  heightmap coverage:                 {}", fmt(&s.coverage, 100.0, " %"));
+    println!("  raw camera images stored in {} episodes", s.with_raw_images);
+    let bins: Vec<String> = s
+        .rotation_bins
+        .iter()
+        .enumerate()
+        .filter(|(_, &c)| c > 0)
+        .map(|(i, c)| format!("{}°:{c}", i * 10))
+        .collect();
+    println!("  place rotation bins: {}", bins.join(" "));
+    for p in &s.images {
+        println!("  wrote {}", p.display());
+    }
+}
+
+/// Computes the statistics and writes the PNGs.
+pub fn inspect(args: &InspectArgs) -> Result<Stats> {
+    let dataset = Dataset::open(&args.dir)?;
+    let (mut actions, mut totals, mut heights, mut coverage) = (vec![], vec![], vec![], vec![]);
+    let mut bins = vec![0usize; 36];
+    let (mut name, mut raw) = (String::new(), 0);
+    for &seed in &dataset.seeds {
+        let ep = dataset.load(seed)?;
+        name = format!("{}-{}", ep.task, ep.split);
+        actions.push(ep.n_actions() as f64);
+        totals.push(ep.total_reward());
+        raw += usize::from(ep.steps.iter().any(|s| s.raw.is_some()));
+        for step in &ep.steps {
+            heights.push(step.height.iter().copied().fold(0.0f32, f32::max) as f64);
+            let covered = step.color.chunks_exact(3).filter(|c| c.iter().any(|&v| v > 0)).count();
+            coverage.push(covered as f64 / (ep.rows * ep.cols) as f64);
+            if let Some(a) = &step.action {
+                bins[Labels::from_action(&AGENT, a, 36).rotation as usize] += 1;
+            }
+        }
+    }
+    let out = args.out.clone().unwrap_or_else(|| args.dir.join("inspect"));
+    let mut images = Vec::new();
+    if !dataset.seeds.is_empty() && args.samples > 0 {
+        std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+        let mut rng = Rng::seed_from_u64(args.seed);
+        for _ in 0..args.samples {
+            let seed = dataset.seeds[rng.below(dataset.seeds.len() as u64) as usize];
+            let ep = dataset.load(seed)?;
+            let k = rng.below(ep.n_actions().max(1) as u64) as usize;
+            let path = out.join(format!("{seed:06}-step{k:02}.png"));
+            draw_step(&ep, k, &path)?;
+            images.push(path);
+        }
+    }
+    Ok(Stats {
+        name,
+        episodes: dataset.seeds.len(),
+        seeds: dataset.seeds.clone(),
+        actions: Range::of(&actions),
+        total_reward: Range::of(&totals),
+        max_height: Range::of(&heights),
+        coverage: Range::of(&coverage),
+        rotation_bins: bins,
+        with_raw_images: raw,
+        images,
+    })
+}
+
+/// Colour map and height map side by side (height grey-scaled to 0–10 cm), with the action's
+/// pick and place marked.
+fn draw_step(ep: &tptf_core::dataset::Episode, k: usize, path: &Path) -> Result<()> {
+    let (rows, cols) = (ep.rows, ep.cols);
+    let step = &ep.steps[k];
+    let width = 2 * cols + 4;
+    let mut img = vec![255u8; rows * width * 3];
+    for r in 0..rows {
+        for c in 0..cols {
+            let src = (r * cols + c) * 3;
+            let dst = (r * width + c) * 3;
+            img[dst..dst + 3].copy_from_slice(&step.color[src..src + 3]);
+            let h = (step.height[r * cols + c] / 0.1).clamp(0.0, 1.0);
+            let g = (h * 255.0).round() as u8;
+            let dst = (r * width + cols + 4 + c) * 3;
+            img[dst..dst + 3].copy_from_slice(&[g, g, g]);
+        }
+    }
+    if let Some(a) = &step.action {
+        let labels = Labels::from_action(&AGENT, a, 36);
+        let yaw = quaternion_yaw(a.pose1.orientation);
+        for offset in [0, cols + 4] {
+            let mark = |img: &mut Vec<u8>, r: i64, c: i64, rgb: [u8; 3]| {
+                if (0..rows as i64).contains(&r) && (0..cols as i64).contains(&c) {
+                    let i = (r as usize * width + c as usize + offset) * 3;
+                    img[i..i + 3].copy_from_slice(&rgb);
+                }
+            };
+            for (p, rgb) in [(labels.pick, [0, 255, 0]), (labels.place, [255, 0, 0])] {
+                for d in -3..=3i64 {
+                    mark(&mut img, p.row + d, p.col, rgb);
+                    mark(&mut img, p.row, p.col + d, rgb);
+                }
+            }
+            // Place yaw: +x (column) rotated by yaw, in (row = y, col = x).
+            for t in 0..12 {
+                let (dr, dc) = (t as f64 * yaw.sin(), t as f64 * yaw.cos());
+                mark(
+                    &mut img,
+                    labels.place.row + dr.round() as i64,
+                    labels.place.col + dc.round() as i64,
+                    [255, 255, 0],
+                );
+            }
+        }
+    }
+    write_png(path, &img, width, rows)
+}
+
+fn write_png(path: &Path, rgb: &[u8], width: usize, height: usize) -> Result<()> {
+    let mut bytes = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut bytes, width as u32, height as u32);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut writer = enc.write_header().context("encoding PNG")?;
+        writer.write_image_data(rgb).context("encoding PNG")?;
+    }
+    crate::io::write_atomic(path, &bytes)
+}

@@ -1,0 +1,302 @@
+//! `tptf train --config FILE`: single-task training (Ravens spec §10.3, §12.7; thesis §4.1).
+//!
+//! Each iteration draws one sample (an episode uniformly from the run's `n_demos` episodes, a
+//! step uniformly from its actions), applies the SE(2) augmentation, and makes one Adam step on
+//! the pick and place cross-entropies. Every `interval` iterations a checkpoint is written:
+//!
+//! * `checkpoints/iter-NNNNNN.safetensors`: the weights;
+//! * `checkpoints/iter-NNNNNN.adam.safetensors`: Adam's moments and step count;
+//! * `checkpoints/iter-NNNNNN.json`: iteration, the sampler's RNG state, the demo subset and
+//!   the mean losses since the previous checkpoint, written last, so that its presence marks a
+//!   complete checkpoint.
+//!
+//! A run that is killed and started again resumes from its newest complete checkpoint (the loss
+//! log is cut back to it) and, on CPU, produces bit-identical later checkpoints: all sampling
+//! randomness comes from the checkpointed [`Rng`], libtorch's generator is used only for the
+//! initial weights.
+
+use crate::experiment::ExperimentConfig;
+use crate::io::write_atomic;
+use anyhow::{bail, Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use tptf_core::augment::{augment, demo_subset, sample_step, to_input};
+use tptf_core::dataset::{Dataset, Episode, Split};
+use tptf_core::model::PickPlaceModel;
+use tptf_core::optim::Adam;
+use tptf_core::rng::Rng;
+use tptf_core::train::{load_checkpoint, save_checkpoint, train_step};
+use tptf_core::workspace::AGENT;
+
+/// Arguments of `tptf train`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct Args {
+    /// Experiment config (YAML).
+    #[arg(long)]
+    pub config: PathBuf,
+    /// Hide the progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// The JSON half of a checkpoint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CheckpointState {
+    /// Iterations done.
+    pub iteration: u64,
+    /// The sampler's generator after `iteration` iterations.
+    pub rng: Rng,
+    /// The run's episode subset (seeds), in draw order.
+    pub demos: Vec<u64>,
+    /// Mean pick loss since the previous checkpoint.
+    pub mean_pick_loss: f64,
+    /// Mean place loss since the previous checkpoint.
+    pub mean_place_loss: f64,
+}
+
+/// Paths of one checkpoint.
+#[derive(Debug, Clone)]
+pub struct CheckpointPaths {
+    /// Weights.
+    pub weights: PathBuf,
+    /// Adam state.
+    pub adam: PathBuf,
+    /// JSON state (the completion marker).
+    pub state: PathBuf,
+}
+
+/// The files of the checkpoint at `iteration` in `run_dir`.
+pub fn checkpoint_paths(run_dir: &Path, iteration: u64) -> CheckpointPaths {
+    let dir = run_dir.join("checkpoints");
+    CheckpointPaths {
+        weights: dir.join(format!("iter-{iteration:06}.safetensors")),
+        adam: dir.join(format!("iter-{iteration:06}.adam.safetensors")),
+        state: dir.join(format!("iter-{iteration:06}.json")),
+    }
+}
+
+/// Iterations of the complete checkpoints in `run_dir`, ascending.
+pub fn complete_checkpoints(run_dir: &Path) -> Result<Vec<u64>> {
+    let dir = run_dir.join("checkpoints");
+    if !dir.exists() {
+        return Ok(Vec::new());
+    }
+    let mut its = Vec::new();
+    for entry in std::fs::read_dir(&dir).with_context(|| format!("listing {}", dir.display()))? {
+        let name = entry?.file_name().to_string_lossy().into_owned();
+        if let Some(it) = name.strip_prefix("iter-").and_then(|r| r.strip_suffix(".json")) {
+            if let Ok(it) = it.parse::<u64>() {
+                its.push(it);
+            }
+        }
+    }
+    its.sort_unstable();
+    Ok(its)
+}
+
+/// Reads a checkpoint's JSON state.
+pub fn read_state(path: &Path) -> Result<CheckpointState> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
+}
+
+/// Writes the resolved config into `run_dir/config.yaml`, or checks that the one there
+/// describes the same run: a run directory belongs to one config, except that
+/// `train.iterations` may grow (extending a finished run) and the evaluation settings may
+/// change. The file is then rewritten with the new values.
+pub fn claim_run_dir(cfg: &ExperimentConfig, run_dir: &Path) -> Result<()> {
+    let path = run_dir.join("config.yaml");
+    if path.exists() {
+        let old = std::fs::read_to_string(&path)
+            .with_context(|| format!("reading {}", path.display()))?;
+        let old: ExperimentConfig =
+            serde_yaml::from_str(&old).with_context(|| format!("parsing {}", path.display()))?;
+        let same_run = |c: &ExperimentConfig| {
+            let mut c = c.clone();
+            c.train.iterations = 0;
+            c.eval = cfg.eval.clone();
+            c.workers = cfg.workers;
+            c
+        };
+        if same_run(&old) != same_run(cfg) {
+            bail!(
+                "{} was made with a different config; give the experiment another `name` or \
+                 remove the run directory",
+                path.display()
+            );
+        }
+        if cfg.train.iterations < old.train.iterations {
+            bail!(
+                "{} was trained for train.iterations = {}; a run can be extended, not shortened",
+                path.display(),
+                old.train.iterations
+            );
+        }
+        if &old == cfg {
+            return Ok(());
+        }
+    }
+    write_atomic(&path, serde_yaml::to_string(cfg)?.as_bytes())
+}
+
+/// Builds the config's model on CPU with libtorch's generator seeded by the run seed.
+pub fn build_model(cfg: &ExperimentConfig) -> Result<Box<dyn PickPlaceModel>> {
+    tch::manual_seed(cfg.train.seed as i64);
+    cfg.model.build(tch::Device::Cpu)
+}
+
+/// What `train` did.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    /// The run directory.
+    pub run_dir: PathBuf,
+    /// Iteration the call started from (0, or the checkpoint it resumed).
+    pub resumed_from: u64,
+    /// Iterations done in this call.
+    pub iterations: u64,
+    /// Wall time of this call.
+    pub seconds: f64,
+}
+
+const LOSS_HEADER: &str = "iteration,pick_loss,place_loss,seconds";
+
+/// Runs (or resumes) training.
+pub fn run(args: &Args) -> Result<Report> {
+    let cfg = ExperimentConfig::from_yaml_file(&args.config)?;
+    train(&cfg, args.quiet)
+}
+
+/// Runs (or resumes) the training of `cfg`.
+pub fn train(cfg: &ExperimentConfig, quiet: bool) -> Result<Report> {
+    let run_dir = cfg.run_dir();
+    std::fs::create_dir_all(run_dir.join("checkpoints"))
+        .with_context(|| format!("creating {}", run_dir.display()))?;
+    claim_run_dir(cfg, &run_dir)?;
+    let data_dir = cfg.dataset_dir(Split::Train);
+    let dataset = Dataset::open(&data_dir)?;
+    if dataset.seeds.len() < cfg.data.train_episodes {
+        bail!(
+            "{} holds {} episodes, the config needs data.train_episodes = {}; run `tptf demos \
+             --task {} --split train --n {}` first",
+            data_dir.display(),
+            dataset.seeds.len(),
+            cfg.data.train_episodes,
+            cfg.task,
+            cfg.data.train_episodes
+        );
+    }
+    let pool_seeds = &dataset.seeds[..cfg.data.train_episodes];
+    let mut model = build_model(cfg)?;
+    let mut opt = Adam::new(model.var_store(), cfg.train.learning_rate);
+
+    let done = complete_checkpoints(&run_dir)?;
+    let (start, mut rng, demos) = match done.last() {
+        Some(&it) => {
+            let paths = checkpoint_paths(&run_dir, it);
+            let state = read_state(&paths.state)?;
+            load_checkpoint(model.var_store_mut(), &paths.weights)?;
+            opt.load(&paths.adam)?;
+            (it, state.rng, state.demos)
+        }
+        None => {
+            let mut rng = Rng::seed_from_u64(cfg.train.seed);
+            let demos = demo_subset(pool_seeds, cfg.train.n_demos, &mut rng)?;
+            (0, rng, demos)
+        }
+    };
+    let mut log = open_loss_log(&run_dir.join("loss.csv"), start)?;
+    let mut cache: HashMap<u64, Episode> = HashMap::new();
+    let total = cfg.train.iterations;
+    let schedule = cfg.checkpoint_iterations();
+    let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(total) };
+    bar.set_style(
+        ProgressStyle::with_template(
+            "train [{elapsed_precise}] {bar:30} {pos}/{len} it ({per_sec}, ETA {eta}) {msg}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar.set_position(start);
+    bar.reset_eta();
+    let began = Instant::now();
+    let (mut pick_sum, mut place_sum, mut since) = (0.0, 0.0, 0u64);
+    for it in start + 1..=total {
+        let t = Instant::now();
+        let seed = demos[rng.below(demos.len() as u64) as usize];
+        let episode = match cache.entry(seed) {
+            std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
+            std::collections::hash_map::Entry::Vacant(e) => e.insert(dataset.load(seed)?),
+        };
+        let sample = sample_step(episode, &AGENT, model.n_rotations(), &mut rng)?;
+        let sample = if cfg.train.augment { augment(&sample, true, &mut rng)? } else { sample };
+        let obs = to_input(&sample.color, &sample.height, sample.rows, sample.cols);
+        let losses = train_step(model.as_ref(), &mut opt, &obs, &sample.labels)?;
+        if !(losses.pick.is_finite() && losses.place.is_finite()) {
+            bail!(
+                "iteration {it}: loss is not finite (pick {}, place {})",
+                losses.pick,
+                losses.place
+            );
+        }
+        writeln!(log, "{it},{},{},{:.4}", losses.pick, losses.place, t.elapsed().as_secs_f64())
+            .context("appending to loss.csv")?;
+        log.flush().context("flushing loss.csv")?;
+        pick_sum += losses.pick;
+        place_sum += losses.place;
+        since += 1;
+        bar.set_position(it);
+        bar.set_message(format!("pick {:.3} place {:.3}", losses.pick, losses.place));
+        if schedule.binary_search(&it).is_ok() {
+            let paths = checkpoint_paths(&run_dir, it);
+            save_checkpoint(model.var_store(), &paths.weights)?;
+            opt.save(&paths.adam)?;
+            let state = CheckpointState {
+                iteration: it,
+                rng: rng.clone(),
+                demos: demos.clone(),
+                mean_pick_loss: pick_sum / since as f64,
+                mean_place_loss: place_sum / since as f64,
+            };
+            write_atomic(&paths.state, (serde_json::to_string_pretty(&state)? + "\n").as_bytes())?;
+            (pick_sum, place_sum, since) = (0.0, 0.0, 0);
+        }
+    }
+    bar.finish_and_clear();
+    Ok(Report {
+        run_dir,
+        resumed_from: start,
+        iterations: total - start,
+        seconds: began.elapsed().as_secs_f64(),
+    })
+}
+
+/// Opens `loss.csv` for appending after cutting it back to the rows of iterations `<= keep`
+/// (rows written after the checkpoint a resumed run starts from).
+fn open_loss_log(path: &Path, keep: u64) -> Result<std::fs::File> {
+    let mut rows = vec![LOSS_HEADER.to_string()];
+    if path.exists() {
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        rows.extend(
+            text.lines()
+                .skip(1)
+                .filter(|l| {
+                    l.split(',')
+                        .next()
+                        .and_then(|i| i.parse::<u64>().ok())
+                        .is_some_and(|i| i <= keep)
+                })
+                .map(str::to_string),
+        );
+    }
+    write_atomic(path, (rows.join("\n") + "\n").as_bytes())?;
+    std::fs::OpenOptions::new()
+        .append(true)
+        .open(path)
+        .with_context(|| format!("opening {}", path.display()))
+}

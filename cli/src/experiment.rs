@@ -1,0 +1,209 @@
+//! Experiment configs (`configs/experiments/*.yaml`): one task, one model, how many
+//! demonstrations to generate and train on, the training schedule and the evaluation.
+//!
+//! The protocol follows Ravens spec §10–§11 (thesis §4.1): train seeds even and test seeds odd,
+//! only successful demonstrations kept, one sample per iteration drawn from `n_demos` episodes
+//! chosen with the run's seed, a checkpoint every `interval` iterations, each checkpoint scored
+//! by the mean total reward over held-out test episodes.
+
+use crate::config::ModelConfig;
+use anyhow::{bail, Context, Result};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// The ten Ravens tasks (spec §8).
+pub const TASKS: [&str; 10] = [
+    "align-box-corner",
+    "assembling-kits",
+    "block-insertion",
+    "manipulating-rope",
+    "packing-boxes",
+    "palletizing-boxes",
+    "place-red-in-green",
+    "stack-block-pyramid",
+    "sweeping-piles",
+    "towers-of-hanoi",
+];
+
+/// What a run's numbers may be compared with: a label stored with every result.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Scale {
+    /// A few iterations and episodes: checks that the pipeline runs (CI).
+    Smoke,
+    /// Reduced model and schedule that finish on a 2-core CPU.
+    Cpu,
+    /// The thesis's protocol (40k iterations, paper-size models; GPU).
+    Paper,
+}
+
+/// One experiment: demonstrations, training and evaluation of one model on one task.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExperimentConfig {
+    /// Run name: the run directory is `<runs_dir>/<name>`.
+    pub name: String,
+    /// Ravens task.
+    pub task: String,
+    /// What the results may be compared with.
+    pub scale: Scale,
+    /// Directory holding the runs.
+    #[serde(default = "default_runs_dir")]
+    pub runs_dir: PathBuf,
+    /// Simulator worker processes for demonstrations and evaluation.
+    pub workers: usize,
+    /// Demonstrations.
+    pub data: DataConfig,
+    /// The model (any kind the shared crate supports).
+    pub model: ModelConfig,
+    /// Training schedule.
+    pub train: TrainConfig,
+    /// Evaluation.
+    pub eval: EvalConfig,
+}
+
+/// Where the demonstrations live and how many to generate.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DataConfig {
+    /// Dataset root: episodes go to `<root>/<task>-<split>/`.
+    pub root: PathBuf,
+    /// Successful train-split episodes to generate (even seeds).
+    pub train_episodes: usize,
+    /// Successful test-split episodes to generate (odd seeds); their seeds are the evaluation
+    /// scenes (spec §11).
+    pub test_episodes: usize,
+    /// Also store the three raw camera images per step (about 6 MB per step before compression).
+    #[serde(default)]
+    pub raw_images: bool,
+}
+
+/// The training schedule (spec §10.3, §12.7).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainConfig {
+    /// Episodes the run samples from, drawn without replacement with `seed` (1, 10, 100, 1000
+    /// in the thesis).
+    pub n_demos: usize,
+    /// Training iterations (one sample each; 40 000 in the thesis).
+    pub iterations: u64,
+    /// A checkpoint every `interval` iterations (1 000 in the thesis), and at the end.
+    pub interval: u64,
+    /// Adam learning rate (1e-4 in the original).
+    pub learning_rate: f64,
+    /// Run seed: the demo subset, the samples, the augmentation and the initial weights.
+    pub seed: u64,
+    /// SE(2) augmentation of every sample (spec §12.2).
+    pub augment: bool,
+}
+
+/// Evaluation of the checkpoints (spec §11).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EvalConfig {
+    /// Test episodes per checkpoint: the first seeds of the test dataset.
+    pub episodes: usize,
+    /// Checkpoints aggregated as "L4" (the last four in the thesis).
+    #[serde(default = "default_last")]
+    pub last: usize,
+}
+
+fn default_runs_dir() -> PathBuf {
+    PathBuf::from("runs")
+}
+
+fn default_last() -> usize {
+    4
+}
+
+impl ExperimentConfig {
+    /// Checks every field; errors name it.
+    pub fn validate(&self) -> Result<()> {
+        let field = |name: &str, reason: String| -> Result<()> {
+            bail!("invalid config field `{name}`: {reason}")
+        };
+        if self.name.is_empty() || self.name.contains('/') || self.name.starts_with('.') {
+            field("name", format!("must be a plain directory name, got {:?}", self.name))?;
+        }
+        if !TASKS.contains(&self.task.as_str()) {
+            field("task", format!("unknown task {:?}; valid: {}", self.task, TASKS.join(", ")))?;
+        }
+        if self.workers == 0 {
+            field("workers", "must be >= 1".into())?;
+        }
+        self.model.validate().context("invalid config field `model`")?;
+        let (d, t, e) = (&self.data, &self.train, &self.eval);
+        if d.train_episodes == 0 {
+            field("data.train_episodes", "must be >= 1".into())?;
+        }
+        if t.n_demos == 0 || t.n_demos > d.train_episodes {
+            field(
+                "train.n_demos",
+                format!(
+                    "must be in 1..={} (data.train_episodes), got {}",
+                    d.train_episodes, t.n_demos
+                ),
+            )?;
+        }
+        if t.iterations == 0 {
+            field("train.iterations", "must be >= 1".into())?;
+        }
+        if t.interval == 0 || t.interval > t.iterations {
+            field(
+                "train.interval",
+                format!("must be in 1..={}, got {}", t.iterations, t.interval),
+            )?;
+        }
+        if !(t.learning_rate.is_finite() && t.learning_rate > 0.0) {
+            field("train.learning_rate", format!("must be > 0, got {}", t.learning_rate))?;
+        }
+        if e.episodes == 0 || e.episodes > d.test_episodes {
+            field(
+                "eval.episodes",
+                format!(
+                    "must be in 1..={} (data.test_episodes), got {}",
+                    d.test_episodes, e.episodes
+                ),
+            )?;
+        }
+        if e.last == 0 {
+            field("eval.last", "must be >= 1".into())?;
+        }
+        Ok(())
+    }
+
+    /// Parses and validates a YAML experiment config.
+    pub fn from_yaml_file(path: &Path) -> Result<Self> {
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let cfg: Self =
+            serde_yaml::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
+        cfg.validate().with_context(|| format!("validating {}", path.display()))?;
+        Ok(cfg)
+    }
+
+    /// The run directory.
+    pub fn run_dir(&self) -> PathBuf {
+        self.runs_dir.join(&self.name)
+    }
+
+    /// The dataset directory of a split.
+    pub fn dataset_dir(&self, split: tptf_core::dataset::Split) -> PathBuf {
+        dataset_dir(&self.data.root, &self.task, split)
+    }
+
+    /// Checkpoint iterations of the schedule: every `interval`, and the last iteration.
+    pub fn checkpoint_iterations(&self) -> Vec<u64> {
+        let t = &self.train;
+        let mut its: Vec<u64> = (1..=t.iterations / t.interval).map(|k| k * t.interval).collect();
+        if its.last() != Some(&t.iterations) {
+            its.push(t.iterations);
+        }
+        its
+    }
+}
+
+/// `<root>/<task>-<split>`.
+pub fn dataset_dir(root: &Path, task: &str, split: tptf_core::dataset::Split) -> PathBuf {
+    root.join(format!("{task}-{split}"))
+}

@@ -1,0 +1,131 @@
+//! Training curves as SVG: the loss log (moving average) and the score of every checkpoint.
+
+use anyhow::{anyhow, Context, Result};
+use plotters::prelude::*;
+use std::path::Path;
+
+/// One row of `loss.csv`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LossRow {
+    /// Iteration.
+    pub iteration: u64,
+    /// Pick cross-entropy.
+    pub pick: f64,
+    /// Place cross-entropy.
+    pub place: f64,
+}
+
+/// Parses `loss.csv` (`iteration,pick_loss,place_loss,seconds`).
+pub fn read_losses(path: &Path) -> Result<Vec<LossRow>> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    text.lines()
+        .skip(1)
+        .enumerate()
+        .map(|(i, line)| {
+            let f: Vec<&str> = line.split(',').collect();
+            let bad = || anyhow!("{} line {}: expected 4 numbers, got {line:?}", path.display(), i + 2);
+            if f.len() != 4 {
+                return Err(bad());
+            }
+            Ok(LossRow {
+                iteration: f[0].parse().map_err(|_| bad())?,
+                pick: f[1].parse().map_err(|_| bad())?,
+                place: f[2].parse().map_err(|_| bad())?,
+            })
+        })
+        .collect()
+}
+
+fn moving_average(values: &[(f64, f64)], window: usize) -> Vec<(f64, f64)> {
+    let mut out = Vec::with_capacity(values.len());
+    let mut sum = 0.0;
+    for (i, &(x, y)) in values.iter().enumerate() {
+        sum += y;
+        if i >= window {
+            sum -= values[i - window].1;
+        }
+        out.push((x, sum / (i + 1).min(window) as f64));
+    }
+    out
+}
+
+/// Writes a two-panel SVG: losses (moving average over `window` iterations, log scale) and the
+/// mean ± SD score (%) of each checkpoint.
+pub fn training_curves(
+    path: &Path,
+    title: &str,
+    losses: &[LossRow],
+    scores: &[(u64, f64, f64)],
+    window: usize,
+) -> Result<()> {
+    let tmp = path.with_file_name(format!(
+        ".{}.tmp",
+        path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
+    ));
+    {
+        let root = SVGBackend::new(&tmp, (1000, 420)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| anyhow!("plot: {e}"))?;
+        let (left, right) = root.split_horizontally(500);
+        let max_it = losses.last().map(|r| r.iteration).unwrap_or(1).max(1) as f64;
+        let pick: Vec<(f64, f64)> = losses.iter().map(|r| (r.iteration as f64, r.pick)).collect();
+        let place: Vec<(f64, f64)> = losses.iter().map(|r| (r.iteration as f64, r.place)).collect();
+        let (pick, place) = (moving_average(&pick, window), moving_average(&place, window));
+        let all = pick.iter().chain(&place).map(|p| p.1).filter(|v| *v > 0.0);
+        let (lo, hi) = all.fold((f64::INFINITY, 0.0f64), |(lo, hi), v| (lo.min(v), hi.max(v)));
+        let (lo, hi) = if lo.is_finite() { (lo * 0.8, hi * 1.25) } else { (0.1, 10.0) };
+        let mut chart = ChartBuilder::on(&left)
+            .caption(format!("{title}: loss (moving average of {window})"), ("sans-serif", 16))
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0f64..max_it, (lo..hi).log_scale())
+            .map_err(|e| anyhow!("plot: {e}"))?;
+        chart
+            .configure_mesh()
+            .x_desc("iteration")
+            .y_desc("cross-entropy")
+            .draw()
+            .map_err(|e| anyhow!("plot: {e}"))?;
+        for (series, colour, label) in [(&pick, BLUE, "pick"), (&place, RED, "place")] {
+            chart
+                .draw_series(LineSeries::new(series.iter().copied(), colour))
+                .map_err(|e| anyhow!("plot: {e}"))?
+                .label(label)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
+        }
+        chart
+            .configure_series_labels()
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| anyhow!("plot: {e}"))?;
+
+        let mut chart = ChartBuilder::on(&right)
+            .caption("mean total reward on test episodes (± SD)", ("sans-serif", 16))
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0f64..max_it * 1.05, 0f64..105f64)
+            .map_err(|e| anyhow!("plot: {e}"))?;
+        chart
+            .configure_mesh()
+            .x_desc("iteration")
+            .y_desc("%")
+            .draw()
+            .map_err(|e| anyhow!("plot: {e}"))?;
+        let points: Vec<(f64, f64)> = scores.iter().map(|&(it, m, _)| (it as f64, m)).collect();
+        chart
+            .draw_series(LineSeries::new(points.iter().copied(), GREEN.stroke_width(2)))
+            .map_err(|e| anyhow!("plot: {e}"))?;
+        chart
+            .draw_series(points.iter().map(|&p| Circle::new(p, 4, GREEN.filled())))
+            .map_err(|e| anyhow!("plot: {e}"))?;
+        chart
+            .draw_series(scores.iter().map(|&(it, m, sd)| {
+                let x = it as f64;
+                PathElement::new(vec![(x, (m - sd).max(0.0)), (x, (m + sd).min(100.0))], BLACK)
+            }))
+            .map_err(|e| anyhow!("plot: {e}"))?;
+        root.present().map_err(|e| anyhow!("plot: {e}"))?;
+    }
+    std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))
+}

@@ -1,0 +1,241 @@
+//! The demonstration → training → evaluation pipeline through the `tptf` binary: the smoke
+//! config end to end on the simulator, and bit-identical checkpoints after SIGKILL and resume.
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+use tptf_core::dataset::{Episode, Split, Step};
+use tptf_core::decode::{yaw_quaternion, PickPlace, Pose};
+use tptf_core::rng::Rng;
+
+fn repo() -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+}
+
+fn tptf() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_tptf"));
+    c.current_dir(repo());
+    c
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("tptf-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn json(path: &Path) -> Value {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+fn run_ok(cmd: &mut Command) -> String {
+    let out = cmd.output().unwrap();
+    assert!(
+        out.status.success(),
+        "{cmd:?} failed:\n{}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// The smoke config with its data and runs moved under `dir`.
+fn smoke_config(dir: &Path) -> PathBuf {
+    let text = std::fs::read_to_string(repo().join("configs/experiments/smoke.yaml")).unwrap();
+    let text = text
+        .replace("runs_dir: runs", &format!("runs_dir: {}", dir.join("runs").display()))
+        .replace("root: data", &format!("root: {}", dir.join("data").display()));
+    let path = dir.join("smoke.yaml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn smoke_config_runs_demos_train_and_eval_end_to_end() {
+    let dir = scratch("smoke");
+    let config = smoke_config(&dir);
+    let results = dir.join("results");
+    let stdout = run_ok(
+        tptf().args(["run", "--quiet", "--config"]).arg(&config).arg("--results").arg(&results),
+    );
+    assert!(stdout.contains("last 2 checkpoints"), "{stdout}");
+
+    // Demonstrations: one successful episode per split, readable, with its attempt recorded.
+    for (split, seed) in [("train", 0), ("test", 1)] {
+        let data = dir.join(format!("data/block-insertion-{split}"));
+        let ep = Episode::read_npz(&data.join(format!("{seed:06}.npz"))).unwrap();
+        assert_eq!((ep.seed, ep.rows, ep.cols), (seed, 320, 160));
+        assert!(ep.total_reward() > 0.99);
+        let attempts = json(&data.join("attempts.json"));
+        assert_eq!(attempts["attempts"][seed.to_string()]["success"], true);
+    }
+    // Training: resolved config, a loss row per iteration, two complete checkpoints.
+    let run = dir.join("runs/smoke-block-insertion");
+    assert!(std::fs::read_to_string(run.join("config.yaml"))
+        .unwrap()
+        .contains("kind: transporter"));
+    let losses = std::fs::read_to_string(run.join("loss.csv")).unwrap();
+    assert_eq!(losses.lines().count(), 5, "{losses}");
+    for it in [2, 4] {
+        for ext in ["safetensors", "adam.safetensors", "json"] {
+            assert!(run.join(format!("checkpoints/iter-{it:06}.{ext}")).exists(), "{it} {ext}");
+        }
+        // Evaluation: one episode per checkpoint with its rewards.
+        let eval = json(&run.join(format!("eval/iter-{it:06}.json")));
+        assert_eq!(eval["episodes"][0]["seed"], 1);
+        let score = eval["score"]["mean_percent"].as_f64().unwrap();
+        assert!((0.0..=100.0).contains(&score), "{score}");
+    }
+    let summary = json(&run.join("eval/summary.json"));
+    assert_eq!(summary["last_iterations"], serde_json::json!([2, 4]));
+    assert_eq!(summary["all"]["episodes"], 2);
+    assert_eq!(summary["scale"], "smoke");
+    assert!(summary["provenance"]["commit"].is_string());
+    // Results export.
+    let report = json(&results.join("run.json"));
+    assert_eq!(report["summary"]["task"], "block-insertion");
+    assert!(report["stages"]["train"]["seconds"].as_f64().unwrap() > 0.0);
+    assert!(results.join("loss.csv").exists() && results.join("eval/iter-000004.json").exists());
+    let svg = std::fs::read_to_string(results.join("curves.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("iteration"), "curves.svg is not a plot");
+
+    // Demos resume: asking for two train episodes with two workers adds exactly seed 2.
+    let out = run_ok(
+        tptf()
+            .args(["demos", "--quiet", "--task", "block-insertion", "--split", "train"])
+            .args(["--n", "2", "--workers", "2", "--root"])
+            .arg(dir.join("data")),
+    );
+    assert!(out.contains("2 episodes kept"), "{out}");
+    let mut seeds: Vec<_> = std::fs::read_dir(dir.join("data/block-insertion-train"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".npz"))
+        .collect();
+    seeds.sort();
+    assert_eq!(seeds, ["000000.npz", "000002.npz"]);
+    // Evaluating again skips the checkpoints already scored on the same seeds.
+    let out = run_ok(tptf().args(["eval", "--quiet", "--run"]).arg(&run));
+    assert!(out.contains("iteration      4"), "{out}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Writes `n` synthetic 32×16 episodes (two actions each) under `<root>/block-insertion-train`.
+fn synthetic_dataset(root: &Path, n: u64) {
+    let dir = root.join("block-insertion-train");
+    std::fs::create_dir_all(&dir).unwrap();
+    let (rows, cols) = (32, 16);
+    let mut rng = Rng::seed_from_u64(42);
+    let pose = |row: f64, col: f64, yaw: f64| Pose {
+        position: [0.25 + col * 0.003125, -0.5 + row * 0.003125, 0.02],
+        orientation: yaw_quaternion(yaw),
+    };
+    for k in 0..n {
+        let mut steps = Vec::new();
+        for t in 0..3 {
+            let color = (0..rows * cols * 3).map(|_| rng.below(256) as u8).collect();
+            let height = (0..rows * cols).map(|_| rng.uniform() as f32 * 0.05).collect();
+            let action = (t < 2).then(|| PickPlace {
+                pose0: pose(8.0 + t as f64, 4.0 + k as f64, 0.0),
+                pose1: pose(24.0, 10.0 - t as f64, 1.5),
+            });
+            steps.push(Step {
+                color,
+                height,
+                action,
+                reward: 0.5 * f64::from(t.min(2)) / 1.0,
+                info: None,
+                raw: None,
+            });
+        }
+        let ep = Episode {
+            task: "block-insertion".into(),
+            split: Split::Train,
+            seed: 2 * k,
+            rows,
+            cols,
+            steps,
+        };
+        ep.write_npz(&dir.join(format!("{:06}.npz", 2 * k))).unwrap();
+    }
+}
+
+fn tiny_train_config(dir: &Path, name: &str) -> PathBuf {
+    let text = format!(
+        "name: {name}\ntask: block-insertion\nscale: smoke\nruns_dir: {runs}\nworkers: 1\n\
+         data: {{root: {data}, train_episodes: 3, test_episodes: 1}}\n\
+         model:\n  kind: transporter\n  base_width: 8\n  feature_channels: 3\n  transport: \
+         {{crop_size: 8, n_rotations: 4, interp: nearest, crop_strategy: window, correlation: fft}}\n\
+         train: {{n_demos: 2, iterations: 60, interval: 5, learning_rate: 1.0e-3, seed: 3, augment: true}}\n\
+         eval: {{episodes: 1}}\n",
+        runs = dir.join("runs").display(),
+        data = dir.join("data").display(),
+    );
+    let path = dir.join(format!("{name}.yaml"));
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+fn loss_rows(run: &Path) -> usize {
+    std::fs::read_to_string(run.join("loss.csv"))
+        .map(|t| t.lines().count().saturating_sub(1))
+        .unwrap_or(0)
+}
+
+#[test]
+fn sigkill_at_three_points_and_resume_gives_identical_checkpoints() {
+    let dir = scratch("resume");
+    synthetic_dataset(&dir.join("data"), 3);
+    let reference = tiny_train_config(&dir, "reference");
+    run_ok(tptf().args(["train", "--quiet", "--config"]).arg(&reference));
+    let ref_ckpt = dir.join("runs/reference/checkpoints");
+    let mut files: Vec<String> = std::fs::read_dir(&ref_ckpt)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    files.sort();
+    assert_eq!(files.len(), 12 * 3, "{files:?}");
+
+    for (k, kill_after) in [4usize, 23, 41].into_iter().enumerate() {
+        let name = format!("killed-{k}");
+        let config = tiny_train_config(&dir, &name);
+        let run = dir.join("runs").join(&name);
+        let mut child = tptf()
+            .args(["train", "--quiet", "--config"])
+            .arg(&config)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let deadline = Instant::now() + Duration::from_secs(60);
+        while loss_rows(&run) < kill_after {
+            assert!(Instant::now() < deadline, "training never reached iteration {kill_after}");
+            assert!(child.try_wait().unwrap().is_none(), "finished before the kill");
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        child.kill().unwrap(); // SIGKILL
+        child.wait().unwrap();
+        let at_kill = loss_rows(&run);
+        assert!(at_kill < 60, "{name}: killed at {at_kill} rows, after the run had finished");
+        let out = run_ok(tptf().args(["train", "--quiet", "--config"]).arg(&config));
+        assert!(!out.contains("resumed from 0") || at_kill < 5, "{name}: {out}");
+        for f in &files {
+            let a = std::fs::read(ref_ckpt.join(f)).unwrap();
+            let b = std::fs::read(run.join("checkpoints").join(f))
+                .unwrap_or_else(|e| panic!("{name}: {f}: {e}"));
+            assert!(a == b, "{name} (killed after {at_kill} iterations): {f} differs");
+        }
+        assert_eq!(loss_rows(&run), 60, "{name}: the loss log has one row per iteration");
+    }
+
+    // A run directory belongs to one config.
+    let other = std::fs::read_to_string(&reference).unwrap().replace("seed: 3", "seed: 4");
+    std::fs::write(&reference, other).unwrap();
+    let out = tptf().args(["train", "--quiet", "--config"]).arg(&reference).output().unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("different config"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -1,0 +1,32 @@
+# Smoke test of the whole pipeline (CI): 1 demonstration, 4 iterations of a tiny Transporter,
+# 1 test episode. Checks that demos -> train -> eval runs and writes well-formed files; its
+# score means nothing.
+name: smoke-block-insertion
+task: block-insertion
+scale: smoke
+runs_dir: runs
+workers: 1
+data:
+  root: data
+  train_episodes: 1
+  test_episodes: 1
+model:
+  kind: transporter
+  base_width: 8
+  feature_channels: 3
+  transport:
+    crop_size: 16
+    n_rotations: 4
+    interp: nearest
+    crop_strategy: window
+    correlation: fft
+train:
+  n_demos: 1
+  iterations: 4
+  interval: 2
+  learning_rate: 1.0e-4
+  seed: 0
+  augment: true
+eval:
+  episodes: 1
+  last: 2

@@ -1,0 +1,207 @@
+"""Simulator worker process for the Rust bridge (`ravens_bridge` crate).
+
+`python -m ravens_sim worker` serves one `Environment` over its standard
+streams. Every message in either direction is one frame:
+
+    u32 little-endian N | N bytes of UTF-8 JSON header | array payloads
+
+The header's optional "arrays" list describes the payloads that follow it, in
+order: {"name": str, "dtype": "u8" | "f32" | "f64", "shape": [int, ...]},
+each stored C-contiguous and little-endian. Requests carry no arrays.
+
+Requests (header "op"):
+
+* {"op": "hello"}: replies {"ok": true, "protocol": 1, "pid": int}.
+* {"op": "reset", "task": str, "seed": int}: starts an episode; replies with a
+  step result.
+* {"op": "step", "action": {"pose0": [[x, y, z], [qx, qy, qz, qw]],
+  "pose1": [...]} | null}: one primitive; replies with a step result.
+* {"op": "oracle"}: the scripted demonstrator's next action for the current
+  state: {"ok": true, "action": {...} | null} (null = the oracle gives up).
+* {"op": "close"}: replies {"ok": true} and exits.
+
+A step result is {"ok": true, "reward": float, "done": bool,
+"timed_out": bool, "info": {"<body id>": {"position", "orientation",
+"dimensions"}}, "max_steps": int} with two arrays, "color" uint8
+(3, 480, 640, 3) and "depth" float32 (3, 480, 640) (spec 2.7).
+
+Any exception while serving a request is reported, and the worker carries on:
+{"ok": false, "error": {"type": "KeyError", "message": str, "traceback": str}}.
+
+PyBullet and other C code print to file descriptor 1, so the worker moves the
+protocol stream to a private duplicate of it and points fd 1 at stderr before
+anything else runs.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import struct
+import sys
+import traceback
+from typing import Any, BinaryIO
+
+import numpy as np
+
+PROTOCOL_VERSION = 1
+DTYPES = {"u8": np.uint8, "f32": np.float32, "f64": np.float64}
+
+
+class ProtocolError(Exception):
+    """A frame could not be read (truncated stream or bad header)."""
+
+
+def read_frame(stream: BinaryIO) -> dict[str, Any] | None:
+    """Read one frame's header (requests carry no arrays).
+
+    Args:
+        stream: binary input.
+
+    Returns:
+        The decoded header, or None at a clean end of stream.
+
+    Raises:
+        ProtocolError: on a truncated frame or a header that is not a JSON object.
+    """
+    prefix = stream.read(4)
+    if not prefix:
+        return None
+    if len(prefix) < 4:
+        raise ProtocolError("truncated frame length")
+    (length,) = struct.unpack("<I", prefix)
+    body = stream.read(length)
+    if len(body) < length:
+        raise ProtocolError(f"truncated frame: expected {length} header bytes, got {len(body)}")
+    try:
+        header = json.loads(body.decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise ProtocolError(f"frame header is not JSON: {err}") from err
+    if not isinstance(header, dict):
+        raise ProtocolError("frame header must be a JSON object")
+    return header
+
+
+def write_frame(stream: BinaryIO, header: dict[str, Any],
+                arrays: dict[str, np.ndarray] | None = None) -> None:
+    """Write one frame: the header with an "arrays" description, then the payloads.
+
+    Args:
+        stream: binary output.
+        header: JSON-serialisable header.
+        arrays: named arrays (dtype one of `DTYPES`) to append.
+    """
+    payloads = []
+    if arrays:
+        header = dict(header, arrays=[])
+        for name, array in arrays.items():
+            code = next(k for k, v in DTYPES.items() if np.dtype(v) == array.dtype)
+            header["arrays"].append({"name": name, "dtype": code, "shape": list(array.shape)})
+            payloads.append(np.ascontiguousarray(array).astype(array.dtype.newbyteorder("<"),
+                                                               copy=False))
+    body = json.dumps(header).encode("utf-8")
+    stream.write(struct.pack("<I", len(body)))
+    stream.write(body)
+    for payload in payloads:
+        stream.write(memoryview(payload).cast("B"))
+    stream.flush()
+
+
+def _info_json(info: dict) -> dict[str, dict[str, list[float]]]:
+    """The info dict (spec 2.8) as plain JSON."""
+    return {str(body): {"position": [float(v) for v in pos],
+                        "orientation": [float(v) for v in quat],
+                        "dimensions": [float(v) for v in dims]}
+            for body, (pos, quat, dims) in info.items()}
+
+
+def _action_json(action: dict | None) -> dict | None:
+    """An oracle action as plain JSON: {"pose0": [[3], [4]], "pose1": [[3], [4]]}."""
+    if action is None:
+        return None
+    return {key: [[float(v) for v in action[key][0]], [float(v) for v in action[key][1]]]
+            for key in ("pose0", "pose1")}
+
+
+class Server:
+    """Dispatches requests to one `Environment`."""
+
+    def __init__(self, env) -> None:
+        self.env = env
+
+    def _step_reply(self, result: dict) -> tuple[dict, dict[str, np.ndarray]]:
+        header = {"ok": True, "reward": float(result["reward"]), "done": bool(result["done"]),
+                  "timed_out": bool(result["timed_out"]), "info": _info_json(result["info"]),
+                  "max_steps": int(self.env.task.max_steps)}
+        obs = result["obs"]
+        return header, {"color": obs["color"], "depth": obs["depth"]}
+
+    def handle(self, request: dict) -> tuple[dict, dict[str, np.ndarray] | None]:
+        """Serve one request.
+
+        Args:
+            request: a decoded request header.
+
+        Returns:
+            (reply header, reply arrays or None).
+
+        Raises:
+            ValueError: for an unknown op or missing fields; anything the environment raises.
+        """
+        op = request.get("op")
+        if op == "hello":
+            return {"ok": True, "protocol": PROTOCOL_VERSION, "pid": os.getpid()}, None
+        if op == "reset":
+            for key in ("task", "seed"):
+                if key not in request:
+                    raise ValueError(f"reset needs {key!r}")
+            return self._step_reply(self.env.reset(request["task"], int(request["seed"])))
+        if op == "step":
+            if "action" not in request:
+                raise ValueError("step needs 'action' (an action object or null)")
+            return self._step_reply(self.env.step(request["action"]))
+        if op == "oracle":
+            if self.env.task is None:
+                raise RuntimeError("call reset before oracle")
+            return {"ok": True, "action": _action_json(self.env.task.oracle(self.env))}, None
+        raise ValueError(f"unknown op {op!r}; valid: hello, reset, step, oracle, close")
+
+
+def serve(assets_root: str | None = None, renderer: str = "tiny") -> int:
+    """Run the worker loop on the process's standard streams until "close" or end of input.
+
+    Args:
+        assets_root: asset cache directory (default: the package's default cache).
+        renderer: "tiny" or "egl".
+
+    Returns:
+        Process exit code.
+    """
+    sys.stdout.flush()
+    protocol_out = os.fdopen(os.dup(1), "wb")
+    os.dup2(2, 1)
+    sys.stdout = sys.stderr
+    protocol_in = sys.stdin.buffer
+
+    from .env import Environment
+
+    with Environment(assets_root=assets_root, renderer=renderer) as env:
+        server = Server(env)
+        while True:
+            try:
+                request = read_frame(protocol_in)
+            except ProtocolError as err:
+                print(f"ravens_sim worker: {err}", file=sys.stderr)
+                return 2
+            if request is None:
+                return 0
+            if request.get("op") == "close":
+                write_frame(protocol_out, {"ok": True})
+                return 0
+            try:
+                header, arrays = server.handle(request)
+            except Exception as err:  # noqa: BLE001 - every failure is reported to the caller
+                header = {"ok": False, "error": {"type": type(err).__name__, "message": str(err),
+                                                 "traceback": traceback.format_exc()}}
+                arrays = None
+            write_frame(protocol_out, header, arrays)

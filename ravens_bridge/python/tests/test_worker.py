@@ -1,0 +1,93 @@
+"""The worker protocol of `python -m ravens_sim worker` (ravens_sim.worker) and the
+resumable oracle report of `python -m ravens_sim oracle`."""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import struct
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from ravens_sim import __main__ as cli
+from ravens_sim.worker import DTYPES, ProtocolError, read_frame, write_frame
+
+
+def _request(proc, header):
+    body = json.dumps(header).encode()
+    proc.stdin.write(struct.pack("<I", len(body)) + body)
+    proc.stdin.flush()
+    (length,) = struct.unpack("<I", proc.stdout.read(4))
+    reply = json.loads(proc.stdout.read(length))
+    arrays = {}
+    for spec in reply.get("arrays", []):
+        dtype = np.dtype(DTYPES[spec["dtype"]]).newbyteorder("<")
+        count = math.prod(spec["shape"])
+        arrays[spec["name"]] = np.frombuffer(proc.stdout.read(count * dtype.itemsize),
+                                             dtype).reshape(spec["shape"])
+    return reply, arrays
+
+
+def test_frame_round_trip_keeps_header_and_arrays():
+    buf = io.BytesIO()
+    depth = np.arange(6, dtype=np.float32).reshape(2, 3)
+    write_frame(buf, {"ok": True, "x": 1}, {"depth": depth})
+    buf.seek(0)
+    header = read_frame(buf)
+    assert header["x"] == 1
+    assert header["arrays"] == [{"name": "depth", "dtype": "f32", "shape": [2, 3]}]
+    assert np.array_equal(np.frombuffer(buf.read(), "<f4").reshape(2, 3), depth)
+
+
+def test_truncated_frame_is_a_protocol_error():
+    with pytest.raises(ProtocolError, match="truncated"):
+        read_frame(io.BytesIO(struct.pack("<I", 10) + b"{}"))
+    assert read_frame(io.BytesIO(b"")) is None
+
+
+def test_worker_serves_an_oracle_episode_and_reports_errors(assets_root):
+    proc = subprocess.Popen([sys.executable, "-m", "ravens_sim", "worker", "--assets", assets_root],
+                            stdin=subprocess.PIPE, stdout=subprocess.PIPE)
+    try:
+        hello, _ = _request(proc, {"op": "hello"})
+        assert hello["ok"] and hello["protocol"] == 1 and hello["pid"] == proc.pid
+        reset, arrays = _request(proc, {"op": "reset", "task": "block-insertion", "seed": 1})
+        assert reset["ok"] and reset["reward"] == 0.0 and not reset["done"]
+        assert reset["max_steps"] == 3
+        assert arrays["color"].shape == (3, 480, 640, 3) and arrays["color"].dtype == np.uint8
+        assert arrays["depth"].shape == (3, 480, 640) and arrays["depth"].dtype == np.float32
+        assert len(reset["info"]) == 2  # the fixture and the block
+        oracle, _ = _request(proc, {"op": "oracle"})
+        assert len(oracle["action"]["pose0"][0]) == 3 and len(oracle["action"]["pose1"][1]) == 4
+        step, _ = _request(proc, {"op": "step", "action": oracle["action"]})
+        assert step["ok"] and step["reward"] == pytest.approx(1.0) and step["done"]
+        bad, _ = _request(proc, {"op": "reset", "task": "no-such-task", "seed": 1})
+        assert not bad["ok"] and bad["error"]["type"] == "KeyError"
+        assert "no-such-task" in bad["error"]["message"]
+        unknown, _ = _request(proc, {"op": "fly"})
+        assert unknown["error"]["type"] == "ValueError"
+        closed, _ = _request(proc, {"op": "close"})
+        assert closed == {"ok": True}
+        assert proc.wait(timeout=10) == 0
+    finally:
+        proc.kill()
+
+
+def test_oracle_report_is_written_per_episode_and_resumes(tmp_path, assets_root, capsys):
+    out = tmp_path / "report.json"
+    base = ["oracle", "--task", "block-insertion", "--no-obs", "--assets", assets_root,
+            "--json", str(out)]
+    assert cli.main([*base, "--n", "1"]) == 0
+    first = json.loads(out.read_text())
+    assert first["complete"] and [e["seed"] for e in first["episodes"]] == [1]
+    assert cli.main([*base, "--n", "2", "--resume"]) == 0
+    assert "resuming after 1 finished episodes" in capsys.readouterr().out
+    second = json.loads(out.read_text())
+    assert [e["seed"] for e in second["episodes"]] == [1, 3]
+    assert second["episodes"][0] == first["episodes"][0]
+    assert second["summary"]["episodes"] == 2 and second["complete"]
+    assert not list(tmp_path.glob(".*.tmp"))

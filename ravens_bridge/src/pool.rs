@@ -1,0 +1,129 @@
+//! A pool of simulator workers (separate processes) that runs jobs on every core.
+//!
+//! Jobs are taken from an iterator in order, one per idle worker. A job whose worker dies (crash,
+//! kill, out of memory) gets a fresh worker and is run again from the start, up to
+//! [`Pool::max_attempts`] times; it is never dropped silently. Python exceptions are not
+//! retried: the simulator is deterministic, so they would recur; they are reported as the job's
+//! result.
+
+use crate::error::{BridgeError, Episode};
+use crate::worker::{Worker, WorkerConfig};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{mpsc, Mutex};
+
+/// What the consumer of results wants next.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Flow {
+    /// Keep taking jobs.
+    Continue,
+    /// Take no new jobs; jobs already running still finish and are reported.
+    Stop,
+}
+
+/// W simulator workers.
+#[derive(Debug, Clone)]
+pub struct Pool {
+    /// How the workers are started.
+    pub config: WorkerConfig,
+    /// Number of workers (processes).
+    pub workers: usize,
+    /// Attempts per job when its worker dies (including the first).
+    pub max_attempts: usize,
+}
+
+/// Something a pool job can say about itself in an error.
+pub trait Job {
+    /// The job's episode, for error messages.
+    fn episode(&self) -> Episode;
+}
+
+impl Pool {
+    /// A pool of `workers` processes started by `config`, 3 attempts per job.
+    pub fn new(config: WorkerConfig, workers: usize) -> Self {
+        Self { config, workers: workers.max(1), max_attempts: 3 }
+    }
+
+    /// Runs `run(worker, job)` for the jobs of `jobs` on the workers, calling `sink(job, result)`
+    /// on the calling thread as each finishes (in completion order). Stops taking jobs when
+    /// `jobs` ends or `sink` returns [`Flow::Stop`], and returns once every started job has been
+    /// reported.
+    ///
+    /// A job whose worker dies is rerun on a restarted worker; after `max_attempts` deaths its
+    /// result is [`BridgeError::RestartsExhausted`]. A worker that cannot be (re)started
+    /// reports [`BridgeError::Spawn`] for the job it was to run.
+    pub fn run<J, R, I, F, S>(&self, jobs: I, run: F, mut sink: S)
+    where
+        J: Job + Send,
+        R: Send,
+        I: Iterator<Item = J> + Send,
+        F: Fn(&mut Worker, &J) -> Result<R, BridgeError> + Sync,
+        S: FnMut(J, Result<R, BridgeError>) -> Flow,
+    {
+        let jobs = Mutex::new(jobs);
+        let stop = AtomicBool::new(false);
+        let (tx, rx) = mpsc::channel::<(J, Result<R, BridgeError>)>();
+        std::thread::scope(|scope| {
+            for _ in 0..self.workers {
+                let tx = tx.clone();
+                let (jobs, stop, run) = (&jobs, &stop, &run);
+                scope.spawn(move || {
+                    let mut worker: Option<Worker> = None;
+                    loop {
+                        if stop.load(Ordering::SeqCst) {
+                            break;
+                        }
+                        let job = {
+                            let mut guard = jobs.lock().unwrap_or_else(|p| p.into_inner());
+                            match guard.next() {
+                                Some(job) => job,
+                                None => break,
+                            }
+                        };
+                        let result = self.attempt(&mut worker, &job, run);
+                        if tx.send((job, result)).is_err() {
+                            break;
+                        }
+                    }
+                    if let Some(w) = worker {
+                        let _ = w.close();
+                    }
+                });
+            }
+            drop(tx);
+            for (job, result) in rx {
+                if sink(job, result) == Flow::Stop {
+                    stop.store(true, Ordering::SeqCst);
+                }
+            }
+        });
+    }
+
+    fn attempt<J: Job, R>(
+        &self,
+        worker: &mut Option<Worker>,
+        job: &J,
+        run: &(impl Fn(&mut Worker, &J) -> Result<R, BridgeError> + Sync),
+    ) -> Result<R, BridgeError> {
+        let mut last = None;
+        for _ in 0..self.max_attempts.max(1) {
+            let w = match worker {
+                Some(w) => w,
+                None => worker.insert(Worker::spawn(&self.config)?),
+            };
+            match run(w, job) {
+                Err(e) if e.is_worker_death() => {
+                    if let Some(mut dead) = worker.take() {
+                        dead.kill();
+                    }
+                    last = Some(e);
+                }
+                other => return other,
+            }
+        }
+        Err(BridgeError::RestartsExhausted {
+            episode: job.episode(),
+            attempts: self.max_attempts.max(1),
+            last: Box::new(last.unwrap_or_else(|| BridgeError::Job("no attempt made".into()))),
+        })
+    }
+}

@@ -1,0 +1,36 @@
+//! Plain values crossing the bridge (Ravens spec §2.6–§2.8).
+
+use tptf_core::dataset::Info;
+
+/// Camera image height.
+pub const IMAGE_ROWS: usize = 480;
+/// Camera image width.
+pub const IMAGE_COLS: usize = 640;
+/// Agent cameras, in the order (front, left, right).
+pub const N_CAMERAS: usize = 3;
+
+/// The three agent cameras' images (spec §2.7).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Observation {
+    /// RGB, `(3, 480, 640, 3)` row-major.
+    pub color: Vec<u8>,
+    /// Metric depth along the optical axis, `(3, 480, 640)` row-major.
+    pub depth: Vec<f32>,
+}
+
+/// The outcome of a reset or one primitive (spec §2.6).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Step {
+    /// Images after the step.
+    pub obs: Observation,
+    /// Reward of this step (partial credit; 0 at reset).
+    pub reward: f64,
+    /// The task is done (solved, gave up or timed out).
+    pub done: bool,
+    /// The primitive ran out of its simulation-step budget.
+    pub timed_out: bool,
+    /// Poses and dimensions of every task object (spec §2.8).
+    pub info: Info,
+    /// The task's step limit.
+    pub max_steps: usize,
+}

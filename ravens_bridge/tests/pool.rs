@@ -1,0 +1,135 @@
+//! The simulator worker and pool against real `python -m ravens_sim worker` processes: typed
+//! steps and oracle actions, Python errors with task and seed, restart of a killed worker with
+//! its episode rerun, and the dataset layout of a recorded oracle episode.
+
+use ravens_bridge::heightmap::Fusion;
+use ravens_bridge::rollout::{record_oracle_episode, run_policy_episode, EpisodeJob};
+use ravens_bridge::{BridgeError, Flow, Pool, Worker, WorkerConfig};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+use tptf_core::dataset::Split;
+
+fn config() -> WorkerConfig {
+    let python = std::env::var_os("TPTF_PYTHON")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../.venv/bin/python"));
+    assert!(python.exists(), "{} missing: run `make setup` or set TPTF_PYTHON", python.display());
+    WorkerConfig { python, ..WorkerConfig::from_env() }
+}
+
+fn job(task: &str, seed: u64) -> EpisodeJob {
+    EpisodeJob { task: task.into(), seed }
+}
+
+#[test]
+fn worker_returns_typed_steps_and_the_oracle_solves_block_insertion() {
+    let mut w = Worker::spawn(&config()).unwrap();
+    let first = w.reset("block-insertion", 1).unwrap();
+    assert_eq!((first.reward, first.done, first.max_steps), (0.0, false, 3));
+    assert_eq!(first.obs.color.len(), 3 * 480 * 640 * 3);
+    assert_eq!(first.obs.depth.len(), 3 * 480 * 640);
+    assert_eq!(first.info.len(), 2, "fixture and block");
+    let action = w.oracle().unwrap().expect("the oracle acts");
+    let step = w.step(Some(&action)).unwrap();
+    assert!((step.reward - 1.0).abs() < 1e-9 && step.done, "reward {}", step.reward);
+    // The same seed gives the same scene, bit for bit.
+    let again = w.reset("block-insertion", 1).unwrap();
+    assert_eq!(again.obs, first.obs);
+    w.close().unwrap();
+}
+
+#[test]
+fn python_errors_name_the_task_and_seed_and_leave_the_worker_usable() {
+    let mut w = Worker::spawn(&config()).unwrap();
+    let err = w.reset("no-such-task", 7).unwrap_err();
+    match &err {
+        BridgeError::Python { episode, kind, message, .. } => {
+            assert_eq!(kind, "KeyError");
+            assert!(message.contains("no-such-task"), "{message}");
+            assert_eq!((episode.task.as_deref(), episode.seed), (Some("no-such-task"), Some(7)));
+        }
+        other => panic!("expected a Python error, got {other:?}"),
+    }
+    assert!(err.to_string().contains("no-such-task seed 7"), "{err}");
+    assert!(w.reset("block-insertion", 3).is_ok());
+}
+
+#[test]
+fn a_killed_worker_is_restarted_and_its_episode_rerun() {
+    let pool = Pool::new(config(), 2);
+    let attempts = AtomicUsize::new(0);
+    let mut results = Vec::new();
+    pool.run(
+        [1u64, 3, 5].into_iter().map(|s| job("block-insertion", s)),
+        |worker, job| {
+            // The first attempt at seed 3 kills its own worker mid-episode (as a crash would).
+            if job.seed == 3 && attempts.fetch_add(1, Ordering::SeqCst) == 0 {
+                worker.reset(&job.task, job.seed)?;
+                std::process::Command::new("kill")
+                    .args(["-9", &worker.pid().to_string()])
+                    .status()
+                    .unwrap();
+                std::thread::sleep(std::time::Duration::from_millis(100));
+            }
+            let step = worker.reset(&job.task, job.seed)?;
+            Ok((worker.pid(), step.info.len()))
+        },
+        |job, result| {
+            results.push((job.seed, result));
+            Flow::Continue
+        },
+    );
+    results.sort_by_key(|r| r.0);
+    assert_eq!(results.iter().map(|r| r.0).collect::<Vec<_>>(), vec![1, 3, 5]);
+    for (seed, r) in &results {
+        assert!(r.is_ok(), "seed {seed}: {r:?}");
+    }
+    assert_eq!(attempts.load(Ordering::SeqCst), 2, "seed 3 ran twice");
+}
+
+#[test]
+fn a_job_that_always_kills_its_worker_reports_exhausted_restarts() {
+    let mut pool = Pool::new(config(), 1);
+    pool.max_attempts = 2;
+    let result = Mutex::new(None);
+    pool.run(
+        std::iter::once(job("block-insertion", 9)),
+        |worker, job| -> Result<(), BridgeError> {
+            std::process::Command::new("kill")
+                .args(["-9", &worker.pid().to_string()])
+                .status()
+                .unwrap();
+            std::thread::sleep(std::time::Duration::from_millis(100));
+            worker.reset(&job.task, job.seed).map(drop)
+        },
+        |_, r| {
+            *result.lock().unwrap() = Some(r);
+            Flow::Continue
+        },
+    );
+    let err = result.into_inner().unwrap().unwrap().unwrap_err();
+    assert!(matches!(err, BridgeError::RestartsExhausted { attempts: 2, .. }), "{err:?}");
+    assert!(err.to_string().contains("block-insertion seed 9"), "{err}");
+}
+
+#[test]
+fn oracle_episodes_are_recorded_in_the_dataset_layout() {
+    let mut w = Worker::spawn(&config()).unwrap();
+    let fusion = Fusion::agent();
+    let ep =
+        record_oracle_episode(&mut w, &fusion, &job("block-insertion", 0), Split::Train, false)
+            .unwrap();
+    assert_eq!((ep.rows, ep.cols, ep.seed), (320, 160, 0));
+    assert_eq!(ep.steps.len(), ep.n_actions() + 1);
+    assert!(ep.total_reward() > 0.99);
+    let (first, last) = (&ep.steps[0], ep.steps.last().unwrap());
+    assert!(first.action.is_some() && first.info.is_none() && first.reward == 0.0);
+    assert!(last.action.is_none() && last.info.is_some() && last.reward > 0.99);
+    assert_eq!(first.color.len(), 320 * 160 * 3);
+    // A policy that repeats the oracle's first action scores the same on that scene.
+    let action = first.action.unwrap();
+    let r =
+        run_policy_episode(&mut w, &fusion, &job("block-insertion", 0), |_| Ok(action)).unwrap();
+    assert!(r.done && (r.total_reward - ep.total_reward()).abs() < 1e-9, "{r:?}");
+}

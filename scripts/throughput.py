@@ -1,0 +1,110 @@
+#!/usr/bin/env python3
+"""Measures the simulator pipeline's throughput and writes results/bridge/throughput-<host>.json.
+
+* Demonstrations: `tptf demos` for N block-insertion train episodes into a fresh dataset root,
+  with 1 and with 2 workers (episodes attempted per minute, as the command reports them).
+* Evaluation: `tptf eval` of one checkpoint of a finished run on N test episodes, with 1 and
+  with 2 workers (episodes per minute from the evaluation summary).
+* Heightmap fusion: the criterion median of `fusion/rust_fuse` (cargo bench -p ravens-bridge
+  --bench fusion) and the numpy reference's median on the same recorded observation.
+
+Run on a quiet machine: every number is wall time. Usage:
+    scripts/throughput.py --run runs/quickstart-transporter-block-insertion [--n 10]
+"""
+
+import argparse
+import json
+import os
+import platform
+import re
+import shutil
+import socket
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+TPTF = ROOT / "target" / "release" / "tptf"
+
+
+def sh(*cmd, **kw):
+    print("+", " ".join(map(str, cmd)), flush=True)
+    return subprocess.run(list(map(str, cmd)), check=True, capture_output=True, text=True, cwd=ROOT, **kw)
+
+
+def machine():
+    cpu = platform.processor() or "unknown"
+    for line in Path("/proc/cpuinfo").read_text().splitlines():
+        if line.startswith("model name"):
+            cpu = line.split(":", 1)[1].strip()
+            break
+    return {"hostname": socket.gethostname(), "cpu": cpu, "cores": os.cpu_count()}
+
+
+def demos_rate(tmp, workers, n):
+    root = Path(tmp) / f"demos-w{workers}"
+    out = sh(TPTF, "demos", "--quiet", "--task", "block-insertion", "--split", "train", "--n", n,
+             "--workers", workers, "--root", root).stdout
+    m = re.search(r"(\d+) attempted in ([\d.]+) s \(([\d.]+) episodes/min\)", out)
+    if not m:
+        sys.exit(f"cannot parse the demos report: {out!r}")
+    return {"workers": workers, "episodes": int(m[1]), "seconds": float(m[2]),
+            "episodes_per_minute": float(m[3])}
+
+
+def eval_rate(tmp, run, workers, n):
+    checkpoints = sorted((run / "checkpoints").glob("iter-*.json"))
+    if not checkpoints:
+        sys.exit(f"{run} has no checkpoint")
+    last = checkpoints[-1].name[: -len(".json")]
+    copy = Path(tmp) / f"eval-w{workers}" / run.name
+    (copy / "checkpoints").mkdir(parents=True)
+    shutil.copy(run / "config.yaml", copy / "config.yaml")
+    for ext in (".json", ".safetensors", ".adam.safetensors"):
+        shutil.copy(run / "checkpoints" / f"{last}{ext}", copy / "checkpoints" / f"{last}{ext}")
+    sh(TPTF, "eval", "--quiet", "--run", copy, "--workers", workers, "--episodes", n)
+    summary = json.loads((copy / "eval" / "summary.json").read_text())
+    (it, score), = summary["checkpoints"]
+    return {"workers": workers, "episodes": score["episodes"], "checkpoint": it,
+            "episodes_per_minute": summary["episodes_per_minute"]}
+
+
+def fusion_times():
+    sh("cargo", "bench", "-p", "ravens-bridge", "--bench", "fusion")
+    est = json.loads((ROOT / "target/criterion/fusion_rust_fuse/new/estimates.json").read_text())
+    numpy = float((ROOT / "target/fusion-fixture/block-insertion-1/numpy_fuse_seconds.txt")
+                  .read_text())
+    rust = est["median"]["point_estimate"] / 1e9
+    return {"observation": "block-insertion seed 1, three 480x640 RGB-D images",
+            "rust_median_seconds": rust, "numpy_median_seconds": numpy,
+            "speedup": numpy / rust}
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--run", type=Path, required=True, help="a trained run directory")
+    parser.add_argument("--n", type=int, default=10, help="episodes per measurement")
+    parser.add_argument("--out", type=Path, default=None, help="output JSON")
+    args = parser.parse_args()
+    sh("cargo", "build", "--release", "-p", "tptf-cli")
+    with tempfile.TemporaryDirectory() as tmp:
+        report = {
+            "command": " ".join(["scripts/throughput.py", *sys.argv[1:]]),
+            "git_commit": sh("git", "rev-parse", "HEAD").stdout.strip(),
+            "machine": machine(),
+            "demos": [demos_rate(tmp, w, args.n) for w in (1, 2)],
+            "eval": [eval_rate(tmp, args.run.resolve(), w, args.n) for w in (1, 2)],
+            "fusion": fusion_times(),
+        }
+    out = args.out or ROOT / "results" / "bridge" / f"throughput-{socket.gethostname()}.json"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(f".{out.name}.tmp")
+    tmp.write_text(json.dumps(report, indent=2) + "\n")
+    os.replace(tmp, out)
+    print(json.dumps(report, indent=2))
+
+
+if __name__ == "__main__":
+    main()
