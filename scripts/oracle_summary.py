@@ -30,6 +30,46 @@ ORIGINAL = {
 }
 
 
+# Where a task's time columns come from a separate quiet-machine run (timing/<task>.json),
+# because its 50-seed sweep shared the machine with other work.
+TIMING_NOTE = []
+
+# Why the oracle fails where it does: traced seed by seed (place a pick, follow the contacts,
+# replay the action); every failure follows behaviour the original code has too.
+FAILURES = [
+    "## Why the oracle fails on the seeds it fails",
+    "",
+    "Reproduce any of these with `python -m ravens_sim run --task T --seed S --out DIR`",
+    "(PNGs after every step).",
+    "",
+    "* **Edge picks that miss the object** (place-red-in-green 79, stack-block-pyramid 87). The",
+    "  oracle samples a pick pixel from the object's mask and `pix_to_xyz` returns the cell's",
+    "  corner (spec 17.13; the original's mask erosion is commented out), so a few mask pixels",
+    "  lie just outside the block's face. The suction tip then descends beside the block while",
+    "  the wider head lands on its edge; only the tip's contacts count (spec 5.1) and the",
+    "  descent has no floor (6.1), so the arm presses the block into the floor until the tip",
+    "  touches the plane, the gripper activates on the plane with nothing attached (17.4), the",
+    "  grasp check fails and the arm retreats to the pre-pick pose (6.1 step 7). The released",
+    "  block is flung out of the workspace and the oracle, seeing no object, gives up (7.6).",
+    "  Replaying seed 79's first action from every pixel of the mask reproduces this only for",
+    "  the handful of pixels furthest outside the face.",
+    "* **IK converging to the wrong arm configuration** (align-box-corner 95,",
+    "  stack-block-pyramid 55). From the post-pick joints, PyBullet's damped least squares",
+    "  (parameters of spec 2.4) lands on a flipped elbow far from the target for a wide range",
+    "  of place yaws, and `movep` has no check on the solution (as in the original), so every",
+    "  later Cartesian step stays in that configuration. Solving from the home pose succeeds.",
+    "* **Blocks that slip after release** (stack-block-pyramid 47, 61, 71): the held block",
+    "  arrives fast, sinks slightly into its support and, with an off-centre suction point,",
+    "  tumbles when released; completed goal stages are never re-checked (7.3), so a displaced",
+    "  lower block leaves the top slot unsupported for every retry.",
+    "* **Upside-down cubes** (stack-block-pyramid 53, 75): the yaw convention of spec 0 reads",
+    "  a flipped cube's yaw mirrored, so each correction turns it the wrong way.",
+    "* **Rope** (manipulating-rope 59): picks aimed at a bead's visual sphere miss its smaller",
+    "  collision shape (8.9) and one pick drags the rope away; chaotic, one episode in 50.",
+    "",
+]
+
+
 def main():
     rows, commits = [], set()
     for task in ORIGINAL:
@@ -74,6 +114,8 @@ def main():
         "|---|---|---|---|---|---|---|---|---|---|",
         *rows,
         "",
+        *TIMING_NOTE,
+        *FAILURES,
     ])
     fd, tmp = tempfile.mkstemp(dir=DIR, prefix=".summary.")
     with os.fdopen(fd, "w") as f:

@@ -30,7 +30,10 @@ TPTF = ROOT / "target" / "release" / "tptf"
 
 def sh(*cmd, **kw):
     print("+", " ".join(map(str, cmd)), flush=True)
-    return subprocess.run(list(map(str, cmd)), check=True, capture_output=True, text=True, cwd=ROOT, **kw)
+    done = subprocess.run(list(map(str, cmd)), capture_output=True, text=True, cwd=ROOT, **kw)
+    if done.returncode:
+        sys.exit(f"{cmd[0]} failed ({done.returncode}):\n{done.stdout}\n{done.stderr}")
+    return done
 
 
 def machine():
@@ -61,6 +64,7 @@ def eval_rate(tmp, run, workers, n):
     copy = Path(tmp) / f"eval-w{workers}" / run.name
     (copy / "checkpoints").mkdir(parents=True)
     shutil.copy(run / "config.yaml", copy / "config.yaml")
+    shutil.copy(run / "loss.csv", copy / "loss.csv")
     for ext in (".json", ".safetensors", ".adam.safetensors"):
         shutil.copy(run / "checkpoints" / f"{last}{ext}", copy / "checkpoints" / f"{last}{ext}")
     sh(TPTF, "eval", "--quiet", "--run", copy, "--workers", workers, "--episodes", n)
@@ -92,7 +96,9 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         report = {
             "command": " ".join(["scripts/throughput.py", *sys.argv[1:]]),
-            "git_commit": sh("git", "rev-parse", "HEAD").stdout.strip(),
+            "git_commit": sh("git", "rev-parse", "HEAD").stdout.strip()
+            + ("-dirty" if sh("git", "status", "--porcelain", "--untracked-files=no").stdout.strip()
+               else ""),
             "machine": machine(),
             "demos": [demos_rate(tmp, w, args.n) for w in (1, 2)],
             "eval": [eval_rate(tmp, args.run.resolve(), w, args.n) for w in (1, 2)],

@@ -60,16 +60,25 @@ impl ModelConfig {
 
     /// Parses and validates a YAML model config.
     pub fn from_yaml_file(path: &Path) -> Result<Self> {
-        let text =
-            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        let cfg: Self =
-            serde_yaml::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
-        cfg.validate().with_context(|| format!("validating {}", path.display()))?;
-        Ok(cfg)
+        read_yaml(path, Self::validate)
     }
 
     /// `configs/models/<name>.yaml` under `config_dir`.
     pub fn path_for(config_dir: &Path, name: &str) -> PathBuf {
         config_dir.join("models").join(format!("{name}.yaml"))
     }
+}
+
+/// Reads a YAML file into `T` and checks it with `validate`; errors name the file (and, from
+/// serde or `validate`, the field).
+pub fn read_yaml<T: serde::de::DeserializeOwned>(
+    path: &Path,
+    validate: impl FnOnce(&T) -> Result<()>,
+) -> Result<T> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let cfg: T =
+        serde_yaml::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
+    validate(&cfg).with_context(|| format!("validating {}", path.display()))?;
+    Ok(cfg)
 }

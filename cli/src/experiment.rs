@@ -174,12 +174,7 @@ impl ExperimentConfig {
 
     /// Parses and validates a YAML experiment config.
     pub fn from_yaml_file(path: &Path) -> Result<Self> {
-        let text =
-            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        let cfg: Self =
-            serde_yaml::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
-        cfg.validate().with_context(|| format!("validating {}", path.display()))?;
-        Ok(cfg)
+        crate::config::read_yaml(path, Self::validate)
     }
 
     /// The run directory.

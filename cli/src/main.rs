@@ -58,21 +58,7 @@ fn dispatch(command: Command) -> Result<()> {
             Ok(())
         }
         Command::Eval(args) => {
-            let s = commands::eval::run(&args)?;
-            for (it, score) in &s.checkpoints {
-                println!(
-                    "iteration {it:>6}: {:.1}% (SD {:.1}) over {} episodes",
-                    score.mean_percent, score.sd_percent, score.episodes
-                );
-            }
-            println!(
-                "last {}: {:.1}% (SD {:.1}); all: {:.1}% (SD {:.1})",
-                s.last_iterations.len(),
-                s.last.mean_percent,
-                s.last.sd_percent,
-                s.all.mean_percent,
-                s.all.sd_percent
-            );
+            commands::eval::run(&args)?.print();
             Ok(())
         }
         Command::Complexity(args) => commands::complexity::run(&args),

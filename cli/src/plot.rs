@@ -17,13 +17,15 @@ pub struct LossRow {
 
 /// Parses `loss.csv` (`iteration,pick_loss,place_loss,seconds`).
 pub fn read_losses(path: &Path) -> Result<Vec<LossRow>> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     text.lines()
         .skip(1)
         .enumerate()
         .map(|(i, line)| {
             let f: Vec<&str> = line.split(',').collect();
-            let bad = || anyhow!("{} line {}: expected 4 numbers, got {line:?}", path.display(), i + 2);
+            let bad =
+                || anyhow!("{} line {}: expected 4 numbers, got {line:?}", path.display(), i + 2);
             if f.len() != 4 {
                 return Err(bad());
             }
@@ -128,4 +130,18 @@ pub fn training_curves(
         root.present().map_err(|e| anyhow!("plot: {e}"))?;
     }
     std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))
+}
+
+/// `curves.svg` of a run: its loss log and the scores of its evaluation summary.
+pub fn run_curves(
+    run_dir: &Path,
+    summary: &crate::commands::eval::Summary,
+    out: &Path,
+) -> Result<()> {
+    let losses = read_losses(&run_dir.join("loss.csv"))?;
+    let scores: Vec<(u64, f64, f64)> =
+        summary.checkpoints.iter().map(|(it, s)| (*it, s.mean_percent, s.sd_percent)).collect();
+    let title = format!("{} on {}", summary.model, summary.task);
+    let window = (losses.len() / 40).clamp(1, 100);
+    training_curves(out, &title, &losses, &scores, window)
 }

@@ -7,7 +7,7 @@ use crate::pool::Job;
 use crate::types::{Observation, Step};
 use crate::worker::Worker;
 use serde::{Deserialize, Serialize};
-use tptf_core::dataset::{Episode, RawImages, Split, Step as Entry};
+use tptf_core::dataset::{Episode, Split, Step as Entry};
 use tptf_core::decode::PickPlace;
 
 /// One episode to run: a task and a seed.
@@ -46,8 +46,7 @@ pub fn record_oracle_episode(
     let mut step = worker.reset(&job.task, job.seed)?;
     let entry = |step: &Step, action, reward, info| -> Result<Entry, BridgeError> {
         let map = fuse(fusion, &step.obs, job)?;
-        let raw = raw_images
-            .then(|| RawImages { color: step.obs.color.clone(), depth: step.obs.depth.clone() });
+        let raw = raw_images.then(|| step.obs.clone());
         Ok(Entry { color: map.color, height: map.height, action, reward, info, raw })
     };
     let mut steps = Vec::new();

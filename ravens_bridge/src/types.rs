@@ -9,14 +9,9 @@ pub const IMAGE_COLS: usize = 640;
 /// Agent cameras, in the order (front, left, right).
 pub const N_CAMERAS: usize = 3;
 
-/// The three agent cameras' images (spec §2.7).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Observation {
-    /// RGB, `(3, 480, 640, 3)` row-major.
-    pub color: Vec<u8>,
-    /// Metric depth along the optical axis, `(3, 480, 640)` row-major.
-    pub depth: Vec<f32>,
-}
+/// The three agent cameras' images (spec §2.7): RGB `(3, 480, 640, 3)` and metric depth
+/// `(3, 480, 640)`, row-major; the same values a dataset stores as its raw images.
+pub type Observation = tptf_core::dataset::RawImages;
 
 /// The outcome of a reset or one primitive (spec §2.6).
 #[derive(Debug, Clone, PartialEq)]

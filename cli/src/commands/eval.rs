@@ -8,7 +8,8 @@
 //! checkpoints: "L4" over the last `eval.last` checkpoints (the final 10% of the thesis's
 //! 40 000 iterations) and "all" over every checkpoint.
 //!
-//! Per checkpoint, `eval/iter-NNNNNN.json` holds every episode's rewards and steps; checkpoints
+//! `eval/summary.json` holds the scores and aggregates, `eval/curves.svg` the loss and score
+//! curves. Per checkpoint, `eval/iter-NNNNNN.json` holds every episode's rewards and steps; checkpoints
 //! already evaluated on the same seeds are skipped, so an interrupted evaluation resumes.
 
 use crate::commands::train::{build_model, checkpoint_paths, complete_checkpoints};
@@ -106,6 +107,28 @@ pub struct Summary {
     pub workers: usize,
     /// Where and how this was computed.
     pub provenance: Provenance,
+}
+
+impl Summary {
+    /// Prints one line per checkpoint and the two aggregates.
+    pub fn print(&self) {
+        for (it, score) in &self.checkpoints {
+            println!(
+                "iteration {it:>6}: {:.1}% mean reward (SD {:.1}) over {} test episodes",
+                score.mean_percent, score.sd_percent, score.episodes
+            );
+        }
+        println!(
+            "{} on {}: last {} checkpoints {:.1}% (SD {:.1}); all checkpoints {:.1}% (SD {:.1})",
+            self.model,
+            self.task,
+            self.last_iterations.len(),
+            self.last.mean_percent,
+            self.last.sd_percent,
+            self.all.mean_percent,
+            self.all.sd_percent
+        );
+    }
 }
 
 fn eval_path(run_dir: &Path, iteration: u64) -> PathBuf {
@@ -238,6 +261,7 @@ pub fn evaluate(
     };
     let path = run_dir.join("eval").join("summary.json");
     write_atomic(&path, (serde_json::to_string_pretty(&summary)? + "\n").as_bytes())?;
+    crate::plot::run_curves(&run_dir, &summary, &run_dir.join("eval").join("curves.svg"))?;
     Ok(summary)
 }
 

@@ -86,22 +86,7 @@ pub fn run(args: &Args) -> Result<RunReport> {
     let t = Instant::now();
     let summary = eval::evaluate(&cfg, cfg.workers, cfg.eval.episodes, args.quiet)?;
     let eval_seconds = t.elapsed().as_secs_f64();
-    for (it, score) in &summary.checkpoints {
-        println!(
-            "iteration {it:>6}: {:.1}% mean reward (SD {:.1}) over {} test episodes",
-            score.mean_percent, score.sd_percent, score.episodes
-        );
-    }
-    println!(
-        "{} on {}: last {} checkpoints {:.1}% (SD {:.1}); all checkpoints {:.1}% (SD {:.1})",
-        summary.model,
-        summary.task,
-        summary.last_iterations.len(),
-        summary.last.mean_percent,
-        summary.last.sd_percent,
-        summary.all.mean_percent,
-        summary.all.sd_percent
-    );
+    summary.print();
     let report = RunReport {
         name: cfg.name.clone(),
         stages: Stages {
@@ -141,14 +126,5 @@ fn export(run_dir: &Path, dir: &Path, report: &RunReport) -> Result<()> {
         }
     }
     write_atomic(&dir.join("run.json"), (serde_json::to_string_pretty(report)? + "\n").as_bytes())?;
-    let losses = crate::plot::read_losses(&run_dir.join("loss.csv"))?;
-    let scores: Vec<(u64, f64, f64)> = report
-        .summary
-        .checkpoints
-        .iter()
-        .map(|(it, s)| (*it, s.mean_percent, s.sd_percent))
-        .collect();
-    let title = format!("{} on {}", report.summary.model, report.summary.task);
-    let window = (losses.len() / 40).clamp(1, 100);
-    crate::plot::training_curves(&dir.join("curves.svg"), &title, &losses, &scores, window)
+    crate::plot::run_curves(run_dir, &report.summary, &dir.join("curves.svg"))
 }
