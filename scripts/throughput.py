@@ -75,6 +75,8 @@ def eval_rate(tmp, run, workers, n):
 
 
 def fusion_times():
+    # A fresh fixture, so that numpy's time is measured now, on this machine.
+    shutil.rmtree(ROOT / "target/fusion-fixture", ignore_errors=True)
     sh("cargo", "bench", "-p", "ravens-bridge", "--bench", "fusion")
     est = json.loads((ROOT / "target/criterion/fusion_rust_fuse/new/estimates.json").read_text())
     numpy = float((ROOT / "target/fusion-fixture/block-insertion-1/numpy_fuse_seconds.txt")
