@@ -42,7 +42,8 @@ FAILURES = [
     "Reproduce any of these with `python -m ravens_sim run --task T --seed S --out DIR`",
     "(PNGs after every step).",
     "",
-    "* **Edge picks that miss the object** (place-red-in-green 79, stack-block-pyramid 87). The",
+    "* **Edge picks that miss the object** (place-red-in-green 79, stack-block-pyramid 87,",
+    "  palletizing-boxes 3). The",
     "  oracle samples a pick pixel from the object's mask and `pix_to_xyz` returns the cell's",
     "  corner (spec 17.13; the original's mask erosion is commented out), so a few mask pixels",
     "  lie just outside the block's face. The suction tip then descends beside the block while",
@@ -51,6 +52,9 @@ FAILURES = [
     "  touches the plane, the gripper activates on the plane with nothing attached (17.4), the",
     "  grasp check fails and the arm retreats to the pre-pick pose (6.1 step 7). The released",
     "  block is flung out of the workspace and the oracle, seeing no object, gives up (7.6).",
+    "  On palletizing seed 3 the same jam (head on the box edge, the wrist then against the",
+    "  head) stops the arm short of its descent target until movej's step budget runs out; a",
+    "  larger budget would not help, and the original's wall-clock timeout fires the same way.",
     "  Replaying seed 79's first action from every pixel of the mask reproduces this only for",
     "  the handful of pixels furthest outside the face.",
     "* **IK converging to the wrong arm configuration** (align-box-corner 95,",
@@ -58,6 +62,14 @@ FAILURES = [
     "  (parameters of spec 2.4) lands on a flipped elbow far from the target for a wide range",
     "  of place yaws, and `movep` has no check on the solution (as in the original), so every",
     "  later Cartesian step stays in that configuration. Solving from the home pose succeeds.",
+    "  Palletizing-boxes 21 and 31 fail the same way on the transfer to a top-layer slot",
+    "  (bottom-layer boxes are paired with top-layer slots, spec 17.9, so the approach point is",
+    "  high, near the arm's reach): the arm flips, drops the box off the pallet, and because IK",
+    "  always starts from the current joints it stays on that branch for the rest of the",
+    "  episode. Solving IK from simulated lifts to random top-layer approach poses flips the",
+    "  arm for a small fraction of placements; over the six top-layer placements of an",
+    "  episode that matches the failure rate here. (The original's 8-episode sample had one",
+    "  failure, of another kind: the \"last box\" rule.)",
     "* **Blocks that slip after release** (stack-block-pyramid 47, 61, 71): the held block",
     "  arrives fast, sinks slightly into its support and, with an off-centre suction point,",
     "  tumbles when released; completed goal stages are never re-checked (7.3), so a displaced",
@@ -79,17 +91,31 @@ def main():
             continue
         d = json.loads(path.read_text())
         s, t = d["summary"], d["summary"]["mean_time_per_episode"]
+        timing = DIR / "timing" / f"{task}.json"
+        if timing.exists():
+            td = json.loads(timing.read_text())
+            t = td["summary"]["mean_time_per_episode"]
+            task_label = f"{task}*"
+            TIMING_NOTE.append(
+                f"\\* {task}: time columns from `{td['command']}` ({td['summary']['episodes']} "
+                f"episodes, commit {td['git_commit'][:7]}), run on a quiet machine two tasks at a "
+                "time like the others, because its 50-seed sweep shared the machine with a "
+                "training run.")
+        else:
+            task_label = task
         commits.add(d["git_commit"])
         n = d["scale"]["episodes"]
         wins = sum(e["success"] for e in d["episodes"])
         o = ORIGINAL[task]
         rows.append(
-            f"| {task} | {wins}/{n} | {s['mean_total_reward']:.3f} | {s['mean_steps']:.2f} "
+            f"| {task_label} | {wins}/{n} | {s['mean_total_reward']:.3f} | {s['mean_steps']:.2f} "
             f"| {t['total']:.1f} | {t['physics']:.1f} / {t['ik']:.1f} / "
             f"{t['render_agent']:.1f} / {t['render_oracle']:.1f} / {t['other']:.1f} / {t['reset']:.1f} "
             f"| {s['timeouts']} | {o[1]}/{o[0]} | {o[2]:.3f} / {o[3]:.1f} ({o[4]}) | {o[5] or '-'} |"
         )
     machine = {}
+    if TIMING_NOTE:
+        TIMING_NOTE.append("")
     for p in sorted(DIR.glob("*.json")):
         machine = json.loads(p.read_text())["machine"]
     text = "\n".join([

@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import numpy as np
+import pybullet as p
 import pytest
-from conftest import teleport
+from conftest import empty_task, teleport
 
+from ravens_sim import assets
 from ravens_sim.__main__ import run_episode
-from ravens_sim.geometry import compose
+from ravens_sim.constants import ARM_JOINTS, HOME_JOINTS, IK_LOWER, TOOL_TIP_LINK
+from ravens_sim.geometry import IDENTITY_QUAT, compose, yaw_quat
 from ravens_sim.tasks.base import seeds
 from ravens_sim.tasks.palletizing_boxes import PALLET_POSE, SPAWN_POSITION, SPAWN_STEPS, stack_slots
 
@@ -92,3 +95,64 @@ def test_oracle_rewards_one_eighteenth_per_box(fast_env):
         assert ep["steps"] <= 30, ep
         if ep["success"]:
             assert ep["rewards"][:18] == pytest.approx([1 / 18] * 18, abs=2e-3) or ep["steps"] > 18
+
+
+def _set_arm(env, joints):
+    for index, value in zip(ARM_JOINTS, joints):
+        p.resetJointState(env.robot, index, float(value), physicsClientId=env.client)
+
+
+def _tip(env):
+    return np.array(p.getLinkState(env.robot, TOOL_TIP_LINK, computeForwardKinematics=True,
+                                   physicsClientId=env.client)[4])
+
+
+def test_top_layer_approach_ik_can_flip_the_arm(fast_env):
+    """Oracle failures on test seeds 21 and 31 are spec behaviour, not a port bug.
+
+    A bottom-layer box is paired with a top-layer slot (spec 17.9), so its place
+    approach Q + h is at z ~ 0.56, near the UR5's reach with the tool down. The
+    spec's IK (2.4), started from the post-pick joint state (captured from seed 21,
+    step 5), converges to a far-away configuration with the pan beyond its
+    null-space limit; the transfer then drops the box off the pallet and the arm
+    stays on that branch. From home the same target is reached within 2 cm.
+    """
+    fast_env.reset(empty_task(), None)
+    target = (np.array([0.4457, 0.3448, 0.5589]), np.array([0.0, 0.0, -0.96058876, 0.27797346]))
+    _set_arm(fast_env, [-3.8852, -1.4488, 1.2823, -1.4041, -1.5714, -0.7433])
+    joints = fast_env.solve_ik(target)
+    _set_arm(fast_env, joints)
+    assert joints[0] < IK_LOWER[0] and np.linalg.norm(_tip(fast_env)[:2] - target[0][:2]) > 0.25
+    _set_arm(fast_env, HOME_JOINTS)
+    _set_arm(fast_env, fast_env.solve_ik(target))
+    assert np.linalg.norm(_tip(fast_env) - target[0]) < 0.02
+
+
+def test_pick_just_outside_a_box_edge_gets_no_tip_contact(fast_env):
+    """Oracle failure on test seed 3 is spec behaviour, not a port bug.
+
+    The oracle's pick point is a heightmap cell corner (spec 17.13), here 3.6 mm
+    outside the long edge of a spawned box (seed 3, step 12). The 1 mm tip misses
+    the box while the 5 mm head body lands on its edge, so the tip never reports
+    contact (5.1) and the descent, which has no lower limit (6.1), drives the IK
+    point far below the box top against the 50 N head mount. In seed 3 the arm
+    then jams against the head and box and that movej times out (2.5); how the
+    jam resolves is chaotic (from a fresh scene the arm tips the head over and
+    the tip touches the box late), so only the miss is asserted here.
+    """
+    fast_env.reset(empty_task(), None)
+    size = (0.09, (0.19 - 0.02) / 3, (0.19 - 0.02) / 3)
+    box = fast_env.add_object(assets.box(size, mass=0.1, friction=1.0),
+                              ((0.5, -0.25, size[2] / 2), yaw_quat(2.276474745659271)))
+    pick = np.array([0.46875, -0.2625, 0.0556])
+    target = pick + (0.0, 0.0, 0.32)
+    assert not fast_env.movep((target, IDENTITY_QUAT))
+    while target[2] > 0.0:
+        target = target - (0.0, 0.0, 0.001)
+        assert not fast_env.movep((target, IDENTITY_QUAT))
+        assert not fast_env.ee.detect_contact()
+    head = fast_env.ee.body
+    on_box = p.getContactPoints(bodyA=head, bodyB=box, physicsClientId=fast_env.client)
+    assert on_box and all(c[3] == -1 for c in on_box)  # the head body, not the tip link
+    assert p.getLinkState(head, 0, physicsClientId=fast_env.client)[0][2] > size[2] - 0.002
+    assert _tip(fast_env)[2] < 0.01  # the IK point is ~5 cm below the box top
