@@ -116,6 +116,30 @@ def main():
     machine = {}
     if TIMING_NOTE:
         TIMING_NOTE.append("")
+    renderer_rows = []
+    for path in sorted((ROOT / "results" / "ravens" / "renderer").glob("*.json")):
+        d = json.loads(path.read_text())
+        s, t = d["summary"], d["summary"]["mean_time_per_episode"]
+        renderer_rows.append(
+            f"| {d['scale']['task']} | {d['scale']['renderer']} | "
+            f"{sum(e['success'] for e in d['episodes'])}/{s['episodes']} | {s['mean_steps']:.2f} "
+            f"| {t['total']:.2f} | {t['render_agent']:.2f} | {t['render_oracle']:.2f} "
+            f"| {d['git_commit'][:7]} |")
+    if renderer_rows:
+        TIMING_NOTE.extend([
+            "## Renderers",
+            "",
+            "TinyRenderer (CPU, the default, as the published datasets) against PyBullet's EGL",
+            "plugin (here on Mesa's llvmpipe, i.e. still the CPU; a GPU driver would be faster).",
+            "Same seeds, the first test seeds of each task; files in `results/ravens/renderer/`",
+            "(`python -m ravens_sim oracle --task T --split test --n N --renderer R --json ...`).",
+            "Seconds per episode: total, agent cameras, oracle camera.",
+            "",
+            "| task | renderer | success | mean steps | s/episode | agent cameras | oracle camera | commit |",
+            "|---|---|---|---|---|---|---|---|",
+            *renderer_rows,
+            "",
+        ])
     for p in sorted(DIR.glob("*.json")):
         machine = json.loads(p.read_text())["machine"]
     text = "\n".join([

@@ -142,11 +142,13 @@ def _write_json_atomic(path: Path, data: dict) -> None:
     os.replace(tmp, path)
 
 
-def _oracle_report(args: argparse.Namespace, episode_seeds: list[int], episodes: list[dict]) -> dict:
-    """The `oracle` JSON report over the episodes finished so far."""
+def _oracle_report(args: argparse.Namespace, episode_seeds: list[int], episodes: list[dict],
+                   commit: str | None) -> dict:
+    """The `oracle` JSON report over the episodes finished so far; `commit` is the code's
+    commit when the command started."""
     report = {
         "command": " ".join([Path(sys.executable).name, "-m", "ravens_sim", *sys.argv[1:]]),
-        "git_commit": _git_commit(),
+        "git_commit": commit,
         "machine": _machine(),
         "scale": {"task": args.task, "split": args.split, "episodes": args.n,
                   "seeds": episode_seeds, "renderer": args.renderer,
@@ -188,6 +190,7 @@ def cmd_oracle(args: argparse.Namespace) -> int:
     """`oracle` sub-command: writes the report after every episode (atomically), and with
     `--resume` continues an unfinished report of the same task and renderer."""
     episode_seeds = seeds(args.split, args.n)
+    commit = _git_commit()
     out = Path(args.json)
     episodes = _resumable_episodes(out, args, episode_seeds) if args.resume else []
     if episodes:
@@ -197,13 +200,13 @@ def cmd_oracle(args: argparse.Namespace) -> int:
         for seed in episode_seeds[len(episodes):]:
             ep = run_episode(env, args.task, seed)
             episodes.append(ep)
-            _write_json_atomic(out, _oracle_report(args, episode_seeds, episodes))
+            _write_json_atomic(out, _oracle_report(args, episode_seeds, episodes, commit))
             t = ep["time"]
             print(f"seed {seed}: reward {ep['total_reward']:.3f} steps {ep['steps']} "
                   f"wall {t['total']:.2f} s (physics {t['physics']:.2f}, ik {t['ik']:.2f}, "
                   f"agent render {t['render_agent']:.2f}, oracle render {t['render_oracle']:.2f})",
                   flush=True)
-    report = _oracle_report(args, episode_seeds, episodes)
+    report = _oracle_report(args, episode_seeds, episodes, commit)
     _write_json_atomic(out, report)
     print(json.dumps(report["summary"], indent=2))
     return 0
