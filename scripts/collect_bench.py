@@ -49,6 +49,8 @@ def main():
     ap.add_argument("--out", type=Path, help="output directory (default results/bench/<date>-<host>)")
     args = ap.parse_args()
 
+    dirty = bool(git("status", "--porcelain", "--untracked-files=no"))
+    commit = git("rev-parse", "HEAD") + ("-dirty" if dirty else "")
     rows = []
     for group in args.groups:
         gdir = ROOT / "target" / "criterion" / group
@@ -65,16 +67,16 @@ def main():
                 "median_low_s": med["confidence_interval"]["lower_bound"] / 1e9,
                 "median_high_s": med["confidence_interval"]["upper_bound"] / 1e9,
                 "mean_s": e["mean"]["point_estimate"] / 1e9,
+                "commit": commit,
             })
     if not rows:
         raise SystemExit("no benchmarks found")
     host = socket.gethostname()
     day = datetime.date.today().isoformat()
     out = args.out or ROOT / "results" / "bench" / f"{day}-{host}"
-    dirty = bool(git("status", "--porcelain", "--untracked-files=no"))
     summary = {
         "provenance": {
-            "commit": git("rev-parse", "HEAD") + ("-dirty" if dirty else ""),
+            "commit": commit,
             "command": args.command,
             "hostname": host,
             "cpu": cpu_model(),

@@ -26,6 +26,8 @@ enum Command {
     Train(commands::train::Args),
     /// Evaluate every checkpoint of a run on held-out test episodes.
     Eval(commands::eval::Args),
+    /// Copy a run's small outputs (run.json, config, losses, scores, curves) to a results folder.
+    Export(commands::run::ExportArgs),
     /// Thesis Table 4.3: FLOPs, MACs, params, peak memory and size of every model.
     Complexity(commands::complexity::Args),
 }
@@ -59,6 +61,11 @@ fn dispatch(command: Command) -> Result<()> {
         }
         Command::Eval(args) => {
             commands::eval::run(&args)?.print();
+            Ok(())
+        }
+        Command::Export(args) => {
+            commands::run::export(&args.run, &args.results)?;
+            println!("results in {}", args.results.display());
             Ok(())
         }
         Command::Complexity(args) => commands::complexity::run(&args),

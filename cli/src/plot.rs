@@ -15,17 +15,17 @@ pub struct LossRow {
     pub place: f64,
 }
 
-/// Parses `loss.csv` (`iteration,pick_loss,place_loss,seconds`).
+/// Parses `loss.csv` (`#` comment lines, then `iteration,pick_loss,place_loss,seconds`).
 pub fn read_losses(path: &Path) -> Result<Vec<LossRow>> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     text.lines()
-        .skip(1)
         .enumerate()
+        .filter(|(_, line)| !line.starts_with('#') && !line.starts_with("iteration"))
         .map(|(i, line)| {
             let f: Vec<&str> = line.split(',').collect();
             let bad =
-                || anyhow!("{} line {}: expected 4 numbers, got {line:?}", path.display(), i + 2);
+                || anyhow!("{} line {}: expected 4 numbers, got {line:?}", path.display(), i + 1);
             if f.len() != 4 {
                 return Err(bad());
             }

@@ -1,10 +1,10 @@
 //! Where a result came from: commit, machine, device, command line.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::process::Command;
 
 /// Provenance stored with every result.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Provenance {
     /// `git rev-parse HEAD`, with `-dirty` when the work tree has uncommitted changes.
     pub commit: String,

@@ -78,13 +78,15 @@ fn smoke_config_runs_demos_train_and_eval_end_to_end() {
         .unwrap()
         .contains("kind: transporter"));
     let losses = std::fs::read_to_string(run.join("loss.csv")).unwrap();
-    assert_eq!(losses.lines().count(), 5, "{losses}");
+    assert!(losses.starts_with("# tptf train from iteration 0: commit "), "{losses}");
+    assert_eq!(losses.lines().filter(|l| !l.starts_with('#')).count(), 5, "{losses}");
     for it in [2, 4] {
         for ext in ["safetensors", "adam.safetensors", "json"] {
             assert!(run.join(format!("checkpoints/iter-{it:06}.{ext}")).exists(), "{it} {ext}");
         }
         // Evaluation: one episode per checkpoint with its rewards.
         let eval = json(&run.join(format!("eval/iter-{it:06}.json")));
+        assert!(eval["provenance"]["commit"].is_string(), "evaluation without provenance");
         assert_eq!(eval["episodes"][0]["seed"], 1);
         let score = eval["score"]["mean_percent"].as_f64().unwrap();
         assert!((0.0..=100.0).contains(&score), "{score}");
@@ -181,7 +183,7 @@ fn tiny_train_config(dir: &Path, name: &str) -> PathBuf {
 
 fn loss_rows(run: &Path) -> usize {
     std::fs::read_to_string(run.join("loss.csv"))
-        .map(|t| t.lines().count().saturating_sub(1))
+        .map(|t| t.lines().filter(|l| !l.starts_with('#')).count().saturating_sub(1))
         .unwrap_or(0)
 }
 

@@ -80,6 +80,9 @@ pub struct CheckpointEval {
     pub seconds: f64,
     /// Every episode, by seed.
     pub episodes: Vec<EpisodeResult>,
+    /// Where and how this checkpoint was evaluated (absent in files of older versions).
+    #[serde(default)]
+    pub provenance: Option<Provenance>,
 }
 
 /// `eval/summary.json`.
@@ -239,7 +242,13 @@ pub fn evaluate(
         let seconds = started.elapsed().as_secs_f64();
         ran += episodes.len();
         ran_seconds += seconds;
-        let eval = CheckpointEval { iteration: it, score: Score::of(&episodes), seconds, episodes };
+        let eval = CheckpointEval {
+            iteration: it,
+            score: Score::of(&episodes),
+            seconds,
+            episodes,
+            provenance: Some(Provenance::collect(tch::Device::Cpu)),
+        };
         write_atomic(&out, (serde_json::to_string_pretty(&eval)? + "\n").as_bytes())?;
         results.push(eval);
     }

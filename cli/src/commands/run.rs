@@ -99,21 +99,50 @@ pub fn run(args: &Args) -> Result<RunReport> {
         summary,
         provenance: Provenance::collect(tch::Device::Cpu),
     };
+    let run_json = serde_json::to_string_pretty(&report)? + "\n";
+    write_atomic(&cfg.run_dir().join("run.json"), run_json.as_bytes())?;
     if let Some(dir) = &args.results {
-        export(&cfg.run_dir(), dir, &report)?;
+        export(&cfg.run_dir(), dir)?;
         println!("results in {}", dir.display());
     }
     Ok(report)
 }
 
-/// Copies the run's small files into `dir` and writes `run.json`.
-fn export(run_dir: &Path, dir: &Path, report: &RunReport) -> Result<()> {
-    let copy = |from: &Path, to: &Path| -> Result<()> {
-        let bytes = std::fs::read(from).with_context(|| format!("reading {}", from.display()))?;
-        write_atomic(to, &bytes)
-    };
-    copy(&run_dir.join("config.yaml"), &dir.join("config.yaml"))?;
-    copy(&run_dir.join("loss.csv"), &dir.join("loss.csv"))?;
+/// Arguments of `tptf export`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ExportArgs {
+    /// Run directory (made by `tptf run`, holding `run.json`).
+    #[arg(long)]
+    pub run: PathBuf,
+    /// Where to copy the run's small outputs.
+    #[arg(long)]
+    pub results: PathBuf,
+}
+
+/// Copies the small outputs of a run directory into `dir`: `run.json` (stages, summary and
+/// provenance of the `tptf run` call), `config.yaml`, `loss.csv`, `eval/*.json` and
+/// `curves.svg`. A loss log without provenance comments (written before training recorded
+/// them) gets one naming `run.json` and its commit.
+pub fn export(run_dir: &Path, dir: &Path) -> Result<()> {
+    let read =
+        |from: &Path| std::fs::read(from).with_context(|| format!("reading {}", from.display()));
+    let run_json = read(&run_dir.join("run.json"))?;
+    let report: serde_json::Value = serde_json::from_slice(&run_json)
+        .with_context(|| format!("parsing {}", run_dir.join("run.json").display()))?;
+    write_atomic(&dir.join("run.json"), &run_json)?;
+    write_atomic(&dir.join("config.yaml"), &read(&run_dir.join("config.yaml"))?)?;
+    let mut losses = read(&run_dir.join("loss.csv"))?;
+    if !losses.starts_with(b"#") {
+        let p = &report["provenance"];
+        let line = format!(
+            "# loss log of the run in run.json: commit {}, host {}, cpu {}; config: config.yaml\n",
+            p["commit"].as_str().unwrap_or("unknown"),
+            p["hostname"].as_str().unwrap_or("unknown"),
+            p["cpu"].as_str().unwrap_or("unknown"),
+        );
+        losses.splice(0..0, line.into_bytes());
+    }
+    write_atomic(&dir.join("loss.csv"), &losses)?;
     let eval_dir = run_dir.join("eval");
     for entry in
         std::fs::read_dir(&eval_dir).with_context(|| format!("listing {}", eval_dir.display()))?
@@ -121,10 +150,9 @@ fn export(run_dir: &Path, dir: &Path, report: &RunReport) -> Result<()> {
         let path = entry?.path();
         if path.extension().is_some_and(|e| e == "json") {
             if let Some(name) = path.file_name() {
-                copy(&path, &dir.join("eval").join(name))?;
+                write_atomic(&dir.join("eval").join(name), &read(&path)?)?;
             }
         }
     }
-    write_atomic(&dir.join("run.json"), (serde_json::to_string_pretty(report)? + "\n").as_bytes())?;
-    crate::plot::run_curves(run_dir, &report.summary, &dir.join("curves.svg"))
+    write_atomic(&dir.join("curves.svg"), &read(&eval_dir.join("curves.svg"))?)
 }

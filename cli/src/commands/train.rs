@@ -17,6 +17,7 @@
 
 use crate::experiment::ExperimentConfig;
 use crate::io::write_atomic;
+use crate::provenance::Provenance;
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
@@ -276,12 +277,17 @@ pub fn train(cfg: &ExperimentConfig, quiet: bool) -> Result<Report> {
 }
 
 /// Opens `loss.csv` for appending after cutting it back to the rows of iterations `<= keep`
-/// (rows written after the checkpoint a resumed run starts from).
+/// (rows written after the checkpoint a resumed run starts from). The file starts with one
+/// `#` comment line per training call that wrote it (commit, machine, first iteration), then
+/// the CSV header and rows (`numpy.loadtxt` and `pandas.read_csv(comment="#")` skip them).
 fn open_loss_log(path: &Path, keep: u64) -> Result<std::fs::File> {
+    let p = Provenance::collect(tch::Device::Cpu);
+    let mut comments = Vec::new();
     let mut rows = vec![LOSS_HEADER.to_string()];
     if path.exists() {
         let text =
             std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        comments.extend(text.lines().filter(|l| l.starts_with('#')).map(str::to_string));
         rows.extend(
             text.lines()
                 .skip(1)
@@ -294,7 +300,13 @@ fn open_loss_log(path: &Path, keep: u64) -> Result<std::fs::File> {
                 .map(str::to_string),
         );
     }
-    write_atomic(path, (rows.join("\n") + "\n").as_bytes())?;
+    comments.push(format!(
+        "# tptf train from iteration {keep}: commit {}, host {}, cpu {} ({} cores, {} torch \
+         threads), device {}, {}; config: config.yaml",
+        p.commit, p.hostname, p.cpu, p.cores, p.torch_threads, p.device, p.utc
+    ));
+    comments.extend(rows);
+    write_atomic(path, (comments.join("\n") + "\n").as_bytes())?;
     std::fs::OpenOptions::new()
         .append(true)
         .open(path)
