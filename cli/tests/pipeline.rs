@@ -1,50 +1,17 @@
 //! The demonstration → training → evaluation pipeline through the `tptf` binary: the smoke
 //! config end to end on the simulator, and bit-identical checkpoints after SIGKILL and resume.
 
-use serde_json::Value;
+mod common;
+
+use common::{json, run_ok, scratch, synthetic_dataset, tiny_train_config, tptf, TINY_TRANSPORTER};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::time::{Duration, Instant};
-use tptf_core::dataset::{Episode, Split, Step};
-use tptf_core::decode::{yaw_quaternion, PickPlace, Pose};
-use tptf_core::rng::Rng;
-
-fn repo() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
-}
-
-fn tptf() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_tptf"));
-    c.current_dir(repo());
-    c
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("tptf-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn json(path: &Path) -> Value {
-    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-}
-
-fn run_ok(cmd: &mut Command) -> String {
-    let out = cmd.output().unwrap();
-    assert!(
-        out.status.success(),
-        "{cmd:?} failed:\n{}\n{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
-}
+use tptf_core::dataset::Episode;
 
 /// The smoke config with its data and runs moved under `dir`.
 fn smoke_config(dir: &Path) -> PathBuf {
-    let text = std::fs::read_to_string(repo().join("configs/experiments/smoke.yaml")).unwrap();
+    let text = std::fs::read_to_string(common::repo().join("configs/experiments/smoke.yaml")).unwrap();
     let text = text
         .replace("runs_dir: runs", &format!("runs_dir: {}", dir.join("runs").display()))
         .replace("root: data", &format!("root: {}", dir.join("data").display()));
@@ -125,62 +92,6 @@ fn smoke_config_runs_demos_train_and_eval_end_to_end() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// Writes `n` synthetic 32×16 episodes (two actions each) under `<root>/block-insertion-train`.
-fn synthetic_dataset(root: &Path, n: u64) {
-    let dir = root.join("block-insertion-train");
-    std::fs::create_dir_all(&dir).unwrap();
-    let (rows, cols) = (32, 16);
-    let mut rng = Rng::seed_from_u64(42);
-    let pose = |row: f64, col: f64, yaw: f64| Pose {
-        position: [0.25 + col * 0.003125, -0.5 + row * 0.003125, 0.02],
-        orientation: yaw_quaternion(yaw),
-    };
-    for k in 0..n {
-        let mut steps = Vec::new();
-        for t in 0..3 {
-            let color = (0..rows * cols * 3).map(|_| rng.below(256) as u8).collect();
-            let height = (0..rows * cols).map(|_| rng.uniform() as f32 * 0.05).collect();
-            let action = (t < 2).then(|| PickPlace {
-                pose0: pose(8.0 + t as f64, 4.0 + k as f64, 0.0),
-                pose1: pose(24.0, 10.0 - t as f64, 1.5),
-            });
-            steps.push(Step {
-                color,
-                height,
-                action,
-                reward: 0.5 * f64::from(t.min(2)) / 1.0,
-                info: None,
-                raw: None,
-            });
-        }
-        let ep = Episode {
-            task: "block-insertion".into(),
-            split: Split::Train,
-            seed: 2 * k,
-            rows,
-            cols,
-            steps,
-        };
-        ep.write_npz(&dir.join(format!("{:06}.npz", 2 * k))).unwrap();
-    }
-}
-
-fn tiny_train_config(dir: &Path, name: &str) -> PathBuf {
-    let text = format!(
-        "name: {name}\ntask: block-insertion\nscale: smoke\nruns_dir: {runs}\nworkers: 1\n\
-         data: {{root: {data}, train_episodes: 3, test_episodes: 1}}\n\
-         model:\n  kind: transporter\n  base_width: 8\n  feature_channels: 3\n  transport: \
-         {{crop_size: 8, n_rotations: 4, interp: nearest, crop_strategy: window, correlation: fft}}\n\
-         train: {{n_demos: 2, iterations: 60, interval: 5, learning_rate: 1.0e-3, seed: 3, augment: true}}\n\
-         eval: {{episodes: 1}}\n",
-        runs = dir.join("runs").display(),
-        data = dir.join("data").display(),
-    );
-    let path = dir.join(format!("{name}.yaml"));
-    std::fs::write(&path, text).unwrap();
-    path
-}
-
 fn loss_rows(run: &Path) -> usize {
     std::fs::read_to_string(run.join("loss.csv"))
         .map(|t| t.lines().filter(|l| !l.starts_with('#')).count().saturating_sub(1))
@@ -191,7 +102,7 @@ fn loss_rows(run: &Path) -> usize {
 fn sigkill_at_three_points_and_resume_gives_identical_checkpoints() {
     let dir = scratch("resume");
     synthetic_dataset(&dir.join("data"), 3);
-    let reference = tiny_train_config(&dir, "reference");
+    let reference = tiny_train_config(&dir, "reference", TINY_TRANSPORTER, 60, 5);
     run_ok(tptf().args(["train", "--quiet", "--config"]).arg(&reference));
     let ref_ckpt = dir.join("runs/reference/checkpoints");
     let mut files: Vec<String> = std::fs::read_dir(&ref_ckpt)
@@ -203,7 +114,7 @@ fn sigkill_at_three_points_and_resume_gives_identical_checkpoints() {
 
     for (k, kill_after) in [4usize, 23, 41].into_iter().enumerate() {
         let name = format!("killed-{k}");
-        let config = tiny_train_config(&dir, &name);
+        let config = tiny_train_config(&dir, &name, TINY_TRANSPORTER, 60, 5);
         let run = dir.join("runs").join(&name);
         let mut child = tptf()
             .args(["train", "--quiet", "--config"])
