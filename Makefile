@@ -7,7 +7,7 @@ VENV := .venv
 PYTEST := $(VENV)/bin/python -m pytest
 TPTF := target/release/tptf
 
-.PHONY: setup build test check fmt-check clippy cargo-test pytest pytest-all quickstart smoke \
+.PHONY: setup build test check fmt-check clippy cargo-test pytest pytest-all ruff quickstart smoke \
 	throughput complexity bench clean-venv
 
 ## Create .venv with the pinned torch/numpy/pybullet and install ravens_sim (idempotent, fast).
@@ -19,7 +19,7 @@ build: setup
 	$(CARGO) build --release -p tptf-cli
 
 ## Everything CI runs, cheapest first.
-test: setup fmt-check clippy cargo-test pytest
+test: setup fmt-check ruff clippy cargo-test pytest
 
 check: test
 
@@ -38,6 +38,11 @@ pytest: setup
 
 pytest-all: setup
 	$(PYTEST) ravens_bridge/python -q
+
+## Lint the Python package, its tests and the scripts.
+ruff: setup
+	$(VENV)/bin/ruff check --config ravens_bridge/python/pyproject.toml ravens_bridge/python scripts \
+	  ravens_bridge/tests/fixture.py
 
 ## The main command: oracle demos for block-insertion, the Transporter trained at the CPU-sized
 ## config (configs/experiments/quickstart.yaml), every checkpoint evaluated on 20 test seeds;

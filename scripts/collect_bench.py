@@ -4,53 +4,31 @@
 Usage: scripts/collect_bench.py GROUP [GROUP ...] --command "the bench command that ran"
 
 Writes raw.csv (group, bench, median/mean/low/high in seconds) and summary.json with the
-commit, machine and command, so that every number in results/ can be traced to a run.
+provenance (commit, machine and command; ravens_sim.provenance), so that every number in
+results/ can be traced to a run.
 """
 
 import argparse
 import csv
-import io
 import datetime
+import io
 import json
-import os
-import platform
-import socket
-import subprocess
-import tempfile
 from pathlib import Path
+
+from ravens_sim.provenance import provenance, write_atomic, write_json_atomic
 
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def git(*args):
-    return subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True).stdout.strip()
-
-
-def cpu_model():
-    for line in Path("/proc/cpuinfo").read_text().splitlines():
-        if line.startswith("model name"):
-            return line.split(":", 1)[1].strip()
-    return platform.processor()
-
-
-def atomic_write(path: Path, text: str):
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    with os.fdopen(fd, "w") as f:
-        f.write(text)
-    os.chmod(tmp, 0o644)
-    os.replace(tmp, path)
-
-
 def main():
+    """Parse the arguments, collect the groups' medians and write raw.csv and summary.json."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("groups", nargs="+", help="criterion benchmark groups to collect")
     ap.add_argument("--command", required=True, help="the command that produced the benches")
     ap.add_argument("--out", type=Path, help="output directory (default results/bench/<date>-<host>)")
     args = ap.parse_args()
 
-    dirty = bool(git("status", "--porcelain", "--untracked-files=no"))
-    commit = git("rev-parse", "HEAD") + ("-dirty" if dirty else "")
+    origin = provenance(command=args.command, device="cpu")
     rows = []
     for group in args.groups:
         gdir = ROOT / "target" / "criterion" / group
@@ -67,22 +45,14 @@ def main():
                 "median_low_s": med["confidence_interval"]["lower_bound"] / 1e9,
                 "median_high_s": med["confidence_interval"]["upper_bound"] / 1e9,
                 "mean_s": e["mean"]["point_estimate"] / 1e9,
-                "commit": commit,
+                "commit": origin["commit"],
             })
     if not rows:
         raise SystemExit("no benchmarks found")
-    host = socket.gethostname()
     day = datetime.date.today().isoformat()
-    out = args.out or ROOT / "results" / "bench" / f"{day}-{host}"
+    out = args.out or ROOT / "results" / "bench" / f"{day}-{origin['hostname']}"
     summary = {
-        "provenance": {
-            "commit": commit,
-            "command": args.command,
-            "hostname": host,
-            "cpu": cpu_model(),
-            "cores": os.cpu_count(),
-            "utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        },
+        "provenance": origin,
         "scale": "paper input (320x160 observation, crop 64, 36 rotations), batch 1, CPU",
         "benches": rows,
     }
@@ -90,8 +60,8 @@ def main():
     w = csv.DictWriter(buf, fieldnames=list(rows[0]))
     w.writeheader()
     w.writerows(rows)
-    atomic_write(out / "raw.csv", buf.getvalue())
-    atomic_write(out / "summary.json", json.dumps(summary, indent=2) + "\n")
+    write_atomic(out / "raw.csv", buf.getvalue())
+    write_json_atomic(out / "summary.json", summary)
     for r in rows:
         print(f"{r['group']}/{r['bench']}: median {r['median_s']:.4f} s")
     print(f"wrote {out}")

@@ -3,14 +3,14 @@
 results/ravens/oracle/summary.md, beside the original benchmark's figures.
 
 The "original" columns are the reference measurements of the original Ravens code quoted in the
-benchmark fact sheet (shared/spec/ravens-benchmark.md, section 18): they are the original's
+benchmark fact sheet (docs/benchmark.md, section 18): they are the original's
 numbers, not ours, and were measured on train seeds.
 """
 
 import json
-import os
-import tempfile
 from pathlib import Path
+
+from ravens_sim.provenance import write_atomic
 
 ROOT = Path(__file__).resolve().parent.parent
 DIR = ROOT / "results" / "ravens" / "oracle"
@@ -45,9 +45,9 @@ FAILURES = [
     "* **Edge picks that miss the object** (place-red-in-green 79, stack-block-pyramid 87,",
     "  palletizing-boxes 3). The",
     "  oracle samples a pick pixel from the object's mask and `pix_to_xyz` returns the cell's",
-    "  corner (spec 17.13; the original's mask erosion is commented out), so a few mask pixels",
+    "  corner (docs/benchmark.md §17.13; the original's mask erosion is commented out), so a few mask pixels",
     "  lie just outside the block's face. The suction tip then descends beside the block while",
-    "  the wider head lands on its edge; only the tip's contacts count (spec 5.1) and the",
+    "  the wider head lands on its edge; only the tip's contacts count (docs/benchmark.md §5.1) and the",
     "  descent has no floor (6.1), so the arm presses the block into the floor until the tip",
     "  touches the plane, the gripper activates on the plane with nothing attached (17.4), the",
     "  grasp check fails and the arm retreats to the pre-pick pose (6.1 step 7). The released",
@@ -59,11 +59,11 @@ FAILURES = [
     "  the handful of pixels furthest outside the face.",
     "* **IK converging to the wrong arm configuration** (align-box-corner 95,",
     "  stack-block-pyramid 55). From the post-pick joints, PyBullet's damped least squares",
-    "  (parameters of spec 2.4) lands on a flipped elbow far from the target for a wide range",
+    "  (parameters of docs/benchmark.md §2.4) lands on a flipped elbow far from the target for a wide range",
     "  of place yaws, and `movep` has no check on the solution (as in the original), so every",
     "  later Cartesian step stays in that configuration. Solving from the home pose succeeds.",
     "  Palletizing-boxes 21 and 31 fail the same way on the transfer to a top-layer slot",
-    "  (bottom-layer boxes are paired with top-layer slots, spec 17.9, so the approach point is",
+    "  (bottom-layer boxes are paired with top-layer slots, docs/benchmark.md §17.9, so the approach point is",
     "  high, near the arm's reach): the arm flips, drops the box off the pallet, and because IK",
     "  always starts from the current joints it stays on that branch for the rest of the",
     "  episode. Solving IK from simulated lifts to random top-layer approach poses flips the",
@@ -74,14 +74,14 @@ FAILURES = [
     "  point a few millimetres from a box's edge, the suction head's body rests against the",
     "  box's side and drags or tips it when it rises after the release; a box later paired",
     "  with the slot above the gap rests on a neighbour's edge and falls. 67, 73 and 87 then",
-    "  end through the \"last box\" rule of spec 8.6 after the 18th spawn (73 at 17/18 boxes,",
+    "  end through the \"last box\" rule of docs/benchmark.md §8.6 after the 18th spawn (73 at 17/18 boxes,",
     "  as the original's one failure), 45 retries the unsupported slot until max steps.",
     "  Palletizing-boxes 61 and 69 are the IK flip above.",
     "* **Blocks that slip after release** (stack-block-pyramid 47, 61, 71): the held block",
     "  arrives fast, sinks slightly into its support and, with an off-centre suction point,",
     "  tumbles when released; completed goal stages are never re-checked (7.3), so a displaced",
     "  lower block leaves the top slot unsupported for every retry.",
-    "* **Upside-down cubes** (stack-block-pyramid 53, 75): the yaw convention of spec 0 reads",
+    "* **Upside-down cubes** (stack-block-pyramid 53, 75): the yaw convention of docs/benchmark.md §0 reads",
     "  a flipped cube's yaw mirrored, so each correction turns it the wrong way.",
     "* **Rope** (manipulating-rope 59): picks aimed at a bead's visual sphere miss its smaller",
     "  collision shape (8.9) and one pick drags the rope away; chaotic, one episode in 50.",
@@ -89,7 +89,25 @@ FAILURES = [
 ]
 
 
+def origin(report: dict) -> dict:
+    """A report's provenance record (ravens_sim.provenance).
+
+    Reports made before that record existed (the committed ones) carry `command`, `commit`
+    and `machine` (hostname, cpu, cores) at the top level instead; they are read as one.
+
+    Args:
+        report: a decoded `python -m ravens_sim oracle` report.
+
+    Returns:
+        A dict with at least command, commit, hostname, cpu and cores.
+    """
+    if "provenance" in report:
+        return report["provenance"]
+    return {"command": report["command"], "commit": report["commit"], **report["machine"]}
+
+
 def main():
+    """Read the reports, write summary.md atomically and print it."""
     rows, commits = [], set()
     for task in ORIGINAL:
         path = DIR / f"{task}.json"
@@ -103,14 +121,15 @@ def main():
             td = json.loads(timing.read_text())
             t = td["summary"]["mean_time_per_episode"]
             task_label = f"{task}*"
+            timed = origin(td)
             TIMING_NOTE.append(
-                f"\\* {task}: time columns from `{td['command']}` ({td['summary']['episodes']} "
-                f"episodes, commit {td['git_commit'][:7]}), run on a quiet machine two tasks at a "
+                f"\\* {task}: time columns from `{timed['command']}` ({td['summary']['episodes']} "
+                f"episodes, commit {timed['commit'][:7]}), run on a quiet machine two tasks at a "
                 "time like the others, because its 50-seed sweep shared the machine with a "
                 "training run.")
         else:
             task_label = task
-        commits.add(d["git_commit"])
+        commits.add(origin(d)["commit"])
         n = d["scale"]["episodes"]
         wins = sum(e["success"] for e in d["episodes"])
         o = ORIGINAL[task]
@@ -131,7 +150,7 @@ def main():
             f"| {d['scale']['task']} | {d['scale']['renderer']} | "
             f"{sum(e['success'] for e in d['episodes'])}/{s['episodes']} | {s['mean_steps']:.2f} "
             f"| {t['total']:.2f} | {t['render_agent']:.2f} | {t['render_oracle']:.2f} "
-            f"| {d['git_commit'][:7]} |")
+            f"| {origin(d)['commit'][:7]} |")
     if renderer_rows:
         TIMING_NOTE.extend([
             "## Renderers",
@@ -148,7 +167,7 @@ def main():
             "",
         ])
     for p in sorted(DIR.glob("*.json")):
-        machine = json.loads(p.read_text())["machine"]
+        machine = origin(json.loads(p.read_text()))
     text = "\n".join([
         "# Oracle demonstrators on the test split (50 seeds each)",
         "",
@@ -174,11 +193,7 @@ def main():
         *TIMING_NOTE,
         *FAILURES,
     ])
-    fd, tmp = tempfile.mkstemp(dir=DIR, prefix=".summary.")
-    with os.fdopen(fd, "w") as f:
-        f.write(text)
-    os.chmod(tmp, 0o644)
-    os.replace(tmp, DIR / "summary.md")
+    write_atomic(DIR / "summary.md", text)
     print(text)
 
 

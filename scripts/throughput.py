@@ -14,21 +14,21 @@ Run on a quiet machine: every number is wall time. Usage:
 
 import argparse
 import json
-import os
-import platform
 import re
 import shutil
-import socket
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
+
+from ravens_sim.provenance import provenance, write_json_atomic
 
 ROOT = Path(__file__).resolve().parent.parent
 TPTF = ROOT / "target" / "release" / "tptf"
 
 
 def sh(*cmd, **kw):
+    """Run a command in the repository root, echoing it; exit with its output if it fails."""
     print("+", " ".join(map(str, cmd)), flush=True)
     done = subprocess.run(list(map(str, cmd)), capture_output=True, text=True, cwd=ROOT, **kw)
     if done.returncode:
@@ -36,16 +36,8 @@ def sh(*cmd, **kw):
     return done
 
 
-def machine():
-    cpu = platform.processor() or "unknown"
-    for line in Path("/proc/cpuinfo").read_text().splitlines():
-        if line.startswith("model name"):
-            cpu = line.split(":", 1)[1].strip()
-            break
-    return {"hostname": socket.gethostname(), "cpu": cpu, "cores": os.cpu_count()}
-
-
 def demos_rate(tmp, workers, n):
+    """`tptf demos` of n block-insertion train episodes with `workers` workers: its rate."""
     root = Path(tmp) / f"demos-w{workers}"
     out = sh(TPTF, "demos", "--quiet", "--task", "block-insertion", "--split", "train", "--n", n,
              "--workers", workers, "--root", root).stdout
@@ -57,6 +49,7 @@ def demos_rate(tmp, workers, n):
 
 
 def eval_rate(tmp, run, workers, n):
+    """`tptf eval` of the last checkpoint of `run` (copied) on n test episodes: its rate."""
     checkpoints = sorted((run / "checkpoints").glob("iter-*.json"))
     if not checkpoints:
         sys.exit(f"{run} has no checkpoint")
@@ -75,6 +68,7 @@ def eval_rate(tmp, run, workers, n):
 
 
 def fusion_times():
+    """Criterion median of the Rust fusion and the numpy reference's median, both measured now."""
     # A fresh fixture, so that numpy's time is measured now, on this machine.
     shutil.rmtree(ROOT / "target/fusion-fixture", ignore_errors=True)
     sh("cargo", "bench", "-p", "ravens-bridge", "--bench", "fusion")
@@ -88,6 +82,7 @@ def fusion_times():
 
 
 def main():
+    """Parse the arguments, measure, and write the report atomically."""
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--run", type=Path, required=True, help="a trained run directory")
@@ -97,20 +92,15 @@ def main():
     sh("cargo", "build", "--release", "-p", "tptf-cli")
     with tempfile.TemporaryDirectory() as tmp:
         report = {
-            "command": " ".join(["scripts/throughput.py", *sys.argv[1:]]),
-            "git_commit": sh("git", "rev-parse", "HEAD").stdout.strip()
-            + ("-dirty" if sh("git", "status", "--porcelain", "--untracked-files=no").stdout.strip()
-               else ""),
-            "machine": machine(),
+            "provenance": provenance(command=" ".join(["scripts/throughput.py", *sys.argv[1:]]),
+                                     device="cpu"),
             "demos": [demos_rate(tmp, w, args.n) for w in (1, 2)],
             "eval": [eval_rate(tmp, args.run.resolve(), w, args.n) for w in (1, 2)],
             "fusion": fusion_times(),
         }
-    out = args.out or ROOT / "results" / "bridge" / f"throughput-{socket.gethostname()}.json"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.name}.tmp")
-    tmp.write_text(json.dumps(report, indent=2) + "\n")
-    os.replace(tmp, out)
+    hostname = report["provenance"]["hostname"]
+    out = args.out or ROOT / "results" / "bridge" / f"throughput-{hostname}.json"
+    write_json_atomic(out, report)
     print(json.dumps(report, indent=2))
 
 

@@ -12,9 +12,10 @@ use tch::{Kind, Tensor};
 use tptf_baselines::transporter::run_backbone;
 use tptf_baselines::{Transporter, TransporterConfig};
 use tptf_core::correlate::{correlate, CorrelationMethod};
-use tptf_core::geometry::{rotated_crops, rotation_angles, CropStrategy, Interp, Padding, Pixel};
+use tptf_core::geometry::{rotated_crops, rotation_angles, CropStrategy, Interp, Padding};
 use tptf_core::loss::{cross_entropy, flat_index};
 use tptf_core::{preprocess, testing, train};
+use tptf_episode::Pixel;
 
 fn model(crop_strategy: CropStrategy, correlation: CorrelationMethod) -> Transporter {
     tch::manual_seed(0);

@@ -1,5 +1,5 @@
 //! The Transporter Networks baseline (Zeng et al., CoRL 2020) as the thesis compares against
-//! it (thesis §2.3 and Table 4.3; Ravens spec §12).
+//! it (thesis §2.3 and Table 4.3; docs/benchmark.md §12).
 //!
 //! * [`resnet`]: the ResNet43-8s hourglass FCN (no batch normalisation, Glorot init).
 //! * [`transporter`]: attention (6 → 1), key (6 → 3) and query (6 → 3) ResNet43-8s on the

@@ -1,4 +1,4 @@
-//! ResNet43-8s (Ravens spec §12.4): an encoder–decoder of bottleneck blocks without batch
+//! ResNet43-8s (docs/benchmark.md §12.4): an encoder–decoder of bottleneck blocks without batch
 //! normalisation that keeps the spatial size (H and W divisible by 8), with linear output.
 //!
 //! Widths scale with [`ResNet43Config::base_width`] (64 in the original): stages use

@@ -1,4 +1,4 @@
-//! The Transporter agent's networks (Ravens spec §12.5–12.7): attention ResNet43-8s (6 → 1)
+//! The Transporter agent's networks (docs/benchmark.md §12.5–12.7): attention ResNet43-8s (6 → 1)
 //! on the observation padded to a square; key ResNet43-8s (6 → 3) on the observation padded
 //! by half the crop; query ResNet43-8s (6 → 3) on the R rotated crops around the pick;
 //! cross-correlation into `[R, H, W]` place logits.
@@ -9,10 +9,11 @@ use tch::nn::{self, ModuleT};
 use tch::{Device, Tensor};
 use tptf_core::complexity::{Convention, Counter, Counts};
 use tptf_core::decode::argmax;
-use tptf_core::geometry::{Padding, Pixel};
+use tptf_core::geometry::Padding;
 use tptf_core::heads::{Attention, Transport, TransportConfig};
 use tptf_core::model::{Logits, PickPlaceModel};
 use tptf_core::{preprocess, CoreError};
+use tptf_episode::Pixel;
 
 /// Hyper-parameters of the Transporter.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

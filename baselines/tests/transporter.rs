@@ -4,9 +4,10 @@
 use tch::{Kind, Tensor};
 use tptf_baselines::{Transporter, TransporterConfig};
 use tptf_core::decode::{argmax, Labels};
-use tptf_core::geometry::{rotated_crops, rotation_angles, CropStrategy, Padding, Pixel};
+use tptf_core::geometry::{rotated_crops, rotation_angles, CropStrategy, Padding};
 use tptf_core::model::PickPlaceModel;
 use tptf_core::{preprocess, testing};
+use tptf_episode::Pixel;
 
 fn tiny(seed: i64) -> Transporter {
     testing::seeded(seed, || {

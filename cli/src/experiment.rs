@@ -1,29 +1,33 @@
-//! Experiment configs (`configs/experiments/*.yaml`): one task, one model, how many
+//! Experiment configs (`configs/{smoke,cpu,paper}/*.yaml`): one task, one model, how many
 //! demonstrations to generate and train on, the training schedule and the evaluation.
 //!
-//! The protocol follows Ravens spec §10–§11 (thesis §4.1): train seeds even and test seeds odd,
-//! only successful demonstrations kept, one sample per iteration drawn from `n_demos` episodes
-//! chosen with the run's seed, a checkpoint every `interval` iterations, each checkpoint scored
-//! by the mean total reward over held-out test episodes.
+//! The protocol follows docs/benchmark.md §10–§11 (thesis §4.1): train seeds even and test
+//! seeds odd, only successful demonstrations kept, one sample per iteration drawn from
+//! `n_demos` episodes chosen with the run's seed, a checkpoint every `interval` iterations,
+//! each checkpoint scored by the mean total reward over held-out test episodes.
+//!
+//! # The model, by name
+//!
+//! An experiment file names its model instead of repeating it, and may override fields:
+//!
+//! ```yaml
+//! model:
+//!   name: transporter   # configs/models/transporter.yaml
+//!   base_width: 32      # overrides, merged into that file (mappings field by field)
+//! ```
+//!
+//! `models/<name>.yaml` is looked up in the experiment file's directory and then in each parent
+//! directory (so `configs/cpu/x.yaml` finds `configs/models/`). The resolved config, with the
+//! whole model inline under `kind`, is what a run directory keeps as `config.yaml`; a file whose
+//! `model` has `kind` instead of `name` is read as such a resolved config.
 
 use crate::config::ModelConfig;
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
-
-/// The ten Ravens tasks (spec §8).
-pub const TASKS: [&str; 10] = [
-    "align-box-corner",
-    "assembling-kits",
-    "block-insertion",
-    "manipulating-rope",
-    "packing-boxes",
-    "palletizing-boxes",
-    "place-red-in-green",
-    "stack-block-pyramid",
-    "sweeping-piles",
-    "towers-of-hanoi",
-];
+use tptf_core::model::PickPlaceModel;
+use tptf_episode::tasks::{is_task, TASKS};
+use tptf_episode::Split;
 
 /// What a run's numbers may be compared with: a label stored with every result.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -71,14 +75,14 @@ pub struct DataConfig {
     /// Successful train-split episodes to generate (even seeds).
     pub train_episodes: usize,
     /// Successful test-split episodes to generate (odd seeds); their seeds are the evaluation
-    /// scenes (spec §11).
+    /// scenes (docs/benchmark.md §11).
     pub test_episodes: usize,
     /// Also store the three raw camera images per step (about 6 MB per step before compression).
     #[serde(default)]
     pub raw_images: bool,
 }
 
-/// The training schedule (spec §10.3, §12.7).
+/// The training schedule (docs/benchmark.md §10.3, §12.7).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrainConfig {
@@ -93,11 +97,11 @@ pub struct TrainConfig {
     pub learning_rate: f64,
     /// Run seed: the demo subset, the samples, the augmentation and the initial weights.
     pub seed: u64,
-    /// SE(2) augmentation of every sample (spec §12.2).
+    /// SE(2) augmentation of every sample (docs/benchmark.md §12.2).
     pub augment: bool,
 }
 
-/// Evaluation of the checkpoints (spec §11).
+/// Evaluation of the checkpoints (docs/benchmark.md §11).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EvalConfig {
@@ -125,7 +129,7 @@ impl ExperimentConfig {
         if self.name.is_empty() || self.name.contains('/') || self.name.starts_with('.') {
             field("name", format!("must be a plain directory name, got {:?}", self.name))?;
         }
-        if !TASKS.contains(&self.task.as_str()) {
+        if !is_task(&self.task) {
             field("task", format!("unknown task {:?}; valid: {}", self.task, TASKS.join(", ")))?;
         }
         if self.workers == 0 {
@@ -172,9 +176,39 @@ impl ExperimentConfig {
         Ok(())
     }
 
-    /// Parses and validates a YAML experiment config.
+    /// Parses, resolves (see the module docs) and validates an experiment file; errors name the
+    /// file and the field.
     pub fn from_yaml_file(path: &Path) -> Result<Self> {
-        crate::config::read_yaml(path, Self::validate)
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let mut value: serde_yaml::Value =
+            serde_yaml::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
+        if let Some(model) = value.get_mut("model") {
+            resolve_model(path, model)
+                .with_context(|| format!("{}: field `model`", path.display()))?;
+        }
+        let cfg: Self =
+            serde_yaml::from_value(value).with_context(|| format!("parsing {}", path.display()))?;
+        cfg.validate().with_context(|| format!("validating {}", path.display()))?;
+        Ok(cfg)
+    }
+
+    /// The resolved config of a run directory (`run/config.yaml`), placed where the directory
+    /// is now: `runs_dir` and `name` are taken from `run`'s path, wherever it has moved.
+    pub fn from_run_dir(run: &Path) -> Result<Self> {
+        let mut cfg = Self::from_yaml_file(&run.join("config.yaml"))?;
+        cfg.runs_dir = run.parent().map(Path::to_path_buf).unwrap_or_default();
+        if let Some(name) = run.file_name() {
+            cfg.name = name.to_string_lossy().into_owned();
+        }
+        Ok(cfg)
+    }
+
+    /// Builds the config's model with fresh weights on the CPU, libtorch's generator seeded by
+    /// the run seed (the only use of that generator in a run).
+    pub fn build_model(&self) -> Result<Box<dyn PickPlaceModel>> {
+        tch::manual_seed(self.train.seed as i64);
+        self.model.build(tch::Device::Cpu)
     }
 
     /// The run directory.
@@ -183,8 +217,8 @@ impl ExperimentConfig {
     }
 
     /// The dataset directory of a split.
-    pub fn dataset_dir(&self, split: tptf_core::dataset::Split) -> PathBuf {
-        dataset_dir(&self.data.root, &self.task, split)
+    pub fn dataset_dir(&self, split: Split) -> PathBuf {
+        tptf_episode::dataset::dataset_dir(&self.data.root, &self.task, split)
     }
 
     /// Checkpoint iterations of the schedule: every `interval`, and the last iteration.
@@ -198,7 +232,54 @@ impl ExperimentConfig {
     }
 }
 
-/// `<root>/<task>-<split>`.
-pub fn dataset_dir(root: &Path, task: &str, split: tptf_core::dataset::Split) -> PathBuf {
-    root.join(format!("{task}-{split}"))
+/// Replaces a `model: {name: N, ...overrides}` mapping by `models/N.yaml` (found from
+/// `experiment`'s directory upwards) with the overrides merged in; leaves a resolved model
+/// (one with `kind`) as it is.
+fn resolve_model(experiment: &Path, model: &mut serde_yaml::Value) -> Result<()> {
+    let serde_yaml::Value::Mapping(fields) = model else {
+        bail!("expected a mapping `{{name: <model config>, ...overrides}}`");
+    };
+    let name_key = serde_yaml::Value::from("name");
+    let Some(name) = fields.remove(&name_key) else {
+        if fields.contains_key("kind") {
+            return Ok(());
+        }
+        bail!("`model.name` is missing: name a model config of configs/models/");
+    };
+    let Some(name) = name.as_str() else { bail!("`model.name` must be a string") };
+    if fields.contains_key("kind") {
+        bail!("`model` has both `name` and `kind`: the kind comes from models/{name}.yaml");
+    }
+    let dir = experiment.parent().unwrap_or(Path::new("."));
+    let file = dir
+        .ancestors()
+        .map(|d| d.join("models").join(format!("{name}.yaml")))
+        .find(|f| f.is_file())
+        .with_context(|| {
+            format!("`model.name`: no models/{name}.yaml in {} or any parent", dir.display())
+        })?;
+    let text =
+        std::fs::read_to_string(&file).with_context(|| format!("reading {}", file.display()))?;
+    let mut base: serde_yaml::Value =
+        serde_yaml::from_str(&text).with_context(|| format!("parsing {}", file.display()))?;
+    merge(&mut base, std::mem::take(model));
+    *model = base;
+    Ok(())
+}
+
+/// Merges `over` into `base`: mappings field by field (recursively), anything else replaced.
+fn merge(base: &mut serde_yaml::Value, over: serde_yaml::Value) {
+    match (base, over) {
+        (serde_yaml::Value::Mapping(b), serde_yaml::Value::Mapping(o)) => {
+            for (k, v) in o {
+                match b.get_mut(&k) {
+                    Some(slot) => merge(slot, v),
+                    None => {
+                        b.insert(k, v);
+                    }
+                }
+            }
+        }
+        (b, o) => *b = o,
+    }
 }

@@ -60,12 +60,9 @@ pub fn training_curves(
     scores: &[(u64, f64, f64)],
     window: usize,
 ) -> Result<()> {
-    let tmp = path.with_file_name(format!(
-        ".{}.tmp",
-        path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
-    ));
+    let mut svg = String::new();
     {
-        let root = SVGBackend::new(&tmp, (1000, 420)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, (1000, 420)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| anyhow!("plot: {e}"))?;
         let (left, right) = root.split_horizontally(500);
         let max_it = losses.last().map(|r| r.iteration).unwrap_or(1).max(1) as f64;
@@ -129,7 +126,7 @@ pub fn training_curves(
             .map_err(|e| anyhow!("plot: {e}"))?;
         root.present().map_err(|e| anyhow!("plot: {e}"))?;
     }
-    std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))
+    Ok(tptf_episode::write_atomic(path, svg.as_bytes())?)
 }
 
 /// `curves.svg` of a run: its loss log and the scores of its evaluation summary.

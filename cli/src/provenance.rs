@@ -1,4 +1,6 @@
-//! Where a result came from: commit, machine, device, command line.
+//! Where a result came from: commit, machine, device, command line. The keys are the same as
+//! those of the Python helper `ravens_sim.provenance.provenance`, so every result file of the
+//! project, whichever language wrote it, carries one record.
 
 use serde::{Deserialize, Serialize};
 use std::process::Command;
@@ -14,6 +16,10 @@ pub struct Provenance {
     pub hostname: String,
     /// CPU model name.
     pub cpu: String,
+    /// Every flag of the CPU (`/proc/cpuinfo`), sorted: the instruction sets (AVX-512, AMX,
+    /// bf16) libtorch's kernels chose from. Absent in files of older versions.
+    #[serde(default)]
+    pub cpu_flags: Vec<String>,
     /// Logical cores.
     pub cores: usize,
     /// libtorch intra-op threads.
@@ -35,15 +41,20 @@ impl Provenance {
         let commit = output("git", &["rev-parse", "HEAD"]).unwrap_or_else(|| "unknown".into());
         let dirty = output("git", &["status", "--porcelain", "--untracked-files=no"])
             .is_some_and(|s| !s.is_empty());
-        let cpu = std::fs::read_to_string("/proc/cpuinfo")
-            .ok()
-            .and_then(|s| {
-                s.lines()
-                    .find(|l| l.starts_with("model name"))
-                    .and_then(|l| l.split(':').nth(1))
-                    .map(|m| m.trim().to_string())
-            })
-            .unwrap_or_else(|| "unknown".into());
+        let cpuinfo = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
+        let field = |key: &str| {
+            cpuinfo
+                .lines()
+                .find(|l| l.split(':').next().is_some_and(|k| k.trim() == key))
+                .and_then(|l| l.split_once(':'))
+                .map(|(_, v)| v.trim().to_string())
+        };
+        let cpu = field("model name").unwrap_or_else(|| "unknown".into());
+        let mut cpu_flags: Vec<String> = field("flags")
+            .map(|f| f.split_whitespace().map(str::to_string).collect())
+            .unwrap_or_default();
+        cpu_flags.sort();
+        cpu_flags.dedup();
         let device = match device {
             tch::Device::Cuda(i) => {
                 let name = output("nvidia-smi", &["--query-gpu=name", "--format=csv,noheader"])
@@ -53,11 +64,13 @@ impl Provenance {
             }
             _ => "cpu".into(),
         };
+        let known = commit != "unknown";
         Self {
-            commit: if dirty { format!("{commit}-dirty") } else { commit },
+            commit: if dirty && known { format!("{commit}-dirty") } else { commit },
             command: std::env::args().collect::<Vec<_>>().join(" "),
             hostname: output("hostname", &[]).unwrap_or_else(|| "unknown".into()),
             cpu,
+            cpu_flags,
             cores: std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
             torch_threads: tch::get_num_threads(),
             device,

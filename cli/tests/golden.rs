@@ -10,15 +10,17 @@
 
 mod common;
 
-use common::{run_ok, scratch, synthetic_dataset, tiny_train_config, tptf, TINY_TPTF, TINY_TRANSPORTER};
+use common::{
+    run_ok, scratch, synthetic_dataset, tiny_train_config, tptf, TINY_TPTF, TINY_TRANSPORTER,
+};
 use serde_json::{json, Value};
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
 use tch::Tensor;
 use tptf_cli::config::ModelConfig;
-use tptf_core::dataset::Episode;
 use tptf_core::testing::seeded;
-use tptf_core::workspace::AGENT;
+use tptf_core::Agent;
+use tptf_episode::{Episode, AGENT};
 
 const REL_TOL: f64 = 1e-3;
 
@@ -49,7 +51,10 @@ fn tensor_sums(path: &Path) -> Value {
     let mut sums = serde_json::Map::new();
     for (name, t) in tensors {
         let t = t.to_kind(tch::Kind::Double);
-        sums.insert(name, json!([t.sum(None).double_value(&[]), t.abs().sum(None).double_value(&[])]));
+        sums.insert(
+            name,
+            json!([t.sum(None).double_value(&[]), t.abs().sum(None).double_value(&[])]),
+        );
     }
     Value::Object(sums)
 }
@@ -106,10 +111,25 @@ fn tiny_models() -> Vec<(&'static str, &'static str)> {
                      crop_strategy: window, correlation: fft}\n";
     let leak = |s: String| -> &'static str { Box::leak(s.into_boxed_str()) };
     vec![
-        ("transporter", leak(format!("kind: transporter\nbase_width: 8\nfeature_channels: 3\n{transport}"))),
-        ("tptf", leak(format!("kind: tptf\n{}attention: {{head_dim: 8}}\n{transport}", backbone(16)))),
-        ("tptf-xs", leak(format!("kind: tptf-xs\n{}attention: {{head_dim: 8}}\n{transport}", backbone(32)))),
-        ("sptptf", leak(format!("kind: sptptf\n{}spectral: {{init_std: 0.02}}\n{transport}", backbone(16)))),
+        (
+            "transporter",
+            leak(format!("kind: transporter\nbase_width: 8\nfeature_channels: 3\n{transport}")),
+        ),
+        (
+            "tptf",
+            leak(format!("kind: tptf\n{}attention: {{head_dim: 8}}\n{transport}", backbone(16))),
+        ),
+        (
+            "tptf-xs",
+            leak(format!("kind: tptf-xs\n{}attention: {{head_dim: 8}}\n{transport}", backbone(32))),
+        ),
+        (
+            "sptptf",
+            leak(format!(
+                "kind: sptptf\n{}spectral: {{init_std: 0.02}}\n{transport}",
+                backbone(16)
+            )),
+        ),
     ]
 }
 
@@ -117,16 +137,14 @@ fn tiny_models() -> Vec<(&'static str, &'static str)> {
 /// with the sums of its pick logits and of the place logits for that pick.
 fn recorded_actions() -> Value {
     let episode = Episode::read_npz(&fixtures().join("block-insertion-test-000001.npz")).unwrap();
-    let step = &episode.steps[0];
-    let (rows, cols) = (episode.rows as i64, episode.cols as i64);
-    let obs = tptf_core::augment::to_input(&step.color, &step.height, episode.rows, episode.cols);
-    let heights = Tensor::from_slice(&step.height).view([rows, cols]); // [H*W] -> [H, W]
+    let map = &episode.steps[0].map;
     let mut out = serde_json::Map::new();
     for (name, yaml) in tiny_models() {
         let cfg: ModelConfig = serde_yaml::from_str(yaml).unwrap();
-        let model = seeded(0, || cfg.build(tch::Device::Cpu)).unwrap();
-        let action = model.act(&AGENT, &obs, &heights).unwrap();
-        let logits = tch::no_grad(|| model.forward_t(&obs, None, false)).unwrap();
+        let agent = Agent::new(seeded(0, || cfg.build(tch::Device::Cpu)).unwrap(), AGENT);
+        let action = agent.act(map).unwrap();
+        let obs = agent.get_input(map);
+        let logits = tch::no_grad(|| agent.model().forward_t(&obs, None, false)).unwrap();
         out.insert(
             name.to_string(),
             json!({
@@ -172,7 +190,11 @@ fn diff(want: &Value, got: &Value, path: &str, exact: bool, out: &mut Vec<String
         }
         (Value::Number(a), Value::Number(b)) if a.is_f64() || b.is_f64() => {
             let (a, b) = (a.as_f64().unwrap(), b.as_f64().unwrap());
-            let close = if exact { a == b } else { (a - b).abs() <= REL_TOL * a.abs().max(b.abs()).max(1e-6) };
+            let close = if exact {
+                a == b
+            } else {
+                (a - b).abs() <= REL_TOL * a.abs().max(b.abs()).max(1e-6)
+            };
             if !close {
                 out.push(format!("{path}: golden {a}, now {b}"));
             }

@@ -7,11 +7,12 @@ use common::{json, run_ok, scratch, synthetic_dataset, tiny_train_config, tptf, 
 use std::path::{Path, PathBuf};
 use std::process::Stdio;
 use std::time::{Duration, Instant};
-use tptf_core::dataset::Episode;
+use tptf_episode::Episode;
 
 /// The smoke config with its data and runs moved under `dir`.
 fn smoke_config(dir: &Path) -> PathBuf {
-    let text = std::fs::read_to_string(common::repo().join("configs/experiments/smoke.yaml")).unwrap();
+    let text =
+        std::fs::read_to_string(common::repo().join("configs/experiments/smoke.yaml")).unwrap();
     let text = text
         .replace("runs_dir: runs", &format!("runs_dir: {}", dir.join("runs").display()))
         .replace("root: data", &format!("root: {}", dir.join("data").display()));

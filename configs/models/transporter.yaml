@@ -1,4 +1,4 @@
-# The Transporter Networks baseline (Ravens spec §12): three ResNet43-8s, 29.50M parameters.
+# The Transporter Networks baseline (docs/benchmark.md §12): three ResNet43-8s, 29.50M parameters.
 kind: transporter
 base_width: 64          # ResNet43-8s first-stage width of the original
 feature_channels: 3     # key/query output channels

@@ -1,17 +1,14 @@
-//! The original agent's training sampler (Ravens spec §10.3) and SE(2) data augmentation
-//! (spec §12.2), deterministic given an [`Rng`].
+//! The original agent's training sampler (docs/benchmark.md §10.3) and SE(2) data augmentation
+//! (docs/benchmark.md §12.2), deterministic given an [`Rng`].
 //!
 //! Images are row-major: colour `(rows, cols, 3)` uint8 and height `(rows, cols)` in metres.
 //! The transform works in `(x = column, y = row)` coordinates.
 
-use crate::dataset::Episode;
 use crate::decode::Labels;
-use crate::geometry::Pixel;
 use crate::rng::Rng;
-use crate::workspace::Workspace;
 use crate::CoreError;
 use std::f64::consts::PI;
-use tch::{Kind, Tensor};
+use tptf_episode::{Episode, Heightmap, Pixel, Workspace};
 
 /// Resamples of (θ, t) tried by [`augment`] before giving up.
 pub const MAX_RESAMPLES: usize = 1000;
@@ -19,40 +16,19 @@ pub const MAX_RESAMPLES: usize = 1000;
 /// One training sample: the fused observation and its labels.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Sample {
-    /// Colour map, row-major `(rows, cols, 3)`.
-    pub color: Vec<u8>,
-    /// Height map in metres, row-major `(rows, cols)`.
-    pub height: Vec<f32>,
-    /// Image rows.
-    pub rows: usize,
-    /// Image columns.
-    pub cols: usize,
+    /// The fused colour and height map.
+    pub map: Heightmap,
     /// Pick pixel, place pixel and rotation bin.
     pub labels: Labels,
 }
 
 impl Sample {
     fn check(&self) -> Result<(), CoreError> {
-        let pixels = self.rows * self.cols;
-        if self.color.len() != pixels * 3 {
-            return Err(CoreError::Shape {
-                what: "sample colour",
-                expected: format!("{}x{}x3 values", self.rows, self.cols),
-                got: vec![self.color.len() as i64],
-            });
-        }
-        if self.height.len() != pixels {
-            return Err(CoreError::Shape {
-                what: "sample height",
-                expected: format!("{}x{} values", self.rows, self.cols),
-                got: vec![self.height.len() as i64],
-            });
-        }
-        Ok(())
+        self.map.check().map_err(|m| CoreError::Sampling { reason: format!("sample map: {m}") })
     }
 }
 
-/// Draws the episode subset of a training run (spec §10.3): `n_demos` seeds without replacement
+/// Draws the episode subset of a training run (docs/benchmark.md §10.3): `n_demos` seeds without replacement
 /// from `seeds` (sorted ascending first, so the listing order does not matter). The result is in
 /// draw order.
 pub fn demo_subset(seeds: &[u64], n_demos: usize, rng: &mut Rng) -> Result<Vec<u64>, CoreError> {
@@ -67,7 +43,7 @@ pub fn demo_subset(seeds: &[u64], n_demos: usize, rng: &mut Rng) -> Result<Vec<u
     Ok(picks.into_iter().map(|i| sorted[i]).collect())
 }
 
-/// One training sample of `episode` (spec §10.3): a step drawn uniformly from `0..T` (the final
+/// One training sample of `episode` (docs/benchmark.md §10.3): a step drawn uniformly from `0..T` (the final
 /// entry has no action), with labels from [`Labels::from_action`].
 pub fn sample_step(
     episode: &Episode,
@@ -86,19 +62,14 @@ pub fn sample_step(
     let action = step.action.as_ref().ok_or_else(|| CoreError::Sampling {
         reason: format!("episode of seed {}: step {k} has no action", episode.seed),
     })?;
-    let sample = Sample {
-        color: step.color.clone(),
-        height: step.height.clone(),
-        rows: episode.rows,
-        cols: episode.cols,
-        labels: Labels::from_action(ws, action, n_rotations),
-    };
+    let sample =
+        Sample { map: step.map.clone(), labels: Labels::from_action(ws, action, n_rotations) };
     sample.check()?;
     Ok(sample)
 }
 
 /// A planar rigid transform `M = T(pivot) · [R(θ) | t] · T(−pivot)` in `(x = col, y = row)`
-/// pixel coordinates, mapping source to destination (spec §12.2).
+/// pixel coordinates, mapping source to destination (docs/benchmark.md §12.2).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Se2 {
     /// Rotation angle θ in radians, `R(θ) = [[cos θ, −sin θ], [sin θ, cos θ]]`.
@@ -175,25 +146,25 @@ pub fn warp(
 }
 
 /// Applies a given transform to a sample: warps both maps and maps both label pixels; fails if
-/// a label leaves the image. The rotation label is unchanged (spec §12.2).
+/// a label leaves the image. The rotation label is unchanged (docs/benchmark.md §12.2).
 pub fn apply_transform(sample: &Sample, m: &Se2) -> Result<Sample, CoreError> {
     sample.check()?;
-    let (rows, cols) = (sample.rows, sample.cols);
-    let map = |p: Pixel| {
+    let (rows, cols) = (sample.map.rows, sample.map.cols);
+    let map_label = |p: Pixel| {
         m.map_pixel(p, rows, cols).ok_or_else(|| CoreError::Sampling {
             reason: format!("label (row {}, col {}) leaves the {rows}x{cols} image", p.row, p.col),
         })
     };
     let labels = Labels {
-        pick: map(sample.labels.pick)?,
-        place: map(sample.labels.place)?,
+        pick: map_label(sample.labels.pick)?,
+        place: map_label(sample.labels.place)?,
         rotation: sample.labels.rotation,
     };
-    let (color, height) = warp(&sample.color, &sample.height, rows, cols, m);
-    Ok(Sample { color, height, rows, cols, labels })
+    let (color, height) = warp(&sample.map.color, &sample.map.height, rows, cols, m);
+    Ok(Sample { map: Heightmap { rows, cols, color, height }, labels })
 }
 
-/// Draws a random SE(2) transform (spec §12.2): θ ~ N(0, (π/3)²), always drawn and then set to
+/// Draws a random SE(2) transform (docs/benchmark.md §12.2): θ ~ N(0, (π/3)²), always drawn and then set to
 /// 0 unless `rotate`; t ~ N(0, (min(rows, cols)/6)²) per axis (x first); pivot at the centre
 /// `(cols/2, rows/2)`.
 pub fn random_transform(rows: usize, cols: usize, rotate: bool, rng: &mut Rng) -> Se2 {
@@ -207,12 +178,12 @@ pub fn random_transform(rows: usize, cols: usize, rotate: bool, rng: &mut Rng) -
     }
 }
 
-/// Random SE(2) augmentation of a sample (spec §12.2): draws transforms by
+/// Random SE(2) augmentation of a sample (docs/benchmark.md §12.2): draws transforms by
 /// [`random_transform`] until both label pixels stay inside the image (exact and rounded
 /// coordinates), then applies it by [`apply_transform`]. Fails after [`MAX_RESAMPLES`] draws.
 pub fn augment(sample: &Sample, rotate: bool, rng: &mut Rng) -> Result<Sample, CoreError> {
     sample.check()?;
-    let (rows, cols) = (sample.rows, sample.cols);
+    let (rows, cols) = (sample.map.rows, sample.map.cols);
     for _ in 0..MAX_RESAMPLES {
         let m = random_transform(rows, cols, rotate, rng);
         let inside = |p: Pixel| m.map_pixel(p, rows, cols).is_some();
@@ -227,20 +198,4 @@ pub fn augment(sample: &Sample, rotate: bool, rng: &mut Rng) -> Result<Sample, C
             sample.labels.pick, sample.labels.place
         ),
     })
-}
-
-/// The raw model input `[6, rows, cols]` float tensor `[R, G, B, H, H, H]` (colour 0–255 as
-/// float, height in metres, spec §12.1), the layout `PickPlaceModel::forward_t` expects before
-/// [`crate::preprocess::normalize`].
-///
-/// # Panics
-///
-/// If `color` does not hold `rows·cols·3` values or `height` `rows·cols`.
-pub fn to_input(color: &[u8], height: &[f32], rows: usize, cols: usize) -> Tensor {
-    assert_eq!(color.len(), rows * cols * 3, "to_input: colour length");
-    assert_eq!(height.len(), rows * cols, "to_input: height length");
-    let (r, c) = (rows as i64, cols as i64);
-    let color = Tensor::from_slice(color).view([r, c, 3]).permute([2, 0, 1]).to_kind(Kind::Float);
-    let height = Tensor::from_slice(height).view([1, r, c]).repeat([3, 1, 1]);
-    Tensor::cat(&[color, height], 0)
 }

@@ -1,4 +1,4 @@
-//! FLOP and MAC accounting (thesis Table 4.3; `shared/spec/complexity-accounting.md`).
+//! FLOP and MAC accounting (thesis Table 4.3; `docs/complexity.md`).
 //!
 //! Every network block implements [`Complexity`], mirroring its forward pass op by op on
 //! shapes only. A [`Counter`] accumulates the cost under one of two [`Convention`]s:

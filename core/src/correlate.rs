@@ -1,4 +1,4 @@
-//! Cross-correlation of the place (transport) module (Ravens spec §12.6, thesis §3.2).
+//! Cross-correlation of the place (transport) module (docs/benchmark.md §12.6, thesis §3.2).
 //!
 //! The rotated query crops act as the output channels of one convolution filter applied to the
 //! padded key features with "valid" padding and no kernel flip. The direct form runs

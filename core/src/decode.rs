@@ -1,31 +1,13 @@
-//! Action decoding and labels (Ravens spec §12.3 and §12.8).
+//! Action decoding and labels (docs/benchmark.md §12.3 and §12.8).
 //!
 //! Rotation index `k` means "turn the end effector by −k·2π/R about +z between pick and
 //! place": the crop rotated by +θ shows the scene turned by −θ.
 
-use crate::geometry::Pixel;
-use crate::workspace::Workspace;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use tch::Tensor;
-
-/// A rigid pose: position in metres and quaternion `(x, y, z, w)`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Pose {
-    /// Position `(x, y, z)`.
-    pub position: [f64; 3],
-    /// Orientation quaternion `(x, y, z, w)`.
-    pub orientation: [f64; 4],
-}
-
-/// A pick-and-place action (for sweeping-piles: push start and end).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct PickPlace {
-    /// Pick pose.
-    pub pose0: Pose,
-    /// Place pose.
-    pub pose1: Pose,
-}
+use tptf_episode::pose::{quaternion_yaw, yaw_quaternion};
+use tptf_episode::{PickPlace, Pixel, Pose, Workspace};
 
 /// A location in a `[R, H, W]` logit map.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -42,21 +24,6 @@ pub fn argmax(logits: &Tensor) -> MapIndex {
     let (h, w) = (size[size.len() - 2], size[size.len() - 1]);
     let flat = logits.flatten(0, -1).argmax(0, false).int64_value(&[]);
     MapIndex { rotation: flat / (h * w), pixel: Pixel::new(flat % (h * w) / w, flat % w) }
-}
-
-/// Yaw-only quaternion `(0, 0, sin(yaw/2), cos(yaw/2))`.
-pub fn yaw_quaternion(yaw: f64) -> [f64; 4] {
-    let (s, c) = (yaw / 2.0).sin_cos();
-    [0.0, 0.0, s, c]
-}
-
-/// The yaw (rz) of a quaternion under the task code's `R = Ry·Rx·Rz` decomposition
-/// (spec §0): `atan2(R[1][0], R[1][1])`.
-pub fn quaternion_yaw(q: [f64; 4]) -> f64 {
-    let [x, y, z, w] = q;
-    let r10 = 2.0 * (x * y + w * z);
-    let r11 = 1.0 - 2.0 * (x * x + z * z);
-    r10.atan2(r11)
 }
 
 /// Rotation bin of a relative angle: `round(Δ / (2π/n)) mod n`.
@@ -76,7 +43,7 @@ pub struct Labels {
 }
 
 impl Labels {
-    /// Labels of an expert action (spec §12.3): pixels by `xyz_to_pix`, θ = −yaw, and the bin of
+    /// Labels of an expert action (docs/benchmark.md §12.3): pixels by `xyz_to_pix`, θ = −yaw, and the bin of
     /// `Δ = θ1 − θ0`.
     pub fn from_action(ws: &Workspace, action: &PickPlace, n_rotations: i64) -> Self {
         let theta0 = -quaternion_yaw(action.pose0.orientation);
@@ -90,7 +57,7 @@ impl Labels {
 }
 
 /// Turns the argmax of the pick map (`[1, H, W]`) and of the place map (`[R, H, W]`) into an
-/// action (spec §12.8): positions from the current heightmap `heights` (`[H, W]`, metres),
+/// action (docs/benchmark.md §12.8): positions from the current heightmap `heights` (`[H, W]`, metres),
 /// orientations yaw-only of −θ.
 pub fn decode_action(
     ws: &Workspace,

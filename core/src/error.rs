@@ -54,14 +54,25 @@ pub enum CoreError {
         #[source]
         source: std::io::Error,
     },
-    /// A dataset file is missing, malformed or inconsistent, or an episode cannot be written.
-    #[error("dataset file {path}: {message}")]
-    Dataset {
-        /// The episode file involved.
+    /// A checkpoint file is readable but does not hold what the model needs.
+    #[error("checkpoint {path}: {message}")]
+    CheckpointContent {
+        /// The checkpoint file.
         path: PathBuf,
-        /// What is wrong, naming the array or field.
+        /// What is wrong, naming the entry or field.
         message: String,
     },
+    /// A training step produced a loss that is not finite.
+    #[error("loss is not finite (pick {pick}, place {place})")]
+    NonFinite {
+        /// Pick loss.
+        pick: f64,
+        /// Place loss.
+        place: f64,
+    },
+    /// Reading or writing the benchmark's data failed.
+    #[error(transparent)]
+    Episode(#[from] tptf_episode::EpisodeError),
     /// Drawing a training sample or an augmentation failed.
     #[error("sampling: {reason}")]
     Sampling {

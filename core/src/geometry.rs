@@ -1,4 +1,4 @@
-//! Image geometry: zero padding and rotated crops about a pivot (Ravens spec §12.5–12.6).
+//! Image geometry: zero padding and rotated crops about a pivot (docs/benchmark.md §12.5–12.6).
 //!
 //! # Angle convention
 //! Coordinates are `(x, y) = (column, row)` in pixels of the image being sampled. A rotated
@@ -18,22 +18,7 @@
 
 use crate::CoreError;
 use tch::Tensor;
-
-/// A heightmap or image pixel, `(row, col)`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
-pub struct Pixel {
-    /// Row index (world y).
-    pub row: i64,
-    /// Column index (world x).
-    pub col: i64,
-}
-
-impl Pixel {
-    /// Builds a pixel from `(row, col)`.
-    pub fn new(row: i64, col: i64) -> Self {
-        Self { row, col }
-    }
-}
+use tptf_episode::Pixel;
 
 /// Interpolation mode of a resampling operation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -75,7 +60,7 @@ impl Padding {
     }
 
     /// Padding that makes an `h × w` image square by adding columns or rows equally on both
-    /// sides (the attention module of spec §12.5: 320×160 → 320×320).
+    /// sides (the attention module of docs/benchmark.md §12.5: 320×160 → 320×320).
     pub fn to_square(h: i64, w: i64) -> Self {
         let d = (h - w).abs();
         let (a, b) = (d / 2, d - d / 2);
@@ -190,7 +175,7 @@ pub fn rotate(
 }
 
 /// Crops square windows of side `size` centred on `center`, rotated by each angle about
-/// `center` itself: the rotated crops of the transport module (spec §12.6).
+/// `center` itself: the rotated crops of the transport module (docs/benchmark.md §12.6).
 ///
 /// With `strategy = FullImage` it rotates the entire image first and slices the crop out, as
 /// the original agent does; `Window` samples only the crop. Both give identical values.

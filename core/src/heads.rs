@@ -1,5 +1,5 @@
 //! Pick (attention) and place (transport) heads generic over a backbone network
-//! (Ravens spec §12.5–12.6; thesis §3.2, the Transporter formulation the thesis builds on).
+//! (docs/benchmark.md §12.5–12.6; thesis §3.2, the Transporter formulation the thesis builds on).
 //!
 //! * [`Attention`] pads the observation to a square, normalises it, runs its backbone and
 //!   removes the padding: one pick logit per pixel.
@@ -13,10 +13,11 @@
 
 use crate::complexity::{Complexity, Convention, Counter, Shape};
 use crate::correlate::{correlate, CorrelationMethod};
-use crate::geometry::{rotated_crops, rotation_angles, CropStrategy, Interp, Padding, Pixel};
+use crate::geometry::{rotated_crops, rotation_angles, CropStrategy, Interp, Padding};
 use crate::{preprocess, CoreError};
 use tch::nn::ModuleT;
 use tch::Tensor;
+use tptf_episode::Pixel;
 
 /// A fully convolutional network usable as a head's backbone: `[N, C_in, H, W] → [N, C_out, H,
 /// W]`, countable.

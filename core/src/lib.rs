@@ -1,9 +1,9 @@
 //! Shared transport machinery of tptf.
 //!
 //! Everything that the Transporter baseline and the thesis's TpTf/SpTpTf models have in common
-//! lives here once (thesis §3.1–3.2; Ravens spec §1, §4.3, §12):
+//! lives here once (thesis §3.1–3.2; docs/benchmark.md §12). The benchmark's data (workspace,
+//! poses, heightmaps, episodes) live in the torch-free `tptf-episode` crate:
 //!
-//! * [`workspace`]: the agent's workspace bounds, pixel size and pixel ↔ world maps;
 //! * [`geometry`]: zero padding and rotated crops about a pivot with an explicit angle convention;
 //! * [`correlate`]: cross-correlation of place features, by direct convolution or by FFT;
 //! * [`preprocess`]: the original agent's input normalisation;
@@ -13,19 +13,21 @@
 //! * [`loss`]: softmax cross-entropy over all pixels and rotations;
 //! * [`decode`]: argmax → pixel → world pose and yaw, and the rotation labels;
 //! * [`rng`]: a deterministic generator with a serialisable state, for sampling and augmentation;
-//! * [`dataset`]: the on-disk demonstration episodes (`.npz`, numpy-readable) and their directory;
 //! * [`augment`]: the original agent's training sampler and SE(2) augmentation;
 //! * [`optim`]: Adam with a checkpointable state;
-//! * [`train`]: one optimisation step and checkpoint I/O;
+//! * [`train`]: the losses and one optimisation step;
+//! * [`checkpoint`]: a run's checkpoints: paths, JSON state, completion marker, saving, loading;
+//! * [`agent`]: a model's observation-to-action path and training step, in one place;
 //! * [`testing`]: fixtures and checks shared by every model crate's tests and benches;
 //! * [`thesis`]: the numbers the thesis publishes (Table 4.3), kept apart and labelled;
 //! * [`complexity`]: FLOP/MAC accounting under the thesis convention and the true per-step count.
 #![deny(missing_docs)]
 
+pub mod agent;
 pub mod augment;
+pub mod checkpoint;
 pub mod complexity;
 pub mod correlate;
-pub mod dataset;
 pub mod decode;
 pub mod error;
 pub mod geometry;
@@ -39,7 +41,6 @@ pub mod rng;
 pub mod testing;
 pub mod thesis;
 pub mod train;
-pub mod workspace;
 
+pub use agent::Agent;
 pub use error::CoreError;
-pub use geometry::Pixel;

@@ -1,8 +1,8 @@
-//! Losses of the pick and place heads (Ravens spec §12.5–12.6): a softmax taken jointly over
+//! Losses of the pick and place heads (docs/benchmark.md §12.5–12.6): a softmax taken jointly over
 //! all pixels (and rotations) and the cross-entropy against a one-hot expert label.
 
-use crate::geometry::Pixel;
 use tch::{Kind, Tensor};
+use tptf_episode::Pixel;
 
 /// Flat index of `(rotation, pixel)` in a `[R, H, W]` logit map of width `width` and height
 /// `height`.

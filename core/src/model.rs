@@ -3,11 +3,9 @@
 //! once.
 
 use crate::complexity::{Convention, Counts};
-use crate::decode::{argmax, decode_action, MapIndex, PickPlace};
-use crate::geometry::Pixel;
-use crate::workspace::Workspace;
 use crate::CoreError;
 use tch::{nn, Tensor};
+use tptf_episode::Pixel;
 
 /// Pick and place logits of one observation.
 #[derive(Debug)]
@@ -49,13 +47,4 @@ pub trait PickPlaceModel: std::fmt::Debug + Send {
 
     /// Forward cost of one training step on an `h × w` observation under `convention`.
     fn forward_counts(&self, convention: Convention, h: i64, w: i64) -> Counts;
-
-    /// Acts on an observation (spec §12.8): argmax pick, then argmax place for that pick.
-    fn act(&self, ws: &Workspace, obs: &Tensor, heights: &Tensor) -> Result<PickPlace, CoreError> {
-        let _guard = tch::no_grad_guard();
-        let logits = self.forward_t(obs, None, false)?;
-        let pick = MapIndex { rotation: 0, pixel: logits.pick_pixel };
-        let place = argmax(&logits.place);
-        Ok(decode_action(ws, heights, pick, place, self.n_rotations()))
-    }
 }

@@ -1,4 +1,4 @@
-//! Adam whose whole state can be checkpointed (Ravens spec §12.7: lr 1e-4, β = (0.9, 0.999),
+//! Adam whose whole state can be checkpointed (docs/benchmark.md §12.7: lr 1e-4, β = (0.9, 0.999),
 //! ε = 1e-7, no weight decay).
 //!
 //! libtorch's optimisers do not expose their moment buffers through `tch`, so a run that is
@@ -92,16 +92,16 @@ impl Adam {
             tensors.push((format!("m.{name}"), m.shallow_clone()));
             tensors.push((format!("v.{name}"), v.shallow_clone()));
         }
-        let tmp = crate::train::temp_sibling(path);
-        Tensor::write_safetensors(&tensors, &tmp)
-            .map_err(|source| CoreError::Checkpoint { path: path.into(), source })?;
-        std::fs::rename(&tmp, path).map_err(|source| CoreError::Io { path: path.into(), source })
+        tptf_episode::write_atomic_with(path, |tmp| {
+            Tensor::write_safetensors(&tensors, tmp)
+                .map_err(|source| CoreError::Checkpoint { path: path.into(), source })
+        })
     }
 
     /// Restores the state written by [`Adam::save`]; every variable's moments must be present
     /// with the right shape.
     pub fn load(&mut self, path: &Path) -> Result<(), CoreError> {
-        let bad = |message: String| CoreError::Dataset { path: path.into(), message };
+        let bad = |message: String| CoreError::CheckpointContent { path: path.into(), message };
         let tensors: std::collections::HashMap<String, Tensor> = Tensor::read_safetensors(path)
             .map_err(|source| CoreError::Checkpoint { path: path.into(), source })?
             .into_iter()

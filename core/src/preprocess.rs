@@ -1,4 +1,4 @@
-//! Input normalisation of the original Transporter agent (Ravens spec §12.1).
+//! Input normalisation of the original Transporter agent (docs/benchmark.md §12.1).
 //!
 //! The observation is the fused 6-channel image `[R, G, B, H, H, H]` (colour 0–255, height in
 //! metres, the height repeated three times). Normalisation is applied *after* zero padding, so

@@ -1,6 +1,6 @@
 //! A small deterministic random generator whose whole state is four words.
 //!
-//! The training sampler (Ravens spec §10.3) and the SE(2) augmentation (spec §12.2) draw from
+//! The training sampler (docs/benchmark.md §10.3) and the SE(2) augmentation (docs/benchmark.md §12.2) draw from
 //! it, so a training run can checkpoint [`Rng::state`] and resume bit-identically. The generator
 //! is xoshiro256** (Blackman and Vigna, 2018) seeded through splitmix64, the seeding the authors
 //! recommend. Nothing is cached between calls: [`Rng::normal`] uses Box–Muller and discards the

@@ -2,13 +2,13 @@
 //! so that each model is held to exactly the same standard.
 
 use crate::decode::Labels;
-use crate::geometry::Pixel;
 use crate::model::PickPlaceModel;
 use crate::train::{self, StepLosses};
 use crate::CoreError;
 use std::path::Path;
 use std::sync::Mutex;
 use tch::{Kind, Tensor};
+use tptf_episode::Pixel;
 
 /// Serialises every use of libtorch's global random generator by [`seeded`].
 static RNG_LOCK: Mutex<()> = Mutex::new(());
@@ -26,7 +26,7 @@ pub fn seeded<T>(seed: i64, f: impl FnOnce() -> T) -> T {
 }
 
 /// A seeded random `[6, h, w]` observation: colour uniform in 0–255, height uniform in
-/// 0–5 cm repeated three times (the layout of Ravens spec §12.1).
+/// 0–5 cm repeated three times (the layout of docs/benchmark.md §12.1).
 pub fn observation(h: i64, w: i64, seed: i64) -> Tensor {
     seeded(seed, || {
         let opts = (Kind::Float, tch::Device::Cpu);
@@ -78,10 +78,10 @@ pub fn checkpoint_round_trip(
 ) -> Result<RoundTrip, CoreError> {
     std::fs::create_dir_all(dir).map_err(|source| CoreError::Io { path: dir.into(), source })?;
     let path = dir.join("model.safetensors");
-    train::save_checkpoint(a.var_store(), &path)?;
+    crate::checkpoint::save_weights(a.var_store(), &path)?;
     let x = a.forward_t(obs, Some(pick), false)?;
     let before = b.forward_t(obs, Some(pick), false)?;
-    train::load_checkpoint(b.var_store_mut(), &path)?;
+    crate::checkpoint::load_weights(b.var_store_mut(), &path)?;
     let y = b.forward_t(obs, Some(pick), false)?;
     Ok(RoundTrip {
         differed_before: !before.place.equal(&x.place),

@@ -1,4 +1,5 @@
-//! One optimisation step and checkpoint I/O (Ravens spec §12.7).
+//! The losses and one optimisation step (docs/benchmark.md §12.7); checkpoints are
+//! [`crate::checkpoint`]'s.
 //!
 //! The original trains attention and transport with two Adam optimisers (lr 1e-4, ε = 1e-7) on
 //! the same sample. Adam is element-wise, so one Adam over the union of both parameter sets
@@ -10,7 +11,6 @@ use crate::loss::{cross_entropy, flat_index};
 use crate::model::PickPlaceModel;
 use crate::optim::Adam;
 use crate::CoreError;
-use std::path::{Path, PathBuf};
 use tch::nn;
 use tch::Tensor;
 
@@ -52,23 +52,4 @@ pub fn train_step(
     let (pick, place) = losses(model, obs, labels, true)?;
     opt.backward_step(&(&pick + &place));
     Ok(StepLosses { pick: pick.double_value(&[]), place: place.double_value(&[]) })
-}
-
-/// Saves `vs` to a `.safetensors` file atomically (temporary file, then rename).
-pub fn save_checkpoint(vs: &nn::VarStore, path: &Path) -> Result<(), CoreError> {
-    let tmp = temp_sibling(path);
-    vs.save(&tmp).map_err(|source| CoreError::Checkpoint { path: path.into(), source })?;
-    std::fs::rename(&tmp, path).map_err(|source| CoreError::Io { path: path.into(), source })
-}
-
-/// Loads a `.safetensors` checkpoint into `vs`; every variable must be present.
-pub fn load_checkpoint(vs: &mut nn::VarStore, path: &Path) -> Result<(), CoreError> {
-    vs.load(path).map_err(|source| CoreError::Checkpoint { path: path.into(), source })
-}
-
-/// `dir/.name.tmp.safetensors` for `dir/name.safetensors` (tch picks the format from the
-/// extension, so the temporary file keeps it).
-pub(crate) fn temp_sibling(path: &Path) -> PathBuf {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    path.with_file_name(format!(".{name}.tmp.safetensors"))
 }

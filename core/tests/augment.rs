@@ -1,21 +1,20 @@
 //! The training sampler and the SE(2) augmentation.
 
 use std::f64::consts::FRAC_PI_2;
-use tptf_core::augment::{
-    apply_transform, augment, demo_subset, sample_step, to_input, warp, Sample, Se2,
-};
-use tptf_core::dataset::{Episode, Split, Step};
-use tptf_core::decode::{yaw_quaternion, Labels, PickPlace, Pose};
-use tptf_core::geometry::Pixel;
+use tptf_core::augment::{apply_transform, augment, demo_subset, sample_step, warp, Sample, Se2};
+use tptf_core::decode::Labels;
 use tptf_core::rng::Rng;
-use tptf_core::workspace::AGENT;
+use tptf_episode::pose::yaw_quaternion;
+use tptf_episode::{Episode, Heightmap, PickPlace, Pixel, Pose, Split, Step, AGENT};
 
 fn textured(rows: usize, cols: usize, labels: Labels) -> Sample {
     Sample {
-        color: (0..rows * cols * 3).map(|i| (i * 31 % 251) as u8).collect(),
-        height: (0..rows * cols).map(|i| (i % 17) as f32 * 0.01).collect(),
-        rows,
-        cols,
+        map: Heightmap {
+            rows,
+            cols,
+            color: (0..rows * cols * 3).map(|i| (i * 31 % 251) as u8).collect(),
+            height: (0..rows * cols).map(|i| (i % 17) as f32 * 0.01).collect(),
+        },
         labels,
     }
 }
@@ -24,8 +23,12 @@ fn episode(t: usize) -> Episode {
     let (rows, cols) = (AGENT.rows() as usize, AGENT.cols() as usize);
     let steps = (0..=t)
         .map(|k| Step {
-            color: vec![k as u8; rows * cols * 3],
-            height: vec![k as f32 * 0.01; rows * cols],
+            map: Heightmap {
+                rows,
+                cols,
+                color: vec![k as u8; rows * cols * 3],
+                height: vec![k as f32 * 0.01; rows * cols],
+            },
             action: (k < t).then(|| PickPlace {
                 pose0: Pose {
                     position: [0.3 + 0.05 * k as f64, -0.3, 0.01],
@@ -57,15 +60,12 @@ fn a_quarter_turn_moves_a_lit_pixel_where_its_label_goes() {
     let (rows, cols) = (20, 10);
     let lit = Pixel::new(12, 6);
     let mut s = Sample {
-        color: vec![0; rows * cols * 3],
-        height: vec![0.0; rows * cols],
-        rows,
-        cols,
+        map: Heightmap::zeros(rows, cols),
         labels: Labels { pick: lit, place: Pixel::new(10, 5), rotation: 3 },
     };
     let i = lit.row as usize * cols + lit.col as usize;
-    s.color[i * 3..i * 3 + 3].copy_from_slice(&[255, 128, 7]);
-    s.height[i] = 0.5;
+    s.map.color[i * 3..i * 3 + 3].copy_from_slice(&[255, 128, 7]);
+    s.map.height[i] = 0.5;
     let m = Se2 { theta: FRAC_PI_2, translation: [0.0, 0.0], pivot: [5.0, 10.0] };
     let out = apply_transform(&s, &m).unwrap();
     // (x, y) = (6, 12) → (−(12 − 10) + 5, (6 − 5) + 10) = (3, 11)
@@ -73,15 +73,15 @@ fn a_quarter_turn_moves_a_lit_pixel_where_its_label_goes() {
     assert_eq!(out.labels.place, Pixel::new(10, 5));
     assert_eq!(out.labels.rotation, 3);
     let j = 11 * cols + 3;
-    assert_eq!(&out.color[j * 3..j * 3 + 3], &[255, 128, 7]);
-    assert_eq!(out.height[j], 0.5);
-    assert_eq!(out.color.iter().map(|&v| v as u32).sum::<u32>(), 255 + 128 + 7);
-    assert_eq!(out.height.iter().sum::<f32>(), 0.5);
+    assert_eq!(&out.map.color[j * 3..j * 3 + 3], &[255, 128, 7]);
+    assert_eq!(out.map.height[j], 0.5);
+    assert_eq!(out.map.color.iter().map(|&v| v as u32).sum::<u32>(), 255 + 128 + 7);
+    assert_eq!(out.map.height.iter().sum::<f32>(), 0.5);
 
     // a translation uncovers a band that becomes 0; the inverse map samples the source
     let shift = Se2 { theta: 0.0, translation: [2.0, -1.0], pivot: [5.0, 10.0] };
     let t = textured(rows, cols, s.labels);
-    let (color, height) = warp(&t.color, &t.height, rows, cols, &shift);
+    let (color, height) = warp(&t.map.color, &t.map.height, rows, cols, &shift);
     for r in 0..rows {
         for c in 0..cols {
             let (sr, sc) = (r as i64 + 1, c as i64 - 2);
@@ -90,8 +90,8 @@ fn a_quarter_turn_moves_a_lit_pixel_where_its_label_goes() {
                 assert_eq!((color[d * 3], height[d]), (0, 0.0));
             } else {
                 let src = sr as usize * cols + sc as usize;
-                assert_eq!(&color[d * 3..d * 3 + 3], &t.color[src * 3..src * 3 + 3]);
-                assert_eq!(height[d], t.height[src]);
+                assert_eq!(&color[d * 3..d * 3 + 3], &t.map.color[src * 3..src * 3 + 3]);
+                assert_eq!(height[d], t.map.height[src]);
             }
         }
     }
@@ -119,7 +119,10 @@ fn augmented_labels_always_stay_inside() {
                     assert!((0..rows as i64).contains(&p.row) && (0..cols as i64).contains(&p.col));
                 }
                 assert_eq!(out.labels.rotation, k as i64);
-                assert_eq!((out.color.len(), out.height.len()), (rows * cols * 3, rows * cols));
+                assert_eq!(
+                    (out.map.color.len(), out.map.height.len()),
+                    (rows * cols * 3, rows * cols)
+                );
             }
         }
     }
@@ -170,11 +173,11 @@ fn steps_are_drawn_from_the_actions_with_their_labels() {
     let mut seen = [false; 3];
     for _ in 0..60 {
         let s = sample_step(&ep, &AGENT, 36, &mut rng).unwrap();
-        let k = s.color[0] as usize; // the fixture's colour encodes the step
+        let k = s.map.color[0] as usize; // the fixture's colour encodes the step
         assert!(k < 3, "drew the final entry");
         seen[k] = true;
         assert_eq!(s.labels, Labels::from_action(&AGENT, &ep.steps[k].action.unwrap(), 36));
-        assert_eq!(s.height[0], k as f32 * 0.01);
+        assert_eq!(s.map.height[0], k as f32 * 0.01);
     }
     assert_eq!(seen, [true; 3]);
     assert!(sample_step(&episode(0), &AGENT, 36, &mut rng).is_err());
@@ -198,27 +201,4 @@ fn demo_subsets_are_distinct_seeds_independent_of_listing_order() {
     assert_eq!(all, seeds);
     assert!(demo_subset(&seeds, 51, &mut Rng::seed_from_u64(1)).is_err());
     assert!(demo_subset(&seeds, 0, &mut Rng::seed_from_u64(1)).is_err());
-}
-
-#[test]
-fn model_input_is_rgb_then_three_heights() {
-    let (rows, cols) = (4, 3);
-    let color: Vec<u8> = (0..rows * cols * 3).map(|i| i as u8).collect();
-    let height: Vec<f32> = (0..rows * cols).map(|i| i as f32 * 0.001).collect();
-    let x = to_input(&color, &height, rows, cols);
-    assert_eq!(x.size(), [6, rows as i64, cols as i64]);
-    assert_eq!(x.kind(), tch::Kind::Float);
-    for r in 0..rows {
-        for c in 0..cols {
-            let p = r * cols + c;
-            for ch in 0..3 {
-                let v = x.double_value(&[ch as i64, r as i64, c as i64]);
-                assert_eq!(v, color[p * 3 + ch] as f64);
-            }
-            for ch in 3..6 {
-                let v = x.double_value(&[ch, r as i64, c as i64]);
-                assert_eq!(v as f32, height[p]);
-            }
-        }
-    }
 }

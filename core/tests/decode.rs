@@ -2,12 +2,9 @@
 
 use std::f64::consts::PI;
 use tch::{Kind, Tensor};
-use tptf_core::decode::{
-    argmax, decode_action, quaternion_yaw, rotation_index, yaw_quaternion, Labels, MapIndex,
-    PickPlace, Pose,
-};
-use tptf_core::geometry::Pixel;
-use tptf_core::workspace::AGENT;
+use tptf_core::decode::{argmax, decode_action, rotation_index, Labels, MapIndex};
+use tptf_episode::pose::{quaternion_yaw, yaw_quaternion};
+use tptf_episode::{PickPlace, Pixel, Pose, AGENT};
 
 #[test]
 fn pixel_maps_round_trip_on_the_320_by_160_grid() {

@@ -2,8 +2,9 @@
 
 use tch::{Kind, Tensor};
 use tptf_core::geometry::{
-    rotate, rotated_crops, rotated_windows, CropStrategy, Interp, Padding, Pixel, Window,
+    rotate, rotated_crops, rotated_windows, CropStrategy, Interp, Padding, Window,
 };
+use tptf_episode::Pixel;
 
 fn ramp(c: i64, h: i64, w: i64) -> Tensor {
     Tensor::arange(c * h * w, (Kind::Float, tch::Device::Cpu)).view([c, h, w]) + 1.0

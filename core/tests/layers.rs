@@ -4,9 +4,10 @@ use tch::nn::Module;
 use tch::{nn, Kind, Tensor};
 use tptf_core::complexity::{Complexity, Convention, Counter, Shape};
 use tptf_core::correlate::{correlate, CorrelationMethod};
-use tptf_core::geometry::{rotated_crops, rotation_angles, CropStrategy, Interp, Pixel};
+use tptf_core::geometry::{rotated_crops, rotation_angles, CropStrategy, Interp};
 use tptf_core::heads::{count_place_from_maps, place_from_maps, TransportConfig};
 use tptf_core::layers::{LayerNorm, Linear};
+use tptf_episode::Pixel;
 
 #[test]
 fn linear_acts_on_the_last_dimension_and_counts_weights_times_tokens() {

@@ -1,8 +1,8 @@
 //! The pixel × rotation cross-entropy.
 
 use tch::{Kind, Tensor};
-use tptf_core::geometry::Pixel;
 use tptf_core::loss::{cross_entropy, flat_index};
+use tptf_episode::Pixel;
 
 #[test]
 fn loss_is_smallest_at_the_label_and_equals_log_softmax() {

@@ -1,9 +1,9 @@
 //! Tests of the shared transport machinery: one test binary, one module per subject.
 
+mod agent;
 mod augment;
 mod complexity;
 mod correlate;
-mod dataset;
 mod decode;
 mod geometry;
 mod layers;

@@ -2,16 +2,17 @@
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use tptf_core::dataset::{
-    episode_file_name, Dataset, Episode, Info, ObjectState, RawImages, Split, Step, RAW_CAMERAS,
-    RAW_HEIGHT, RAW_WIDTH,
+use tptf_episode::dataset::episode_file_name;
+use tptf_episode::episode::{RAW_CAMERAS, RAW_HEIGHT, RAW_WIDTH};
+use tptf_episode::pose::yaw_quaternion;
+use tptf_episode::{
+    Dataset, Episode, EpisodeError, Heightmap, Info, ObjectState, PickPlace, Pose, RawImages,
+    Split, Step,
 };
-use tptf_core::decode::{yaw_quaternion, PickPlace, Pose};
-use tptf_core::CoreError;
 
 /// A fresh, empty scratch directory for one test.
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("tptf-core-dataset-{name}-{}", std::process::id()));
+    let dir = std::env::temp_dir().join(format!("tptf-episode-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
@@ -43,8 +44,12 @@ fn episode(seed: u64, t: usize, rows: usize, cols: usize) -> Episode {
                 info
             });
             Step {
-                color: (0..rows * cols * 3).map(|i| ((i * 7 + k * 13) % 256) as u8).collect(),
-                height: (0..rows * cols).map(|i| (i as f32) * 1e-3 + k as f32 * 0.5).collect(),
+                map: Heightmap {
+                    rows,
+                    cols,
+                    color: (0..rows * cols * 3).map(|i| ((i * 7 + k * 13) % 256) as u8).collect(),
+                    height: (0..rows * cols).map(|i| (i as f32) * 1e-3 + k as f32 * 0.5).collect(),
+                },
                 action: (k < t).then(|| action(k)),
                 reward: if k == t { 1.0 } else { 0.0 },
                 info,
@@ -166,7 +171,9 @@ fn corrupt_and_truncated_files_give_errors_naming_the_file() {
         assert!(err.to_string().contains(&format!("{name}.npz")), "{name}: {err}");
     }
     let missing = Episode::read_npz(&dir.join("absent.npz")).unwrap_err();
-    assert!(matches!(missing, CoreError::Io { .. }) && missing.to_string().contains("absent.npz"));
+    assert!(
+        matches!(missing, EpisodeError::Io { .. }) && missing.to_string().contains("absent.npz")
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -214,17 +221,22 @@ fn writes_are_atomic_and_invalid_episodes_write_nothing() {
         let err = ep.write_npz(&target).unwrap_err().to_string();
         assert!(err.contains(field), "{err}");
         assert!(!target.exists());
-        assert!(!dir.join(".000010.npz.tmp").exists());
+        let hidden: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.starts_with('.'))
+            .collect();
+        assert!(hidden.is_empty(), "temporary files left behind: {hidden:?}");
     };
     let mut ep = episode(10, 2, 8, 4);
     ep.steps[1].action = None;
     check(ep, "steps[1].action");
     let mut ep = episode(10, 2, 8, 4);
-    ep.steps[2].height.pop();
-    check(ep, "steps[2].height");
+    ep.steps[2].map.height.pop();
+    check(ep, "steps[2].map.height");
     let mut ep = episode(10, 2, 8, 4);
-    ep.steps[0].color.push(0);
-    check(ep, "steps[0].color");
+    ep.steps[0].map.color.push(0);
+    check(ep, "steps[0].map.color");
     let mut ep = episode(10, 2, 8, 4);
     ep.steps[2].action = Some(action(2));
     check(ep, "steps[2].action");
@@ -233,8 +245,9 @@ fn writes_are_atomic_and_invalid_episodes_write_nothing() {
     check(ep, "steps[1].raw");
     check(Episode { steps: vec![], ..episode(10, 0, 8, 4) }, "steps");
 
-    // an I/O failure (the directory does not exist) leaves nothing behind either
-    let nowhere = dir.join("missing-dir").join("000012.npz");
+    // an I/O failure (the parent "directory" is a file) leaves nothing behind either
+    std::fs::write(dir.join("a-file"), b"not a directory").unwrap();
+    let nowhere = dir.join("a-file").join("000012.npz");
     assert!(episode(12, 1, 8, 4).write_npz(&nowhere).is_err());
     assert!(!nowhere.exists());
     std::fs::remove_dir_all(&dir).unwrap();

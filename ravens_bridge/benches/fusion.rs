@@ -1,4 +1,4 @@
-//! Heightmap fusion (Ravens spec §4.2) on a real recorded observation: `fusion/rust_fuse`.
+//! Heightmap fusion (docs/benchmark.md §4.2) on a real recorded observation: `fusion/rust_fuse`.
 //!
 //! The observation (block-insertion, seed 1) is written once by `tests/fixture.py` into
 //! `target/fusion-fixture/` (Python: `TPTF_PYTHON`, else `<workspace>/.venv/bin/python`); the

@@ -1,4 +1,4 @@
-//! The three agent cameras, the "RealSense D415" setup (Ravens spec §3.1).
+//! The three agent cameras, the "RealSense D415" setup (docs/benchmark.md §3.1).
 //!
 //! Pinhole cameras without skew or distortion; extrinsics are camera-to-world. The quaternions are
 //! the exact `float64` values that `ravens_sim.constants.AGENT_CAMERAS` computes from the spec's
@@ -63,7 +63,7 @@ impl Camera {
     }
 }
 
-/// The three agent cameras in observation order (front, left, right), spec §3.1.
+/// The three agent cameras in observation order (front, left, right), docs/benchmark.md §3.1.
 pub fn agent_cameras() -> [Camera; 3] {
     [
         Camera::d415(
@@ -87,7 +87,7 @@ mod tests {
 
     #[test]
     fn optical_axes_match_spec_table() {
-        // Spec §3.1: optical axis (camera z) of front, left, right.
+        // docs/benchmark.md §3.1: optical axis (camera z) of front, left, right.
         let h = std::f64::consts::FRAC_1_SQRT_2;
         let expected = [[-h, 0.0, -h], [0.45452, -0.45452, -0.76604], [0.45452, 0.45452, -0.76604]];
         for (camera, axis) in agent_cameras().iter().zip(expected) {

@@ -1,4 +1,4 @@
-//! Orthographic heightmaps from the agent cameras' perspective depth images (Ravens spec §4.1,
+//! Orthographic heightmaps from the agent cameras' perspective depth images (docs/benchmark.md §4.1,
 //! §4.2).
 //!
 //! * §4.1, one camera: every pixel is back-projected along its precomputed world-frame ray
@@ -13,24 +13,10 @@
 //! The numpy reference is `ravens_sim.heightmap` (`ravens_bridge/python`); the integration tests
 //! check this module against it on simulator scenes.
 
-use tptf_core::workspace::{Workspace, AGENT};
+pub use tptf_episode::Heightmap;
+use tptf_episode::{Workspace, AGENT};
 
 use crate::camera::{agent_cameras, Camera};
-
-/// A fused or single-camera orthographic map: row-major, `rows × cols` (320 × 160 for the agent).
-///
-/// Rows run along world y (row 0 at `y0`), columns along world x (column 0 at `x0`).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Heightmap {
-    /// Number of rows (along world y).
-    pub rows: usize,
-    /// Number of columns (along world x).
-    pub cols: usize,
-    /// RGB colour per cell, `rows * cols * 3` bytes, row-major.
-    pub color: Vec<u8>,
-    /// Height per cell in metres above `z0`, `rows * cols` values, row-major; 0 where empty.
-    pub height: Vec<f32>,
-}
 
 /// A buffer handed to [`Fusion::reconstruct`] or [`Fusion::fuse`] has the wrong size, or the
 /// camera index is out of range.
@@ -96,7 +82,7 @@ impl Rays {
 /// Sentinel for "no point in this cell" in the per-cell winner buffer.
 const EMPTY: usize = usize::MAX;
 
-/// Heightmap reconstruction and fusion for a fixed set of cameras and bounds (spec §4.1, §4.2).
+/// Heightmap reconstruction and fusion for a fixed set of cameras and bounds (docs/benchmark.md §4.1, §4.2).
 ///
 /// Build it once: it precomputes every camera's per-pixel world-frame ray directions (`f64`).
 #[derive(Debug, Clone)]
@@ -138,7 +124,7 @@ impl Fusion {
         self.cols
     }
 
-    /// One camera's map (spec §4.1). `color`: `H*W*3` RGB bytes (480 × 640 for the agent),
+    /// One camera's map (docs/benchmark.md §4.1). `color`: `H*W*3` RGB bytes (480 × 640 for the agent),
     /// `depth`: `H*W` metric depths along the optical axis, both row-major.
     pub fn reconstruct(
         &self,
@@ -171,7 +157,7 @@ impl Fusion {
         Ok(map)
     }
 
-    /// All cameras fused (spec §4.2). `colors`: every camera's `H*W*3` RGB image, contiguous
+    /// All cameras fused (docs/benchmark.md §4.2). `colors`: every camera's `H*W*3` RGB image, contiguous
     /// and camera-major (as numpy's `(3, 480, 640, 3)`); `depths`: every camera's `H*W` depths
     /// (as `(3, 480, 640)`).
     pub fn fuse(&self, colors: &[u8], depths: &[f32]) -> Result<Heightmap, FusionError> {
@@ -224,7 +210,7 @@ impl Fusion {
         Ok(Heightmap { rows: self.rows, cols: self.cols, color, height })
     }
 
-    /// Spec §4.1 steps 1–5 for one camera: for each cell, the highest kept point's z and pixel
+    /// docs/benchmark.md §4.1 steps 1–5 for one camera: for each cell, the highest kept point's z and pixel
     /// index (the later pixel wins ties). `best_z` must hold −∞ and `best_px` [`EMPTY`].
     fn bin(&self, rays: &Rays, depth: &[f32], best_z: &mut [f64], best_px: &mut [usize]) {
         if self.rows == 0 || self.cols == 0 {

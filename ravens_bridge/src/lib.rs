@@ -1,13 +1,13 @@
-//! Rust side of the Ravens-10 simulator (Ravens spec §2–§4).
+//! Rust side of the Ravens-10 simulator (docs/benchmark.md §2–§4).
 //!
 //! The simulator itself is the Python package `ravens_sim` (in `ravens_bridge/python`), run as
 //! separate worker processes that speak a small framed protocol over their standard streams.
 //! This crate holds everything on the Rust side of that boundary.
 #![deny(missing_docs)]
 
-/// The agent cameras (spec §3.1).
+/// The agent cameras (docs/benchmark.md §3.1).
 pub mod camera;
-/// Heightmap reconstruction and fusion (spec §4.1, §4.2).
+/// Heightmap reconstruction and fusion (docs/benchmark.md §4.1, §4.2).
 pub mod heightmap;
 
 pub mod error;

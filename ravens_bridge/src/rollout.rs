@@ -1,5 +1,5 @@
 //! Whole episodes on one worker: the oracle's demonstrations in the dataset's layout (Ravens
-//! spec §10.1) and a policy's evaluation episodes (spec §11).
+//! docs/benchmark.md §10.1) and a policy's evaluation episodes (docs/benchmark.md §11).
 
 use crate::error::{BridgeError, Episode as Where};
 use crate::heightmap::{Fusion, Heightmap};
@@ -7,8 +7,7 @@ use crate::pool::Job;
 use crate::types::{Observation, Step};
 use crate::worker::Worker;
 use serde::{Deserialize, Serialize};
-use tptf_core::dataset::{Episode, Split, Step as Entry};
-use tptf_core::decode::PickPlace;
+use tptf_episode::{Episode, PickPlace, Split, Step as Entry};
 
 /// One episode to run: a task and a seed.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -31,7 +30,7 @@ fn fuse(fusion: &Fusion, obs: &Observation, job: &EpisodeJob) -> Result<Heightma
         .map_err(|e| BridgeError::Job(format!("{}: {e}", job.episode())))
 }
 
-/// Records the oracle on `job` as the original's collection loop does (spec §10.1): entry k holds
+/// Records the oracle on `job` as the original's collection loop does (docs/benchmark.md §10.1): entry k holds
 /// the observation before action k, action k, and the reward and info of action k − 1; the final
 /// entry holds the last observation with no action. The episode stops when the task is done,
 /// the oracle gives up or the task's step limit is reached. Whether it is kept (total reward
@@ -47,7 +46,7 @@ pub fn record_oracle_episode(
     let entry = |step: &Step, action, reward, info| -> Result<Entry, BridgeError> {
         let map = fuse(fusion, &step.obs, job)?;
         let raw = raw_images.then(|| step.obs.clone());
-        Ok(Entry { color: map.color, height: map.height, action, reward, info, raw })
+        Ok(Entry { map, action, reward, info, raw })
     };
     let mut steps = Vec::new();
     let (mut reward, mut info) = (0.0, None);
@@ -89,7 +88,7 @@ pub struct EpisodeResult {
     pub timed_out: bool,
 }
 
-/// Runs a policy for at most the task's step limit, stopping when done (spec §11). `act` maps
+/// Runs a policy for at most the task's step limit, stopping when done (docs/benchmark.md §11). `act` maps
 /// the fused heightmap of the current observation to an action.
 pub fn run_policy_episode(
     worker: &mut Worker,

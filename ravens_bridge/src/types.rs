@@ -1,6 +1,6 @@
-//! Plain values crossing the bridge (Ravens spec §2.6–§2.8).
+//! Plain values crossing the bridge (docs/benchmark.md §2.6–§2.8).
 
-use tptf_core::dataset::Info;
+use tptf_episode::Info;
 
 /// Camera image height.
 pub const IMAGE_ROWS: usize = 480;
@@ -9,11 +9,11 @@ pub const IMAGE_COLS: usize = 640;
 /// Agent cameras, in the order (front, left, right).
 pub const N_CAMERAS: usize = 3;
 
-/// The three agent cameras' images (spec §2.7): RGB `(3, 480, 640, 3)` and metric depth
+/// The three agent cameras' images (docs/benchmark.md §2.7): RGB `(3, 480, 640, 3)` and metric depth
 /// `(3, 480, 640)`, row-major; the same values a dataset stores as its raw images.
-pub type Observation = tptf_core::dataset::RawImages;
+pub type Observation = tptf_episode::RawImages;
 
-/// The outcome of a reset or one primitive (spec §2.6).
+/// The outcome of a reset or one primitive (docs/benchmark.md §2.6).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Step {
     /// Images after the step.
@@ -24,7 +24,7 @@ pub struct Step {
     pub done: bool,
     /// The primitive ran out of its simulation-step budget.
     pub timed_out: bool,
-    /// Poses and dimensions of every task object (spec §2.8).
+    /// Poses and dimensions of every task object (docs/benchmark.md §2.8).
     pub info: Info,
     /// The task's step limit.
     pub max_steps: usize,

@@ -1,24 +1,174 @@
 //! One simulator worker: a `python -m ravens_sim worker` child process driven over its standard
 //! streams with the framed protocol of [`crate::protocol`].
+//!
+//! Replies are deserialised into the serde types below. The `hello` reply carries the worker's
+//! task list, workspace and agent cameras; [`Worker::spawn`] refuses a worker whose constants
+//! differ from this crate's ([`tptf_episode::tasks::TASKS`], [`AGENT`], [`agent_cameras`]), so
+//! the two languages cannot drift apart silently.
 
+use crate::camera::agent_cameras;
 use crate::error::{BridgeError, Episode};
 use crate::protocol::{self, Frame, ReadError};
 use crate::types::{Observation, Step, IMAGE_COLS, IMAGE_ROWS, N_CAMERAS};
+use serde::de::DeserializeOwned;
+use serde::Deserialize;
 use serde_json::{json, Value};
+use std::collections::BTreeMap;
 use std::io::{BufReader, BufWriter};
 use std::path::PathBuf;
 use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
-use tptf_core::dataset::{Info, ObjectState};
-use tptf_core::decode::{PickPlace, Pose};
+use tptf_episode::{ObjectState, PickPlace, Pose, AGENT};
 
 /// Protocol version this crate speaks (`ravens_sim.worker.PROTOCOL_VERSION`).
-pub const PROTOCOL_VERSION: u64 = 1;
+pub const PROTOCOL_VERSION: u64 = 2;
+
+/// The `hello` reply: protocol, process, and the benchmark constants of the Python side.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub struct Hello {
+    /// Protocol version.
+    pub protocol: u64,
+    /// The worker's process ID.
+    pub pid: u32,
+    /// The task names, sorted.
+    pub tasks: Vec<String>,
+    /// The agent's workspace.
+    pub workspace: HelloWorkspace,
+    /// The agent cameras, in observation order.
+    pub cameras: Vec<HelloCamera>,
+}
+
+/// The workspace of a [`Hello`] reply.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub struct HelloWorkspace {
+    /// `[[x0, x1], [y0, y1], [z0, z1]]` in metres.
+    pub bounds: [[f64; 2]; 3],
+    /// Heightmap pixel side in metres.
+    pub pixel_size: f64,
+    /// Heightmap `[rows, cols]`.
+    pub heightmap_shape: [usize; 2],
+}
+
+/// One agent camera of a [`Hello`] reply.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub struct HelloCamera {
+    /// Camera name.
+    pub name: String,
+    /// `[rows, cols]`.
+    pub image_size: [usize; 2],
+    /// `[fx, fy, cx, cy]` in pixels.
+    pub intrinsics: [f64; 4],
+    /// Position in metres.
+    pub position: [f64; 3],
+    /// Camera-to-world quaternion `(x, y, z, w)`.
+    pub rotation: [f64; 4],
+    /// Near and far clip distances in metres.
+    pub zrange: [f64; 2],
+}
+
+impl Hello {
+    /// The first constant that differs from this crate's, if any.
+    pub fn mismatch(&self) -> Option<String> {
+        let tasks: Vec<&str> = self.tasks.iter().map(String::as_str).collect();
+        if tasks != tptf_episode::tasks::TASKS {
+            return Some(format!(
+                "tasks {tasks:?}, this crate has {:?}",
+                tptf_episode::tasks::TASKS
+            ));
+        }
+        let ws = &self.workspace;
+        if ws.bounds != [AGENT.x, AGENT.y, AGENT.z] || ws.pixel_size != AGENT.pixel_size {
+            return Some(format!("workspace {ws:?}, this crate has {AGENT:?}"));
+        }
+        if ws.heightmap_shape != [AGENT.rows() as usize, AGENT.cols() as usize] {
+            return Some(format!("heightmap shape {:?}", ws.heightmap_shape));
+        }
+        let ours = agent_cameras();
+        if self.cameras.len() != ours.len() {
+            return Some(format!("{} cameras, this crate has {}", self.cameras.len(), ours.len()));
+        }
+        for (theirs, ours) in self.cameras.iter().zip(&ours) {
+            let q = ours.rotation.quaternion();
+            let rotation = [q.i, q.j, q.k, q.w];
+            let close = theirs.rotation.iter().zip(rotation).all(|(a, b)| (a - b).abs() <= 1e-12);
+            if theirs.image_size != [ours.image_size.0, ours.image_size.1]
+                || theirs.intrinsics != [ours.fx, ours.fy, ours.cx, ours.cy]
+                || theirs.position != [ours.position.x, ours.position.y, ours.position.z]
+                || !close
+            {
+                return Some(format!(
+                    "camera {:?} is {theirs:?}, this crate has {ours:?}",
+                    theirs.name
+                ));
+            }
+        }
+        None
+    }
+}
+
+/// The header of a step result (docs/benchmark.md §2.6), besides its two arrays.
+#[derive(Debug, Clone, Deserialize)]
+struct StepReply {
+    reward: f64,
+    done: bool,
+    timed_out: bool,
+    info: BTreeMap<u32, ObjectState>,
+    max_steps: usize,
+}
+
+/// A pose on the wire: `[[x, y, z], [qx, qy, qz, qw]]`.
+#[derive(Debug, Clone, Copy, serde::Serialize, Deserialize)]
+struct WirePose([f64; 3], [f64; 4]);
+
+/// An action on the wire.
+#[derive(Debug, Clone, Copy, serde::Serialize, Deserialize)]
+struct WireAction {
+    pose0: WirePose,
+    pose1: WirePose,
+}
+
+impl From<&PickPlace> for WireAction {
+    fn from(a: &PickPlace) -> Self {
+        let pose = |p: &Pose| WirePose(p.position, p.orientation);
+        Self { pose0: pose(&a.pose0), pose1: pose(&a.pose1) }
+    }
+}
+
+impl From<WireAction> for PickPlace {
+    fn from(a: WireAction) -> Self {
+        let pose = |p: WirePose| Pose { position: p.0, orientation: p.1 };
+        Self { pose0: pose(a.pose0), pose1: pose(a.pose1) }
+    }
+}
+
+/// The oracle's reply: an action, or `null` when it gives up.
+#[derive(Debug, Clone, Deserialize)]
+struct OracleReply {
+    action: Option<WireAction>,
+}
+
+/// A Python exception reported by the worker.
+#[derive(Debug, Clone, Default, Deserialize)]
+struct PythonError {
+    #[serde(rename = "type", default)]
+    kind: String,
+    #[serde(default)]
+    message: String,
+    #[serde(default)]
+    traceback: String,
+}
+
+/// The reply to a request that failed.
+#[derive(Debug, Clone, Deserialize)]
+struct ErrorReply {
+    #[serde(default)]
+    error: PythonError,
+}
 
 /// The renderer of the agent cameras.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Renderer {
-    /// PyBullet's CPU TinyRenderer, as the published datasets (spec §3.2).
+    /// PyBullet's CPU TinyRenderer, as the published datasets (docs/benchmark.md §3.2).
     #[default]
     Tiny,
     /// PyBullet's EGL plugin.
@@ -69,6 +219,7 @@ pub struct Worker {
     output: BufReader<ChildStdout>,
     pid: u32,
     episode: Episode,
+    hello: Hello,
 }
 
 impl Worker {
@@ -94,14 +245,32 @@ impl Worker {
             output: BufReader::with_capacity(1 << 20, stdout),
             pid,
             episode: Episode::default(),
+            hello: Hello {
+                protocol: 0,
+                pid,
+                tasks: Vec::new(),
+                workspace: HelloWorkspace {
+                    bounds: [[0.0; 2]; 3],
+                    pixel_size: 0.0,
+                    heightmap_shape: [0; 2],
+                },
+                cameras: Vec::new(),
+            },
         };
-        let hello = worker.request(&json!({"op": "hello"}))?;
-        let version = hello.header.get("protocol").and_then(Value::as_u64);
+        let frame = worker.request(&json!({"op": "hello"}))?;
+        let version = frame.header.get("protocol").and_then(Value::as_u64);
         if version != Some(PROTOCOL_VERSION) {
             return Err(worker.protocol(format!(
                 "worker speaks protocol {version:?}, this bridge speaks {PROTOCOL_VERSION}"
             )));
         }
+        let hello: Hello = worker.header(frame, "hello")?;
+        if let Some(mismatch) = hello.mismatch() {
+            return Err(worker.protocol(format!(
+                "the worker's benchmark constants differ from the bridge's: {mismatch}"
+            )));
+        }
+        worker.hello = hello;
         Ok(worker)
     }
 
@@ -110,7 +279,12 @@ impl Worker {
         self.pid
     }
 
-    /// Starts an episode of `task` from `seed` (train seeds even, test odd; spec §14).
+    /// The worker's `hello` reply (its constants, checked against this crate's at spawn).
+    pub fn hello(&self) -> &Hello {
+        &self.hello
+    }
+
+    /// Starts an episode of `task` from `seed` (train seeds even, test odd; docs/benchmark.md §14).
     pub fn reset(&mut self, task: &str, seed: u64) -> Result<Step, BridgeError> {
         self.episode = Episode { task: Some(task.to_string()), seed: Some(seed) };
         let frame = self.request(&json!({"op": "reset", "task": task, "seed": seed}))?;
@@ -119,21 +293,19 @@ impl Worker {
 
     /// Runs one primitive (`None`: a no-op step).
     pub fn step(&mut self, action: Option<&PickPlace>) -> Result<Step, BridgeError> {
-        let action = action.map(action_json);
+        let action = action.map(WireAction::from);
         let frame = self.request(&json!({"op": "step", "action": action}))?;
         self.step_result(frame)
     }
 
-    /// The scripted oracle's next action (spec §7.6); `None` when it gives up.
+    /// The scripted oracle's next action (docs/benchmark.md §7.6); `None` when it gives up.
     pub fn oracle(&mut self) -> Result<Option<PickPlace>, BridgeError> {
         let frame = self.request(&json!({"op": "oracle"}))?;
-        match frame.header.get("action") {
-            None => Err(self.protocol("oracle reply without \"action\"".into())),
-            Some(Value::Null) => Ok(None),
-            Some(v) => {
-                parse_action(v).map(Some).ok_or_else(|| self.protocol(format!("bad action {v}")))
-            }
+        if !frame.header.contains_key("action") {
+            return Err(self.protocol("oracle reply without \"action\"".into()));
         }
+        let reply: OracleReply = self.header(frame, "oracle")?;
+        Ok(reply.action.map(PickPlace::from))
     }
 
     /// Asks the worker to exit and waits for it.
@@ -177,16 +349,19 @@ impl Worker {
         if frame.header.get("ok").and_then(Value::as_bool) == Some(true) {
             return Ok(frame);
         }
-        let error = frame.header.get("error");
-        let field = |k: &str| {
-            error.and_then(|e| e.get(k)).and_then(Value::as_str).unwrap_or_default().to_string()
-        };
+        let error = self.header::<ErrorReply>(frame, "error")?.error;
         Err(BridgeError::Python {
             episode: self.episode.clone(),
-            kind: field("type"),
-            message: field("message"),
-            traceback: field("traceback"),
+            kind: error.kind,
+            message: error.message,
+            traceback: error.traceback,
         })
+    }
+
+    /// A reply header as the serde type `T`; `what` names the reply in the error.
+    fn header<T: DeserializeOwned>(&self, frame: Frame, what: &str) -> Result<T, BridgeError> {
+        serde_json::from_value(Value::Object(frame.header))
+            .map_err(|e| self.protocol(format!("malformed {what} reply: {e}")))
     }
 
     fn step_result(&self, mut frame: Frame) -> Result<Step, BridgeError> {
@@ -200,25 +375,14 @@ impl Worker {
             .and_then(|a| a.to_f32())
             .filter(|d| d.len() == pixels)
             .ok_or_else(|| self.protocol("missing or mis-sized \"depth\" array".into()))?;
-        let h = &frame.header;
-        let num = |k: &str| h.get(k).and_then(Value::as_f64);
-        let flag = |k: &str| h.get(k).and_then(Value::as_bool);
-        let (Some(reward), Some(done), Some(timed_out), Some(max_steps)) =
-            (num("reward"), flag("done"), flag("timed_out"), num("max_steps"))
-        else {
-            return Err(self.protocol(format!("incomplete step reply {h:?}")));
-        };
-        let info = h
-            .get("info")
-            .and_then(parse_info)
-            .ok_or_else(|| self.protocol("missing or malformed \"info\"".into()))?;
+        let reply: StepReply = self.header(frame, "step")?;
         Ok(Step {
             obs: Observation { color: color.bytes, depth },
-            reward,
-            done,
-            timed_out,
-            info,
-            max_steps: max_steps as usize,
+            reward: reply.reward,
+            done: reply.done,
+            timed_out: reply.timed_out,
+            info: reply.info,
+            max_steps: reply.max_steps,
         })
     }
 }
@@ -231,40 +395,4 @@ impl Drop for Worker {
         }
         let _ = self.child.wait();
     }
-}
-
-fn action_json(action: &PickPlace) -> Value {
-    let pose = |p: &Pose| json!([p.position, p.orientation]);
-    json!({"pose0": pose(&action.pose0), "pose1": pose(&action.pose1)})
-}
-
-fn floats<const N: usize>(v: &Value) -> Option<[f64; N]> {
-    let items = v.as_array().filter(|a| a.len() == N)?;
-    let mut out = [0.0; N];
-    for (o, item) in out.iter_mut().zip(items) {
-        *o = item.as_f64()?;
-    }
-    Some(out)
-}
-
-fn parse_action(v: &Value) -> Option<PickPlace> {
-    let pose = |key: &str| {
-        let pair = v.get(key)?.as_array().filter(|a| a.len() == 2)?;
-        Some(Pose { position: floats(&pair[0])?, orientation: floats(&pair[1])? })
-    };
-    Some(PickPlace { pose0: pose("pose0")?, pose1: pose("pose1")? })
-}
-
-fn parse_info(v: &Value) -> Option<Info> {
-    v.as_object()?
-        .iter()
-        .map(|(id, state)| {
-            let state = ObjectState {
-                position: floats(state.get("position")?)?,
-                orientation: floats(state.get("orientation")?)?,
-                dimensions: floats(state.get("dimensions")?)?,
-            };
-            Some((id.parse().ok()?, state))
-        })
-        .collect()
 }

@@ -1,4 +1,4 @@
-"""Heightmap-fusion fixture for the Rust tests and benchmark (spec 4.1, 4.2).
+"""Heightmap-fusion fixture for the Rust tests and benchmark (docs/benchmark.md §4.1, 4.2).
 
 Usage: fixture.py OUT_DIR TASK SEED
 
@@ -18,18 +18,21 @@ import time
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "python"))
 
-import numpy as np  # noqa: E402
+import numpy as np  # noqa: E402 - after the sys.path entry, like the imports below
 
-from ravens_sim.constants import AGENT_BOUNDS, AGENT_CAMERAS  # noqa: E402
-from ravens_sim.env import Environment  # noqa: E402
-from ravens_sim.heightmap import fuse, reconstruct  # noqa: E402
+from ravens_sim.constants import AGENT_BOUNDS, AGENT_CAMERAS  # noqa: E402 - needs sys.path
+from ravens_sim.env import Environment  # noqa: E402 - needs sys.path
+from ravens_sim.heightmap import fuse, reconstruct  # noqa: E402 - needs sys.path
+from ravens_sim.provenance import write_atomic  # noqa: E402 - needs sys.path
 
 
 def _write(path: pathlib.Path, array: np.ndarray, dtype: str) -> None:
-    np.ascontiguousarray(array, dtype=np.dtype(dtype).newbyteorder("<")).tofile(path)
+    """Write an array's raw little-endian bytes of `dtype`, C order, atomically."""
+    write_atomic(path, np.ascontiguousarray(array, dtype=np.dtype(dtype).newbyteorder("<")).tobytes())
 
 
 def main() -> None:
+    """Parse OUT_DIR TASK SEED, render the scene and write the arrays and numpy's timing."""
     if len(sys.argv) != 4:
         sys.exit("usage: fixture.py OUT_DIR TASK SEED")
     out = pathlib.Path(sys.argv[1])
@@ -57,7 +60,8 @@ def main() -> None:
     _write(out / "fused_height.f32", fused_height, "f4")
     _write(out / "cam0_color.u8", cmaps[0], "u1")
     _write(out / "cam0_height.f32", heights[0], "f4")
-    (out / "numpy_fuse_seconds.txt").write_text(f"{float(np.median(times)):.9f}\n")
+    # Written last: its presence marks a complete fixture (benches/fusion.rs).
+    write_atomic(out / "numpy_fuse_seconds.txt", f"{float(np.median(times)):.9f}\n")
 
 
 if __name__ == "__main__":

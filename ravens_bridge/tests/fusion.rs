@@ -1,4 +1,4 @@
-//! Heightmap reconstruction and fusion (Ravens spec §4.1, §4.2): properties on synthetic input,
+//! Heightmap reconstruction and fusion (docs/benchmark.md §4.1, §4.2): properties on synthetic input,
 //! and agreement with the numpy reference `ravens_sim.heightmap` on simulator scenes.
 //!
 //! The scene tests run `tests/fixture.py` with the project's Python (`TPTF_PYTHON`, else
@@ -11,14 +11,14 @@ use std::time::{SystemTime, UNIX_EPOCH};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use ravens_bridge::camera::{agent_cameras, Camera};
 use ravens_bridge::heightmap::{Fusion, FusionError, Heightmap};
-use tptf_core::workspace::AGENT;
+use tptf_episode::AGENT;
 
 // ---------------------------------------------------------------------------------------------
 // Synthetic scenes: a camera looking straight down.
 
 /// A `rows × cols` camera 1 m above the centre of cell (160, 80), looking straight down
 /// (camera x = world +y, camera y = world +x, forward = world −z: the oracle camera's
-/// orientation, spec §3.3).
+/// orientation, docs/benchmark.md §3.3).
 fn down_camera(rows: usize, cols: usize, f: f64) -> Camera {
     let half = AGENT.pixel_size / 2.0;
     let h = std::f64::consts::FRAC_1_SQRT_2;

@@ -8,7 +8,7 @@ use ravens_bridge::{BridgeError, Flow, Pool, Worker, WorkerConfig};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
-use tptf_core::dataset::Split;
+use tptf_episode::Split;
 
 fn config() -> WorkerConfig {
     let python = std::env::var_os("TPTF_PYTHON")
@@ -126,7 +126,7 @@ fn oracle_episodes_are_recorded_in_the_dataset_layout() {
     let (first, last) = (&ep.steps[0], ep.steps.last().unwrap());
     assert!(first.action.is_some() && first.info.is_none() && first.reward == 0.0);
     assert!(last.action.is_none() && last.info.is_some() && last.reward > 0.99);
-    assert_eq!(first.color.len(), 320 * 160 * 3);
+    assert_eq!(first.map.color.len(), 320 * 160 * 3);
     // A policy that repeats the oracle's first action scores the same on that scene.
     let action = first.action.unwrap();
     let r =

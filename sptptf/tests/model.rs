@@ -3,11 +3,12 @@
 
 use sptptf::{Sptptf, SptptfConfig};
 use tch::{Kind, Tensor};
+use tptf_core::agent::act_on_input;
 use tptf_core::decode::Labels;
-use tptf_core::geometry::Pixel;
 use tptf_core::model::PickPlaceModel;
 use tptf_core::testing;
-use tptf_core::workspace::Workspace;
+use tptf_episode::Pixel;
+use tptf_episode::Workspace;
 
 fn tiny(seed: i64) -> Sptptf {
     tch::set_num_threads(1);
@@ -41,7 +42,7 @@ fn one_sample_is_overfit_and_decoded_back_to_its_labels() {
         "{first:?} -> {last:?}"
     );
     let ws = Workspace { x: [0.25, 0.75], y: [-0.5, 0.5], z: [0.0, 0.28], pixel_size: 1.0 / 32.0 };
-    let action = m.act(&ws, &obs, &obs.get(3)).unwrap();
+    let action = act_on_input(&m, &ws, &obs, &obs.get(3)).unwrap();
     assert_eq!(Labels::from_action(&ws, &action, 4), labels);
 }
 

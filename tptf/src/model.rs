@@ -7,10 +7,10 @@ use tch::nn::{self, Module};
 use tch::{Device, Tensor};
 use tptf_core::complexity::{Complexity, Convention, Counter, Counts, Shape};
 use tptf_core::decode::argmax;
-use tptf_core::geometry::Pixel;
 use tptf_core::heads::{count_place_from_maps, place_from_maps, TransportConfig};
 use tptf_core::model::{Logits, PickPlaceModel};
 use tptf_core::{preprocess, CoreError};
+use tptf_episode::Pixel;
 
 /// The maps of one forward pass, before the rotate-crop-correlate step.
 #[derive(Debug)]

@@ -3,12 +3,14 @@
 
 use tch::{Kind, Tensor};
 use tptf::{Tptf, TptfConfig};
+use tptf_core::agent::act_on_input;
 use tptf_core::correlate::{correlate, CorrelationMethod};
 use tptf_core::decode::{argmax, Labels};
-use tptf_core::geometry::{rotated_crops, rotation_angles, CropStrategy, Pixel};
+use tptf_core::geometry::{rotated_crops, rotation_angles, CropStrategy};
 use tptf_core::model::PickPlaceModel;
 use tptf_core::testing;
-use tptf_core::workspace::Workspace;
+use tptf_episode::Pixel;
+use tptf_episode::Workspace;
 
 fn tiny(seed: i64) -> Tptf {
     tch::set_num_threads(1);
@@ -90,10 +92,10 @@ fn one_sample_is_overfit_and_decoded_back_to_its_labels() {
             last.pick < 0.2 * first.pick && last.place < 0.2 * first.place,
             "{name}: {first:?} -> {last:?}"
         );
-        // The shared decoding (PickPlaceModel::act) maps the argmaxes back to the labels.
+        // The shared decoding (agent::act_on_input) maps the argmaxes back to the labels.
         let ws =
             Workspace { x: [0.25, 0.75], y: [-0.5, 0.5], z: [0.0, 0.28], pixel_size: 1.0 / 32.0 };
-        let action = m.act(&ws, &obs, &obs.get(3)).unwrap();
+        let action = act_on_input(&m, &ws, &obs, &obs.get(3)).unwrap();
         assert_eq!(Labels::from_action(&ws, &action, 4), labels, "{name}");
     }
 }

@@ -7,7 +7,6 @@
 //! included, which is what a GPU monitor shows during training).
 
 use crate::config::{ModelConfig, MODEL_NAMES};
-use crate::io::write_atomic;
 use crate::provenance::Provenance;
 use anyhow::{bail, Context, Result};
 use serde::Serialize;
@@ -15,9 +14,10 @@ use std::path::PathBuf;
 use tch::{Device, Kind, Tensor};
 use tptf_core::complexity::{fp32_mib, parameter_count, ComplexityRow, Convention};
 use tptf_core::decode::Labels;
-use tptf_core::geometry::Pixel;
 use tptf_core::thesis::{table_4_3, Table43Row};
 use tptf_core::train;
+use tptf_episode::write_atomic;
+use tptf_episode::Pixel;
 
 /// Arguments of `tptf complexity`.
 #[derive(Debug, clap::Args)]

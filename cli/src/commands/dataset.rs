@@ -5,10 +5,10 @@
 use anyhow::{Context, Result};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
-use tptf_core::dataset::Dataset;
-use tptf_core::decode::{quaternion_yaw, Labels};
+use tptf_core::decode::Labels;
 use tptf_core::rng::Rng;
-use tptf_core::workspace::AGENT;
+use tptf_episode::pose::quaternion_yaw;
+use tptf_episode::{write_atomic, Dataset, Episode, AGENT};
 
 /// `tptf dataset` subcommands.
 #[derive(Debug, Clone, clap::Subcommand)]
@@ -137,8 +137,9 @@ pub fn inspect(args: &InspectArgs) -> Result<Stats> {
         totals.push(ep.total_reward());
         raw += usize::from(ep.steps.iter().any(|s| s.raw.is_some()));
         for step in &ep.steps {
-            heights.push(step.height.iter().copied().fold(0.0f32, f32::max) as f64);
-            let covered = step.color.chunks_exact(3).filter(|c| c.iter().any(|&v| v > 0)).count();
+            heights.push(step.map.height.iter().copied().fold(0.0f32, f32::max) as f64);
+            let covered =
+                step.map.color.chunks_exact(3).filter(|c| c.iter().any(|&v| v > 0)).count();
             coverage.push(covered as f64 / (ep.rows * ep.cols) as f64);
             if let Some(a) = &step.action {
                 bins[Labels::from_action(&AGENT, a, 36).rotation as usize] += 1;
@@ -175,7 +176,7 @@ pub fn inspect(args: &InspectArgs) -> Result<Stats> {
 
 /// Colour map and height map side by side (height grey-scaled to 0–10 cm), with the action's
 /// pick and place marked.
-fn draw_step(ep: &tptf_core::dataset::Episode, k: usize, path: &Path) -> Result<()> {
+fn draw_step(ep: &Episode, k: usize, path: &Path) -> Result<()> {
     let (rows, cols) = (ep.rows, ep.cols);
     let step = &ep.steps[k];
     let width = 2 * cols + 4;
@@ -184,8 +185,8 @@ fn draw_step(ep: &tptf_core::dataset::Episode, k: usize, path: &Path) -> Result<
         for c in 0..cols {
             let src = (r * cols + c) * 3;
             let dst = (r * width + c) * 3;
-            img[dst..dst + 3].copy_from_slice(&step.color[src..src + 3]);
-            let h = (step.height[r * cols + c] / 0.1).clamp(0.0, 1.0);
+            img[dst..dst + 3].copy_from_slice(&step.map.color[src..src + 3]);
+            let h = (step.map.height[r * cols + c] / 0.1).clamp(0.0, 1.0);
             let g = (h * 255.0).round() as u8;
             let dst = (r * width + cols + 4 + c) * 3;
             img[dst..dst + 3].copy_from_slice(&[g, g, g]);
@@ -231,5 +232,5 @@ fn write_png(path: &Path, rgb: &[u8], width: usize, height: usize) -> Result<()>
         let mut writer = enc.write_header().context("encoding PNG")?;
         writer.write_image_data(rgb).context("encoding PNG")?;
     }
-    crate::io::write_atomic(path, &bytes)
+    Ok(write_atomic(path, &bytes)?)
 }

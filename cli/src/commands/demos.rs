@@ -1,4 +1,4 @@
-//! `tptf demos`: oracle demonstrations on a pool of simulator workers (Ravens spec §10.1).
+//! `tptf demos`: oracle demonstrations on a pool of simulator workers (docs/benchmark.md §10.1).
 //!
 //! Seeds are tried in the split's order (train 0, 2, 4, …; test 1, 3, 5, …); an episode is
 //! kept only when the oracle succeeds (total reward > 0.99), and a failed attempt consumes its
@@ -7,7 +7,6 @@
 //! attempts finish out of order; the kept set is always the first `n` successful seeds, so the
 //! dataset does not depend on the number of workers.
 
-use crate::io::write_atomic;
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use ravens_bridge::heightmap::Fusion;
@@ -17,7 +16,10 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-use tptf_core::dataset::{episode_file_name, Dataset, Split};
+use tptf_episode::dataset::{dataset_dir, episode_file_name};
+use tptf_episode::tasks::{is_task, TASKS};
+use tptf_episode::write_atomic;
+use tptf_episode::{Dataset, Split};
 
 /// Arguments of `tptf demos`.
 #[derive(Debug, Clone, clap::Args)]
@@ -106,10 +108,10 @@ fn load_manifest(dir: &Path, task: &str, split: Split) -> Result<Manifest> {
 
 /// Generates demonstrations until `args.n` successful episodes exist.
 pub fn run(args: &Args) -> Result<Report> {
-    if !crate::experiment::TASKS.contains(&args.task.as_str()) {
-        bail!("unknown task {:?}; valid: {}", args.task, crate::experiment::TASKS.join(", "));
+    if !is_task(&args.task) {
+        bail!("unknown task {:?}; valid: {}", args.task, TASKS.join(", "));
     }
-    let dir = crate::experiment::dataset_dir(&args.root, &args.task, args.split);
+    let dir = dataset_dir(&args.root, &args.task, args.split);
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     let mut manifest = load_manifest(&dir, &args.task, args.split)?;
     let on_disk = Dataset::open(&dir)?.seeds;
@@ -218,7 +220,8 @@ pub fn run(args: &Args) -> Result<Report> {
 }
 
 fn save_manifest(dir: &Path, manifest: &Manifest) -> Result<()> {
-    write_atomic(&manifest_path(dir), (serde_json::to_string_pretty(manifest)? + "\n").as_bytes())
+    let json = serde_json::to_string_pretty(manifest)? + "\n";
+    Ok(write_atomic(&manifest_path(dir), json.as_bytes())?)
 }
 
 fn progress_bar(args: &Args, kept: usize) -> ProgressBar {

@@ -1,5 +1,5 @@
-//! `tptf eval --run DIR`: scores every checkpoint of a run on held-out test episodes (Ravens
-//! spec §11; thesis §4.1).
+//! `tptf eval --run DIR`: scores every checkpoint of a run on held-out test episodes
+//! (docs/benchmark.md §11; thesis §4.1).
 //!
 //! The test scenes are the seeds of the test dataset (the scenes the oracle could solve). Each
 //! checkpoint's score is the mean total reward over those episodes (×100 = "success rate" in
@@ -12,9 +12,7 @@
 //! curves. Per checkpoint, `eval/iter-NNNNNN.json` holds every episode's rewards and steps; checkpoints
 //! already evaluated on the same seeds are skipped, so an interrupted evaluation resumes.
 
-use crate::commands::train::{build_model, checkpoint_paths, complete_checkpoints};
 use crate::experiment::ExperimentConfig;
-use crate::io::write_atomic;
 use crate::provenance::Provenance;
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -25,10 +23,9 @@ use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::time::Instant;
-use tptf_core::augment::to_input;
-use tptf_core::dataset::{Dataset, Split};
-use tptf_core::train::load_checkpoint;
-use tptf_core::workspace::AGENT;
+use tptf_core::checkpoint::{self, CheckpointPaths};
+use tptf_core::Agent;
+use tptf_episode::{write_atomic, Dataset, Split, AGENT};
 
 /// Arguments of `tptf eval`.
 #[derive(Debug, Clone, clap::Args)]
@@ -140,13 +137,7 @@ fn eval_path(run_dir: &Path, iteration: u64) -> PathBuf {
 
 /// Evaluates the run's checkpoints and writes the summary.
 pub fn run(args: &Args) -> Result<Summary> {
-    let path = args.run.join("config.yaml");
-    let mut cfg = ExperimentConfig::from_yaml_file(&path)?;
-    // The run directory is where the config was found, wherever it has moved.
-    cfg.runs_dir = args.run.parent().map(Path::to_path_buf).unwrap_or_default();
-    if let Some(name) = args.run.file_name() {
-        cfg.name = name.to_string_lossy().into_owned();
-    }
+    let cfg = ExperimentConfig::from_run_dir(&args.run)?;
     let workers = args.workers.unwrap_or(cfg.workers);
     let episodes = args.episodes.unwrap_or(cfg.eval.episodes);
     evaluate(&cfg, workers, episodes, args.quiet)
@@ -172,11 +163,11 @@ pub fn evaluate(
         );
     }
     let seeds = test.seeds[..episodes].to_vec();
-    let iterations = complete_checkpoints(&run_dir)?;
+    let iterations = checkpoint::complete(&run_dir)?;
     if iterations.is_empty() {
         bail!("{} has no complete checkpoint; run `tptf train` first", run_dir.display());
     }
-    let mut model = build_model(cfg)?;
+    let mut agent = Agent::new(cfg.build_model()?, AGENT);
     let fusion = Fusion::agent();
     let pool = Pool::new(WorkerConfig::from_env(), workers);
     let mut results = Vec::new();
@@ -201,9 +192,9 @@ pub fn evaluate(
             results.push(done);
             continue;
         }
-        load_checkpoint(model.var_store_mut(), &checkpoint_paths(&run_dir, it).weights)?;
+        agent.load_weights(&CheckpointPaths::new(&run_dir, it))?;
         let started = Instant::now();
-        let shared = Mutex::new(model);
+        let shared = Mutex::new(agent);
         let mut episodes: Vec<EpisodeResult> = Vec::new();
         let mut failure: Option<BridgeError> = None;
         let jobs = seeds.iter().map(|&seed| EpisodeJob { task: cfg.task.clone(), seed });
@@ -211,11 +202,8 @@ pub fn evaluate(
             jobs,
             |worker, job| {
                 run_policy_episode(worker, &fusion, job, |map| {
-                    let obs = to_input(&map.color, &map.height, map.rows, map.cols);
-                    let heights = tch::Tensor::from_slice(&map.height)
-                        .view([map.rows as i64, map.cols as i64]); // [H*W] -> [H, W]
-                    let model = shared.lock().unwrap_or_else(|p| p.into_inner());
-                    model.act(&AGENT, &obs, &heights).map_err(|e| BridgeError::Job(e.to_string()))
+                    let agent = shared.lock().unwrap_or_else(|p| p.into_inner());
+                    agent.act(map).map_err(|e| BridgeError::Job(e.to_string()))
                 })
             },
             |job, result| match result {
@@ -234,7 +222,7 @@ pub fn evaluate(
                 }
             },
         );
-        model = shared.into_inner().unwrap_or_else(|p| p.into_inner());
+        agent = shared.into_inner().unwrap_or_else(|p| p.into_inner());
         if let Some(e) = failure {
             return Err(anyhow::Error::new(e).context(format!("evaluating checkpoint {it}")));
         }

@@ -6,13 +6,13 @@
 
 use crate::commands::{demos, eval, train};
 use crate::experiment::ExperimentConfig;
-use crate::io::write_atomic;
 use crate::provenance::Provenance;
 use anyhow::{Context, Result};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-use tptf_core::dataset::Split;
+use tptf_episode::write_atomic;
+use tptf_episode::Split;
 
 /// Arguments of `tptf run`.
 #[derive(Debug, Clone, clap::Args)]
@@ -154,5 +154,5 @@ pub fn export(run_dir: &Path, dir: &Path) -> Result<()> {
             }
         }
     }
-    write_atomic(&dir.join("curves.svg"), &read(&eval_dir.join("curves.svg"))?)
+    Ok(write_atomic(&dir.join("curves.svg"), &read(&eval_dir.join("curves.svg"))?)?)
 }

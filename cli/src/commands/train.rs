@@ -1,14 +1,10 @@
-//! `tptf train --config FILE`: single-task training (Ravens spec §10.3, §12.7; thesis §4.1).
+//! `tptf train --config FILE`: single-task training (docs/benchmark.md §10.3, §12.7; thesis
+//! §4.1).
 //!
-//! Each iteration draws one sample (an episode uniformly from the run's `n_demos` episodes, a
-//! step uniformly from its actions), applies the SE(2) augmentation, and makes one Adam step on
-//! the pick and place cross-entropies. Every `interval` iterations a checkpoint is written:
-//!
-//! * `checkpoints/iter-NNNNNN.safetensors`: the weights;
-//! * `checkpoints/iter-NNNNNN.adam.safetensors`: Adam's moments and step count;
-//! * `checkpoints/iter-NNNNNN.json`: iteration, the sampler's RNG state, the demo subset and
-//!   the mean losses since the previous checkpoint, written last, so that its presence marks a
-//!   complete checkpoint.
+//! Each iteration draws one episode uniformly from the run's `n_demos` episodes; the agent
+//! ([`tptf_core::agent`]) takes a sample of it (a uniform step, the SE(2) augmentation) and
+//! makes one Adam step on the pick and place cross-entropies. Every `interval` iterations a
+//! checkpoint ([`tptf_core::checkpoint`]) is written.
 //!
 //! A run that is killed and started again resumes from its newest complete checkpoint (the loss
 //! log is cut back to it) and, on CPU, produces bit-identical later checkpoints: all sampling
@@ -16,22 +12,19 @@
 //! initial weights.
 
 use crate::experiment::ExperimentConfig;
-use crate::io::write_atomic;
 use crate::provenance::Provenance;
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 use std::collections::HashMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-use tptf_core::augment::{augment, demo_subset, sample_step, to_input};
-use tptf_core::dataset::{Dataset, Episode, Split};
-use tptf_core::model::PickPlaceModel;
-use tptf_core::optim::Adam;
+use tptf_core::augment::demo_subset;
+use tptf_core::checkpoint::{self, CheckpointPaths, CheckpointState};
 use tptf_core::rng::Rng;
-use tptf_core::train::{load_checkpoint, save_checkpoint, train_step};
-use tptf_core::workspace::AGENT;
+use tptf_core::Agent;
+use tptf_episode::{write_atomic, Dataset, Episode, Split, AGENT};
 
 /// Arguments of `tptf train`.
 #[derive(Debug, Clone, clap::Args)]
@@ -42,69 +35,6 @@ pub struct Args {
     /// Hide the progress bar.
     #[arg(long)]
     pub quiet: bool,
-}
-
-/// The JSON half of a checkpoint.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct CheckpointState {
-    /// Iterations done.
-    pub iteration: u64,
-    /// The sampler's generator after `iteration` iterations.
-    pub rng: Rng,
-    /// The run's episode subset (seeds), in draw order.
-    pub demos: Vec<u64>,
-    /// Mean pick loss since the previous checkpoint.
-    pub mean_pick_loss: f64,
-    /// Mean place loss since the previous checkpoint.
-    pub mean_place_loss: f64,
-}
-
-/// Paths of one checkpoint.
-#[derive(Debug, Clone)]
-pub struct CheckpointPaths {
-    /// Weights.
-    pub weights: PathBuf,
-    /// Adam state.
-    pub adam: PathBuf,
-    /// JSON state (the completion marker).
-    pub state: PathBuf,
-}
-
-/// The files of the checkpoint at `iteration` in `run_dir`.
-pub fn checkpoint_paths(run_dir: &Path, iteration: u64) -> CheckpointPaths {
-    let dir = run_dir.join("checkpoints");
-    CheckpointPaths {
-        weights: dir.join(format!("iter-{iteration:06}.safetensors")),
-        adam: dir.join(format!("iter-{iteration:06}.adam.safetensors")),
-        state: dir.join(format!("iter-{iteration:06}.json")),
-    }
-}
-
-/// Iterations of the complete checkpoints in `run_dir`, ascending.
-pub fn complete_checkpoints(run_dir: &Path) -> Result<Vec<u64>> {
-    let dir = run_dir.join("checkpoints");
-    if !dir.exists() {
-        return Ok(Vec::new());
-    }
-    let mut its = Vec::new();
-    for entry in std::fs::read_dir(&dir).with_context(|| format!("listing {}", dir.display()))? {
-        let name = entry?.file_name().to_string_lossy().into_owned();
-        if let Some(it) = name.strip_prefix("iter-").and_then(|r| r.strip_suffix(".json")) {
-            if let Ok(it) = it.parse::<u64>() {
-                its.push(it);
-            }
-        }
-    }
-    its.sort_unstable();
-    Ok(its)
-}
-
-/// Reads a checkpoint's JSON state.
-pub fn read_state(path: &Path) -> Result<CheckpointState> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
 }
 
 /// Writes the resolved config into `run_dir/config.yaml`, or checks that the one there
@@ -143,13 +73,7 @@ pub fn claim_run_dir(cfg: &ExperimentConfig, run_dir: &Path) -> Result<()> {
             return Ok(());
         }
     }
-    write_atomic(&path, serde_yaml::to_string(cfg)?.as_bytes())
-}
-
-/// Builds the config's model on CPU with libtorch's generator seeded by the run seed.
-pub fn build_model(cfg: &ExperimentConfig) -> Result<Box<dyn PickPlaceModel>> {
-    tch::manual_seed(cfg.train.seed as i64);
-    cfg.model.build(tch::Device::Cpu)
+    Ok(write_atomic(&path, serde_yaml::to_string(cfg)?.as_bytes())?)
 }
 
 /// What `train` did.
@@ -176,7 +100,7 @@ pub fn run(args: &Args) -> Result<Report> {
 /// Runs (or resumes) the training of `cfg`.
 pub fn train(cfg: &ExperimentConfig, quiet: bool) -> Result<Report> {
     let run_dir = cfg.run_dir();
-    std::fs::create_dir_all(run_dir.join("checkpoints"))
+    std::fs::create_dir_all(checkpoint::checkpoint_dir(&run_dir))
         .with_context(|| format!("creating {}", run_dir.display()))?;
     claim_run_dir(cfg, &run_dir)?;
     let data_dir = cfg.dataset_dir(Split::Train);
@@ -193,16 +117,12 @@ pub fn train(cfg: &ExperimentConfig, quiet: bool) -> Result<Report> {
         );
     }
     let pool_seeds = &dataset.seeds[..cfg.data.train_episodes];
-    let mut model = build_model(cfg)?;
-    let mut opt = Adam::new(model.var_store(), cfg.train.learning_rate);
+    let mut agent = Agent::new(cfg.build_model()?, AGENT).with_optimizer(cfg.train.learning_rate);
 
-    let done = complete_checkpoints(&run_dir)?;
+    let done = checkpoint::complete(&run_dir)?;
     let (start, mut rng, demos) = match done.last() {
         Some(&it) => {
-            let paths = checkpoint_paths(&run_dir, it);
-            let state = read_state(&paths.state)?;
-            load_checkpoint(model.var_store_mut(), &paths.weights)?;
-            opt.load(&paths.adam)?;
+            let state = agent.load_checkpoint(&CheckpointPaths::new(&run_dir, it))?;
             (it, state.rng, state.demos)
         }
         None => {
@@ -233,17 +153,8 @@ pub fn train(cfg: &ExperimentConfig, quiet: bool) -> Result<Report> {
             std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
             std::collections::hash_map::Entry::Vacant(e) => e.insert(dataset.load(seed)?),
         };
-        let sample = sample_step(episode, &AGENT, model.n_rotations(), &mut rng)?;
-        let sample = if cfg.train.augment { augment(&sample, true, &mut rng)? } else { sample };
-        let obs = to_input(&sample.color, &sample.height, sample.rows, sample.cols);
-        let losses = train_step(model.as_ref(), &mut opt, &obs, &sample.labels)?;
-        if !(losses.pick.is_finite() && losses.place.is_finite()) {
-            bail!(
-                "iteration {it}: loss is not finite (pick {}, place {})",
-                losses.pick,
-                losses.place
-            );
-        }
+        let sample = agent.get_sample(episode, cfg.train.augment, &mut rng)?;
+        let losses = agent.train_step(&sample).with_context(|| format!("iteration {it}"))?;
         writeln!(log, "{it},{},{},{:.4}", losses.pick, losses.place, t.elapsed().as_secs_f64())
             .context("appending to loss.csv")?;
         log.flush().context("flushing loss.csv")?;
@@ -253,9 +164,6 @@ pub fn train(cfg: &ExperimentConfig, quiet: bool) -> Result<Report> {
         bar.set_position(it);
         bar.set_message(format!("pick {:.3} place {:.3}", losses.pick, losses.place));
         if schedule.binary_search(&it).is_ok() {
-            let paths = checkpoint_paths(&run_dir, it);
-            save_checkpoint(model.var_store(), &paths.weights)?;
-            opt.save(&paths.adam)?;
             let state = CheckpointState {
                 iteration: it,
                 rng: rng.clone(),
@@ -263,7 +171,7 @@ pub fn train(cfg: &ExperimentConfig, quiet: bool) -> Result<Report> {
                 mean_pick_loss: pick_sum / since as f64,
                 mean_place_loss: place_sum / since as f64,
             };
-            write_atomic(&paths.state, (serde_json::to_string_pretty(&state)? + "\n").as_bytes())?;
+            agent.save_checkpoint(&CheckpointPaths::new(&run_dir, it), &state)?;
             (pick_sum, place_sum, since) = (0.0, 0.0, 0);
         }
     }

@@ -6,9 +6,9 @@
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use tptf_core::dataset::{Episode, Split, Step};
-use tptf_core::decode::{yaw_quaternion, PickPlace, Pose};
 use tptf_core::rng::Rng;
+use tptf_episode::pose::yaw_quaternion;
+use tptf_episode::{Episode, Heightmap, PickPlace, Pose, Split, Step};
 
 /// The repository root.
 pub fn repo() -> PathBuf {
@@ -68,8 +68,7 @@ pub fn synthetic_dataset(root: &Path, n: u64) {
                 pose1: pose(24.0, 10.0 - t as f64, 1.5),
             });
             steps.push(Step {
-                color,
-                height,
+                map: Heightmap { rows, cols, color, height },
                 action,
                 reward: 0.5 * f64::from(t.min(2)) / 1.0,
                 info: None,
@@ -113,7 +112,8 @@ pub fn tiny_train_config(
 }
 
 /// The tiny Transporter of the resume and golden tests (32×16 input, crop 8, 4 rotations).
-pub const TINY_TRANSPORTER: &str = "  kind: transporter\n  base_width: 8\n  feature_channels: 3\n  \
+pub const TINY_TRANSPORTER: &str =
+    "  kind: transporter\n  base_width: 8\n  feature_channels: 3\n  \
      transport: {crop_size: 8, n_rotations: 4, interp: nearest, crop_strategy: window, \
      correlation: fft}\n";
 

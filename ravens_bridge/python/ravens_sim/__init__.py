@@ -1,6 +1,6 @@
 """ravens_sim: a re-implementation of the Ravens-10 benchmark on PyBullet 3.2.7.
 
-Authoritative spec: shared/spec/ravens-benchmark.md. Entry points:
+Benchmark facts: docs/benchmark.md (repository root). Entry points:
 `ravens_sim.env.Environment` (reset/step), `ravens_sim.tasks.TASKS`,
 `ravens_sim.heightmap` and the CLI `python -m ravens_sim`.
 """

@@ -1,14 +1,16 @@
-"""Command line: run the scripted oracle (spec 7.6) and report or dump what it does.
+"""Command line: run the scripted oracle (docs/benchmark.md §7.6) and report or dump what it does.
 
     python -m ravens_sim run --task T --seed S --out DIR [--renderer tiny|egl]
         One episode; writes PNGs of the three agent cameras and the fused
-        colour/height maps (spec 4.2) after every step, prints step rewards.
+        colour/height maps (docs/benchmark.md §4.2) after every step, prints step rewards.
 
     python -m ravens_sim oracle --task T --split test --n N --json OUT
-        N episodes on the split's seeds (train even, test odd; spec 14);
+        N episodes on the split's seeds (train even, test odd; docs/benchmark.md §14);
         writes success rate, mean total reward, mean steps and the wall time
-        per episode split into physics, IK, agent-camera and oracle renders.
-        The report is rewritten after every episode; --resume continues it.
+        per episode split into physics, IK, agent-camera and oracle renders,
+        under the command's provenance (commit at its start, machine; see
+        ravens_sim.provenance). The report is rewritten atomically after
+        every episode; --resume continues it.
 
     python -m ravens_sim worker [--renderer tiny|egl]
         Serves one environment over stdin/stdout for the Rust bridge
@@ -19,24 +21,22 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
-import socket
-import subprocess
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
+from .constants import AGENT_BOUNDS
 from .env import RENDERERS, Environment
 from .heightmap import fuse
 from .png import depth_to_uint8, write_png
+from .provenance import provenance, write_json_atomic
 from .tasks import TASKS, seeds
 from .worker import serve
 
 #: Height mapped to white in the height-map PNGs (m): the agent bounds' z-max.
-HEIGHT_PNG_MAX = 0.28
+HEIGHT_PNG_MAX = float(AGENT_BOUNDS[2, 1])
 
 
 def _dump_step(out: Path, index: int, obs: dict) -> None:
@@ -50,7 +50,7 @@ def _dump_step(out: Path, index: int, obs: dict) -> None:
 
 
 def run_episode(env: Environment, task: str, seed: int, on_step=None) -> dict:
-    """Run the oracle for one episode (the collection loop of spec 10.1).
+    """Run the oracle for one episode (the collection loop of docs/benchmark.md §10.1).
 
     Args:
         env: the environment.
@@ -94,29 +94,6 @@ def run_episode(env: Environment, task: str, seed: int, on_step=None) -> dict:
             "time": times, "calls": dict(env.timers.counts)}
 
 
-def _machine() -> dict:
-    """Host name, CPU model and core count."""
-    cpu = platform.processor() or "unknown"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return {"hostname": socket.gethostname(), "cpu": cpu, "cores": os.cpu_count()}
-
-
-def _git_commit() -> str | None:
-    """`git rev-parse HEAD` of the working tree, or None outside git / without commits."""
-    try:
-        out = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
-                             cwd=Path(__file__).resolve().parent, check=True)
-        return out.stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return None
-
-
 def cmd_run(args: argparse.Namespace) -> int:
     """`run` sub-command."""
     out = Path(args.out)
@@ -134,22 +111,23 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _write_json_atomic(path: Path, data: dict) -> None:
-    """Write `data` as JSON to `path` through a temporary sibling and a rename."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(json.dumps(data, indent=2) + "\n")
-    os.replace(tmp, path)
-
-
 def _oracle_report(args: argparse.Namespace, episode_seeds: list[int], episodes: list[dict],
-                   commit: str | None) -> dict:
-    """The `oracle` JSON report over the episodes finished so far; `commit` is the code's
-    commit when the command started."""
+                   origin: dict) -> dict:
+    """The `oracle` JSON report over the episodes finished so far.
+
+    Args:
+        args: the parsed `oracle` arguments.
+        episode_seeds: the seeds of all episodes the command runs.
+        episodes: the finished episodes (`run_episode` results), in seed order.
+        origin: `provenance()` collected when the command started (its commit
+            is the code's commit at that time).
+
+    Returns:
+        {"provenance", "scale", "complete", "summary", "episodes"}; "summary"
+        is None before the first episode.
+    """
     report = {
-        "command": " ".join([Path(sys.executable).name, "-m", "ravens_sim", *sys.argv[1:]]),
-        "git_commit": commit,
-        "machine": _machine(),
+        "provenance": origin,
         "scale": {"task": args.task, "split": args.split, "episodes": args.n,
                   "seeds": episode_seeds, "renderer": args.renderer,
                   "agent_observations": not args.no_obs},
@@ -183,14 +161,15 @@ def _resumable_episodes(path: Path, args: argparse.Namespace, episode_seeds: lis
             and old.get("scale", {}).get("agent_observations") == (not args.no_obs)
             and old.get("scale", {}).get("task") == args.task)
     done = old.get("episodes", []) if same else []
-    return [e for e, s in zip(done, episode_seeds) if e["seed"] == s]
+    # A report may hold fewer episodes than this command runs (or more, with a smaller --n).
+    return [e for e, s in zip(done, episode_seeds, strict=False) if e["seed"] == s]
 
 
 def cmd_oracle(args: argparse.Namespace) -> int:
     """`oracle` sub-command: writes the report after every episode (atomically), and with
     `--resume` continues an unfinished report of the same task and renderer."""
     episode_seeds = seeds(args.split, args.n)
-    commit = _git_commit()
+    origin = provenance(command=args.command_line, device="cpu")
     out = Path(args.json)
     episodes = _resumable_episodes(out, args, episode_seeds) if args.resume else []
     if episodes:
@@ -200,14 +179,14 @@ def cmd_oracle(args: argparse.Namespace) -> int:
         for seed in episode_seeds[len(episodes):]:
             ep = run_episode(env, args.task, seed)
             episodes.append(ep)
-            _write_json_atomic(out, _oracle_report(args, episode_seeds, episodes, commit))
+            write_json_atomic(out, _oracle_report(args, episode_seeds, episodes, origin))
             t = ep["time"]
             print(f"seed {seed}: reward {ep['total_reward']:.3f} steps {ep['steps']} "
                   f"wall {t['total']:.2f} s (physics {t['physics']:.2f}, ik {t['ik']:.2f}, "
                   f"agent render {t['render_agent']:.2f}, oracle render {t['render_oracle']:.2f})",
                   flush=True)
-    report = _oracle_report(args, episode_seeds, episodes, commit)
-    _write_json_atomic(out, report)
+    report = _oracle_report(args, episode_seeds, episodes, origin)
+    write_json_atomic(out, report)
     print(json.dumps(report["summary"], indent=2))
     return 0
 
@@ -247,7 +226,9 @@ def main(argv: list[str] | None = None) -> int:
     worker.add_argument("--renderer", choices=RENDERERS, default="tiny", help="renderer")
     worker.add_argument("--assets", default=None, help="asset cache directory")
     worker.set_defaults(func=lambda a: serve(assets_root=a.assets, renderer=a.renderer))
+    argv = sys.argv[1:] if argv is None else list(argv)
     args = parser.parse_args(argv)
+    args.command_line = " ".join([Path(sys.executable).name, "-m", "ravens_sim", *argv])
     if getattr(args, "n", 1) < 1:
         parser.error("--n must be at least 1")
     return args.func(args)

@@ -1,4 +1,4 @@
-"""Procedural assets of assembling-kits (spec 8.7, 9.2, 9.3): the kit board and the 20 kit shapes.
+"""Procedural assets of assembling-kits (docs/benchmark.md §8.7, 9.2, 9.3): the kit board and the 20 kit shapes.
 
 Every kit shape is described in "units" (about ±10 per side; 1 unit = 0.003 m
 in x/y) as a *union of convex polygons*. The polygons are extruded from z = 0
@@ -8,12 +8,12 @@ silhouettes = 2 mm) and written as **one** OBJ group, so that:
 * visually the agent sees the true (possibly concave, holed) outline: the
   overlapping convex prisms render as their union;
 * physically PyBullet builds one convex hull for the single group, which is
-  exactly the original's effective collision shape (spec 9.1: kit objects and
+  exactly the original's effective collision shape (docs/benchmark.md §9.1: kit objects and
   silhouettes collide as the convex hull of their outline).
 
 The letter glyphs (R, A, G, V, E, M) and the heart are our own bold
-sans-serif designs fitted to the bounding boxes and stroke widths of spec 9.3
-(the original's CAD glyphs are not determinable, spec 19); physically only
+sans-serif designs fitted to the bounding boxes and stroke widths of docs/benchmark.md §9.3
+(the original's CAD glyphs are not determinable, docs/benchmark.md §19); physically only
 their hulls matter.
 
 The shape's origin is the unit-box origin, at the bottom face; the same
@@ -47,7 +47,7 @@ SHAPE_NAMES = ("letter_R", "letter_A", "triangle", "square", "plus", "letter_T",
 TRAIN_SHAPES = tuple(range(14))
 TEST_SHAPES = tuple(range(14, 20))
 
-#: Declared rotational symmetry of each shape (spec 8.7; the triangle's 2π/3 is
+#: Declared rotational symmetry of each shape (docs/benchmark.md §8.7; the triangle's 2π/3 is
 #: the original's quirk 17.7: it is isosceles).
 SYMMETRY = (2 * np.pi, 2 * np.pi, 2 * np.pi / 3, np.pi / 2, np.pi / 2, 2 * np.pi, np.pi,
             2 * np.pi / 5, np.pi, np.pi / 2, 2 * np.pi / 5, 0.0, 2 * np.pi, 2 * np.pi,
@@ -166,7 +166,7 @@ def _heart() -> list[np.ndarray]:
 
 
 def shape_outline(index: int) -> list[np.ndarray]:
-    """The outline of kit shape `index` (spec 9.3) as a union of convex polygons in units.
+    """The outline of kit shape `index` (docs/benchmark.md §9.3) as a union of convex polygons in units.
 
     Args:
         index: shape index 0-19.

@@ -1,4 +1,4 @@
-"""Benchmark-wide constants, defined once (spec sections 1, 2, 3).
+"""Benchmark-wide constants, defined once (docs/benchmark.md sections 1, 2, 3).
 
 Everything that the environment, the heightmap code, the tasks and the tests
 share lives here: workspace bounds, the heightmap grid, physics rate, robot
@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-# --- Workspace and pixel grid (spec 1) ------------------------------------
+# --- Workspace and pixel grid (docs/benchmark.md §1) ------------------------------------
 
 #: Task/oracle-side bounds [[x0, x1], [y0, y1], [z0, z1]] (z-max 0.30).
 TASK_BOUNDS = np.array([[0.25, 0.75], [-0.5, 0.5], [0.0, 0.30]])
@@ -22,13 +22,13 @@ PIXEL_SIZE = 0.003125
 #: Heightmap shape (rows along world y, columns along world x).
 HEIGHTMAP_SHAPE = (320, 160)
 
-# --- Physics (spec 2.1) ----------------------------------------------------
+# --- Physics (docs/benchmark.md §2.1) ----------------------------------------------------
 
 #: Simulation time step for collection and evaluation.
 TIME_STEP = 1.0 / 480.0
 GRAVITY = (0.0, 0.0, -9.8)
 
-# --- Robot (spec 2.3, 2.4, 2.5) -------------------------------------------
+# --- Robot (docs/benchmark.md §2.3, 2.4, 2.5) -------------------------------------------
 
 #: PyBullet joint indices of the six revolute joints.
 ARM_JOINTS = (2, 3, 4, 5, 6, 7)
@@ -47,15 +47,15 @@ IK_RESIDUAL = 1e-5
 DEFAULT_SPEED = 0.01
 JOINT_TOLERANCE = 0.01
 #: movej step budget replacing the original's 5 s wall-clock timeout
-#: (5 s of simulated time at 480 Hz; spec 2.5 and 17.1).
+#: (5 s of simulated time at 480 Hz; docs/benchmark.md §2.5 and 17.1).
 MOVEJ_STEP_BUDGET = 2400
 #: Safety cap on the post-primitive settling loop (the original has none;
-#: spec 2.6 step 3). 20 s of simulated time; never reached in normal runs.
+#: docs/benchmark.md §2.6 step 3). 20 s of simulated time; never reached in normal runs.
 SETTLE_STEP_CAP = 9600
 #: Linear speed below which a rigid object counts as settled (m/s).
 SETTLE_SPEED = 0.005
 
-# --- Cameras (spec 3) -----------------------------------------------------
+# --- Cameras (docs/benchmark.md §3) -----------------------------------------------------
 
 
 @dataclass(frozen=True)
@@ -97,7 +97,7 @@ def _quat_from_rpy(roll: float, pitch: float, yaw: float) -> tuple[float, ...]:
 
 _D415 = dict(image_size=(480, 640), intrinsics=(450.0, 450.0, 320.0, 240.0), zrange=(0.01, 10.0))
 
-#: The three agent cameras in observation order (front, left, right), spec 3.1.
+#: The three agent cameras in observation order (front, left, right), docs/benchmark.md §3.1.
 AGENT_CAMERAS = (
     CameraConfig("front", position=(1.0, 0.0, 0.75),
                  rotation=_quat_from_rpy(np.pi / 4, np.pi, -np.pi / 2), **_D415),
@@ -107,7 +107,7 @@ AGENT_CAMERAS = (
                  rotation=_quat_from_rpy(np.pi / 4.5, np.pi, 3 * np.pi / 4), **_D415),
 )
 
-#: The near-orthographic top-down oracle camera (spec 3.3), as the original
+#: The near-orthographic top-down oracle camera (docs/benchmark.md §3.3), as the original
 #: defines it (480 x 640 pixels).
 ORACLE_CAMERA = CameraConfig(
     "oracle", image_size=(480, 640), intrinsics=(63e4, 63e4, 320.0, 240.0),
@@ -125,7 +125,7 @@ ORACLE_CAMERA_RENDERED = CameraConfig(
     zrange=ORACLE_CAMERA.zrange, shadow=False,
 )
 
-# --- Colours (spec 7.7) ---------------------------------------------------
+# --- Colours (docs/benchmark.md §7.7) ---------------------------------------------------
 
 #: The palette in its fixed order, RGB in [0, 1].
 COLORS = {

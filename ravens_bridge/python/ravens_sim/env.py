@@ -1,4 +1,4 @@
-"""The Ravens simulation environment on PyBullet (spec sections 2, 3, 5, 6).
+"""The Ravens simulation environment on PyBullet (docs/benchmark.md sections 2, 3, 5, 6).
 
 `Environment` owns one PyBullet DIRECT client at 480 Hz. `reset(task, seed)`
 rebuilds the scene in the original's load order (plane 0, workspace 1, UR5 2,
@@ -10,15 +10,15 @@ data (dicts of NumPy arrays, floats and bools) for the Rust bridge:
      "reward": float, "done": bool, "timed_out": bool,
      "info": {body_id: (position[3], quaternion xyzw[4], dimensions[3])}}
 
-Cameras are stacked in the order (front, left, right) of spec 2.7.
+Cameras are stacked in the order (front, left, right) of docs/benchmark.md §2.7.
 
 Deviations from the original, all deliberate:
 
-* **Step budget instead of wall-clock timeout** (spec 2.5, 17.1). Each movej
+* **Step budget instead of wall-clock timeout** (docs/benchmark.md §2.5, 17.1). Each movej
   may take at most `MOVEJ_STEP_BUDGET` = 2400 physics steps (5 s of
   simulated time) instead of 5 s of real time. Results then no longer depend
   on machine load, and the same seed gives the same trajectory bit for bit.
-* **Settling cap** (spec 2.6, 17.3): the settle loop stops after
+* **Settling cap** (docs/benchmark.md §2.6, 17.3): the settle loop stops after
   `SETTLE_STEP_CAP` steps (20 s simulated) instead of looping forever; it is
   never reached in normal episodes.
 * **PyBullet file caching stays on.** The original disables it because one
@@ -27,16 +27,16 @@ Deviations from the original, all deliberate:
   a cached file name always denotes the same geometry.
 * **Rendering economies with identical outputs**: the agent cameras are
   rendered without a segmentation buffer (it is not part of the
-  observation); the oracle camera (spec 3.3) is rendered without shadows
+  observation); the oracle camera (docs/benchmark.md §3.3) is rendered without shadows
   (it only uses depth and segmentation), without the ground plane (which the
   workspace mat covers everywhere inside the task bounds), and only over
   its central 320 of 480 rows, which cover the bounds' 0.5 m in x on
   exactly the same pixel rays (`constants.ORACLE_CAMERA_RENDERED`).
 * Observations always carry real images, also after a timeout (the later
-  code's behaviour, spec 17.20).
+  code's behaviour, docs/benchmark.md §17.20).
 
 Renderer: TinyRenderer (CPU) by default, as used for the published data
-(spec 3.2); `renderer="egl"` loads PyBullet's EGL plugin and fails loudly if
+(docs/benchmark.md §3.2); `renderer="egl"` loads PyBullet's EGL plugin and fails loudly if
 it cannot.
 """
 
@@ -87,7 +87,7 @@ class Environment:
     Args:
         assets_root: asset cache directory (default: see `assets.default_cache_dir`).
         renderer: "tiny" (CPU TinyRenderer, default) or "egl" (GPU/EGL plugin).
-        time_step: physics time step (spec 2.1: 1/480 s).
+        time_step: physics time step (docs/benchmark.md §2.1: 1/480 s).
         step_budget: maximum physics steps per movej call.
         render_observations: if False, `step`/`reset` return no images
             (`obs` is None); useful for oracle-only runs.
@@ -162,7 +162,7 @@ class Environment:
                           physicsClientId=self.client)
 
     def add_object(self, asset: assets.Asset, pose: Pose, category: str = "rigid") -> int:
-        """Load a task object and register it (spec 7.1).
+        """Load a task object and register it (docs/benchmark.md §7.1).
 
         Args:
             asset: the asset.
@@ -216,7 +216,7 @@ class Environment:
     # --- Episode API -----------------------------------------------------
 
     def reset(self, task: str | Task, seed: int | None = None) -> dict[str, Any]:
-        """Start an episode of `task` whose randomness comes from `seed` (spec 2.2, 14).
+        """Start an episode of `task` whose randomness comes from `seed` (docs/benchmark.md §2.2, 14).
 
         Args:
             task: task name, one of `ravens_sim.tasks.TASKS`, or a freshly
@@ -253,7 +253,7 @@ class Environment:
         return self.step(None)
 
     def step(self, action: dict[str, Any] | None = None) -> dict[str, Any]:
-        """Execute one primitive and report the outcome (spec 2.6).
+        """Execute one primitive and report the outcome (docs/benchmark.md §2.6).
 
         Args:
             action: {"pose0": (position[3], quaternion[4]), "pose1": (...)}, or
@@ -284,7 +284,7 @@ class Environment:
                 "reward": reward, "done": done, "timed_out": timed_out, "info": self.info()}
 
     def info(self) -> dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]]:
-        """Pose and first-visual-shape dimensions of every task object (spec 2.8).
+        """Pose and first-visual-shape dimensions of every task object (docs/benchmark.md §2.8).
 
         Returns:
             Mapping body ID -> (position, quaternion, dimensions).
@@ -292,7 +292,7 @@ class Environment:
         return {body: (*self.pose(body), self.dimensions(body)) for body in self.object_ids()}
 
     def dimensions(self, body: int) -> np.ndarray:
-        """Dimensions of a body's first visual shape as PyBullet reports them (spec 2.8).
+        """Dimensions of a body's first visual shape as PyBullet reports them (docs/benchmark.md §2.8).
 
         Args:
             body: body ID.
@@ -303,7 +303,7 @@ class Environment:
         return np.array(p.getVisualShapeData(body, physicsClientId=self.client)[0][3])
 
     def observation(self) -> dict[str, np.ndarray]:
-        """Colour and depth images of the three agent cameras (spec 2.7).
+        """Colour and depth images of the three agent cameras (docs/benchmark.md §2.7).
 
         Returns:
             {"color": uint8 (3, 480, 640, 3), "depth": float32 (3, 480, 640)}.
@@ -316,7 +316,7 @@ class Environment:
                 depths.append(depth)
         return {"color": np.stack(colors), "depth": np.stack(depths)}
 
-    # --- Rendering (spec 3) ---------------------------------------------
+    # --- Rendering (docs/benchmark.md §3) ---------------------------------------------
 
     def render(self, config: CameraConfig, segmentation: bool = False,
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
@@ -348,7 +348,7 @@ class Environment:
         return color, depth, mask
 
     def oracle_view(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Top-down oracle heightmap with task bounds z <= 0.30 (spec 3.3).
+        """Top-down oracle heightmap with task bounds z <= 0.30 (docs/benchmark.md §3.3).
 
         Returns:
             (colormap uint8 (320, 160, 3), heightmap float32 (320, 160),
@@ -365,7 +365,7 @@ class Environment:
             height, cmap = heightmap_from_points(camera_points(depth, config), channels, TASK_BOUNDS)
         return cmap[..., :3], height, cmap[..., 3]
 
-    # --- Motion (spec 2.4, 2.5) -------------------------------------------
+    # --- Motion (docs/benchmark.md §2.4, 2.5) -------------------------------------------
 
     def joint_positions(self) -> np.ndarray:
         """Current positions of the six arm joints.
@@ -377,7 +377,7 @@ class Environment:
         return np.array([s[0] for s in states])
 
     def solve_ik(self, pose: Pose) -> np.ndarray:
-        """Null-space IK for the tool tip (link 10), wrist angles wrapped (spec 2.4).
+        """Null-space IK for the tool tip (link 10), wrist angles wrapped (docs/benchmark.md §2.4).
 
         Args:
             pose: target (position, quaternion); identity points the tool down.
@@ -395,7 +395,7 @@ class Environment:
         return joints
 
     def movej(self, target: np.ndarray, speed: float = DEFAULT_SPEED) -> bool:
-        """Move the arm in joint space toward `target` at `speed` rad per step (spec 2.5).
+        """Move the arm in joint space toward `target` at `speed` rad per step (docs/benchmark.md §2.5).
 
         Args:
             target: six joint angles.
@@ -419,7 +419,7 @@ class Environment:
         return not np.all(np.abs(target - self.joint_positions()) < JOINT_TOLERANCE)
 
     def movep(self, pose: Pose, speed: float = DEFAULT_SPEED) -> bool:
-        """Move the tool tip to a pose: IK, then movej (spec 2.5).
+        """Move the tool tip to a pose: IK, then movej (docs/benchmark.md §2.5).
 
         Args:
             pose: target (position, quaternion).
@@ -437,7 +437,7 @@ class Environment:
         self.physics_steps += 1
 
     def _settle(self) -> None:
-        """Step until every rigid object's linear speed is below 5 mm/s (spec 2.6)."""
+        """Step until every rigid object's linear speed is below 5 mm/s (docs/benchmark.md §2.6)."""
         rigid = self.objects["rigid"]
         for _ in range(SETTLE_STEP_CAP):
             speeds = [np.linalg.norm(p.getBaseVelocity(b, physicsClientId=self.client)[0])

@@ -1,8 +1,8 @@
-"""Rigid-pose helpers in NumPy (spec section 0).
+"""Rigid-pose helpers in NumPy (docs/benchmark.md section 0).
 
 Poses are pairs (position[3], quaternion[4]) with quaternions in PyBullet's
 (x, y, z, w) order. "A ∘ B" is `compose(A, B)`. Yaw follows the task
-convention of spec 0: the rz of R = Ry(ry)·Rx(rx)·Rz(rz).
+convention of docs/benchmark.md §0: the rz of R = Ry(ry)·Rx(rx)·Rz(rz).
 """
 
 from __future__ import annotations

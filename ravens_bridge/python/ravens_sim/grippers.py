@@ -1,4 +1,4 @@
-"""End effectors: suction (nine tasks) and spatula (sweeping-piles), spec section 5.
+"""End effectors: suction (nine tasks) and spatula (sweeping-piles), docs/benchmark.md section 5.
 
 Both are separate bodies held to the arm's tool0 link by fixed constraints.
 The suction reproduces the original's attach/release semantics (5.1, 17.4):
@@ -28,7 +28,7 @@ _HEAD_SPAWN = ((0.487, 0.109, 0.347), _FLIPPED)
 
 
 class Suction:
-    """Suction gripper (spec 5.1).
+    """Suction gripper (docs/benchmark.md §5.1).
 
     Args:
         env: the environment (its robot must be loaded).
@@ -49,7 +49,7 @@ class Suction:
         self.held: int | None = None
 
     def activate(self) -> None:
-        """Attach the last-contacted rigid object, if any (spec 5.1 "Activate")."""
+        """Attach the last-contacted rigid object, if any (docs/benchmark.md §5.1 "Activate")."""
         if self.activated:
             return
         cid = self.env.client
@@ -100,7 +100,7 @@ class Suction:
 
 
 class Spatula:
-    """Spatula for pushing (spec 5.2); activation, release and contact are no-ops.
+    """Spatula for pushing (docs/benchmark.md §5.2); activation, release and contact are no-ops.
 
     Args:
         env: the environment (its robot must be loaded).

@@ -1,4 +1,4 @@
-"""Orthographic heightmaps from perspective depth images (spec sections 1, 3.2, 4).
+"""Orthographic heightmaps from perspective depth images (docs/benchmark.md sections 1, 3.2, 4).
 
 NumPy reference implementation of:
 
@@ -22,7 +22,7 @@ from .geometry import quat_to_matrix
 
 
 def linearize_depth(zbuffer: np.ndarray, zrange: tuple[float, float]) -> np.ndarray:
-    """Metric depth along the optical axis from the nonlinear z-buffer (spec 3.2).
+    """Metric depth along the optical axis from the nonlinear z-buffer (docs/benchmark.md §3.2).
 
     Computed in float32, as PyBullet hands out a float32 buffer.
 
@@ -50,7 +50,7 @@ def _camera_rays(config: CameraConfig) -> tuple[np.ndarray, np.ndarray]:
 
 
 def camera_points(depth: np.ndarray, config: CameraConfig) -> np.ndarray:
-    """Back-project a depth image to world points (spec 4.1 steps 1-2).
+    """Back-project a depth image to world points (docs/benchmark.md §4.1 steps 1-2).
 
     Args:
         depth: (H, W) metric depth.
@@ -65,7 +65,7 @@ def camera_points(depth: np.ndarray, config: CameraConfig) -> np.ndarray:
 
 def heightmap_from_points(points: np.ndarray, colors: np.ndarray, bounds: np.ndarray = AGENT_BOUNDS,
                           pixel_size: float = PIXEL_SIZE) -> tuple[np.ndarray, np.ndarray]:
-    """Top-down heightmap and colour map of a point cloud (spec 4.1 steps 3-6).
+    """Top-down heightmap and colour map of a point cloud (docs/benchmark.md §4.1 steps 3-6).
 
     Args:
         points: (..., 3) world points.
@@ -102,7 +102,7 @@ def heightmap_from_points(points: np.ndarray, colors: np.ndarray, bounds: np.nda
 def reconstruct(colors: list[np.ndarray], depths: list[np.ndarray], configs: tuple[CameraConfig, ...],
                 bounds: np.ndarray, pixel_size: float = PIXEL_SIZE,
                 ) -> tuple[list[np.ndarray], list[np.ndarray]]:
-    """Per-camera heightmaps and colour maps (spec 4.1).
+    """Per-camera heightmaps and colour maps (docs/benchmark.md §4.1).
 
     Args:
         colors: per-camera (H, W, C) uint8 images.
@@ -125,7 +125,7 @@ def reconstruct(colors: list[np.ndarray], depths: list[np.ndarray], configs: tup
 def fuse(colors: list[np.ndarray] | np.ndarray, depths: list[np.ndarray] | np.ndarray,
          configs: tuple[CameraConfig, ...] = AGENT_CAMERAS, bounds: np.ndarray = AGENT_BOUNDS,
          pixel_size: float = PIXEL_SIZE) -> tuple[np.ndarray, np.ndarray]:
-    """Fused agent input from the three cameras (spec 4.2).
+    """Fused agent input from the three cameras (docs/benchmark.md §4.2).
 
     Args:
         colors: (3, H, W, 3) uint8 images in camera order (front, left, right).
@@ -149,7 +149,7 @@ def fuse(colors: list[np.ndarray] | np.ndarray, depths: list[np.ndarray] | np.nd
 
 def pix_to_xyz(pixel: tuple[int, int], height: np.ndarray | None, bounds: np.ndarray,
                pixel_size: float = PIXEL_SIZE) -> np.ndarray:
-    """World position of a heightmap cell's corner (spec 4.3).
+    """World position of a heightmap cell's corner (docs/benchmark.md §4.3).
 
     Args:
         pixel: (row u, column v).
@@ -167,7 +167,7 @@ def pix_to_xyz(pixel: tuple[int, int], height: np.ndarray | None, bounds: np.nda
 
 def xyz_to_pix(position: np.ndarray, bounds: np.ndarray, pixel_size: float = PIXEL_SIZE,
                ) -> tuple[int, int]:
-    """Heightmap cell (row u, column v) nearest to a world position, by rounding (spec 4.3).
+    """Heightmap cell (row u, column v) nearest to a world position, by rounding (docs/benchmark.md §4.3).
 
     Args:
         position: (x, y[, z]).

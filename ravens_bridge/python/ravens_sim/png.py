@@ -8,9 +8,10 @@ from __future__ import annotations
 import os
 import struct
 import zlib
-from pathlib import Path
 
 import numpy as np
+
+from .provenance import write_atomic
 
 
 def _chunk(tag: bytes, data: bytes) -> bytes:
@@ -47,13 +48,13 @@ def encode_png(image: np.ndarray) -> bytes:
 
 
 def write_png(path: str | os.PathLike, image: np.ndarray) -> None:
-    """Write an 8-bit image to a PNG file.
+    """Write an 8-bit image to a PNG file, atomically (`write_atomic`).
 
     Args:
-        path: destination file.
+        path: destination file; missing parent directories are created.
         image: see `encode_png`.
     """
-    Path(path).write_bytes(encode_png(image))
+    write_atomic(path, encode_png(image))
 
 
 def depth_to_uint8(values: np.ndarray, vmax: float | None = None) -> np.ndarray:

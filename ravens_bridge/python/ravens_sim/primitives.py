@@ -1,7 +1,7 @@
-"""Motion primitives: pick-and-place (spec 6.1) and push (spec 6.2).
+"""Motion primitives: pick-and-place (docs/benchmark.md §6.1) and push (docs/benchmark.md §6.2).
 
 A primitive takes the environment and the two action poses and returns True
-if any motion ran out of its step budget ("timeout", spec 6.3).
+if any motion ran out of its step budget ("timeout", docs/benchmark.md §6.3).
 """
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ def _descend(env: Environment, start: Pose, speed: float) -> bool:
 
 def pick_place(env: Environment, pose0: Pose, pose1: Pose, height: float = APPROACH_HEIGHT,
                speed: float = 0.01) -> bool:
-    """Suction pick-and-place (spec 6.1).
+    """Suction pick-and-place (docs/benchmark.md §6.1).
 
     Args:
         env: the environment.
@@ -73,11 +73,11 @@ def pick_place(env: Environment, pose0: Pose, pose1: Pose, height: float = APPRO
 
 def push(env: Environment, pose0: Pose, pose1: Pose, height: float = 0.31,
          speed: float = 0.003) -> bool:
-    """Spatula push from pose0 toward pose1 (spec 6.2), bug-compatible.
+    """Spatula push from pose0 toward pose1 (docs/benchmark.md §6.2), bug-compatible.
 
     The stroke starts 2 cm behind pose0 and stops 5 cm short of pose1; its
     n intermediate moves all target the same point (the original's loop bug,
-    spec 17.5). Deviation: a zero-length push, which produces NaNs in the
+    docs/benchmark.md §17.5). Deviation: a zero-length push, which produces NaNs in the
     original, does nothing here and reports no timeout.
 
     Args:

@@ -1,4 +1,4 @@
-"""Cheap accumulating timers for the per-episode time breakdown (spec 18).
+"""Cheap accumulating timers for the per-episode time breakdown (docs/benchmark.md §18).
 
 Timers only observe `time.perf_counter`; nothing in the control flow reads
 them, so they cannot affect determinism.

@@ -11,7 +11,21 @@ each stored C-contiguous and little-endian. Requests carry no arrays.
 
 Requests (header "op"):
 
-* {"op": "hello"}: replies {"ok": true, "protocol": 1, "pid": int}.
+* {"op": "hello"}: replies with the protocol version, the worker's pid and
+  the benchmark constants that the Rust side also uses, so that it can check
+  its own against them (`hello_reply`):
+
+      {"ok": true, "protocol": 2, "pid": int,
+       "tasks": [str, ...],                        sorted names of `tasks.TASKS`
+       "workspace": {"bounds": [[x0, x1], [y0, y1], [z0, z1]],  AGENT_BOUNDS
+                     "pixel_size": float,                        PIXEL_SIZE
+                     "heightmap_shape": [rows, cols]},           HEIGHTMAP_SHAPE
+       "cameras": [{"name": str, "image_size": [h, w],
+                    "intrinsics": [fx, fy, cx, cy], "position": [x, y, z],
+                    "rotation": [qx, qy, qz, qw], "zrange": [near, far]},
+                   ...]}                           AGENT_CAMERAS: front, left, right
+
+  Floats are the constants' float64 values (JSON round-trips them exactly).
 * {"op": "reset", "task": str, "seed": int}: starts an episode; replies with a
   step result.
 * {"op": "step", "action": {"pose0": [[x, y, z], [qx, qy, qz, qw]],
@@ -23,7 +37,7 @@ Requests (header "op"):
 A step result is {"ok": true, "reward": float, "done": bool,
 "timed_out": bool, "info": {"<body id>": {"position", "orientation",
 "dimensions"}}, "max_steps": int} with two arrays, "color" uint8
-(3, 480, 640, 3) and "depth" float32 (3, 480, 640) (spec 2.7).
+(3, 480, 640, 3) and "depth" float32 (3, 480, 640) (docs/benchmark.md §2.7).
 
 Any exception while serving a request is reported, and the worker carries on:
 {"ok": false, "error": {"type": "KeyError", "message": str, "traceback": str}}.
@@ -44,7 +58,11 @@ from typing import Any, BinaryIO
 
 import numpy as np
 
-PROTOCOL_VERSION = 1
+from .constants import AGENT_BOUNDS, AGENT_CAMERAS, HEIGHTMAP_SHAPE, PIXEL_SIZE
+from .tasks import TASKS
+
+#: Version 2 added the constants to the hello reply.
+PROTOCOL_VERSION = 2
 DTYPES = {"u8": np.uint8, "f32": np.float32, "f64": np.float64}
 
 
@@ -108,7 +126,7 @@ def write_frame(stream: BinaryIO, header: dict[str, Any],
 
 
 def _info_json(info: dict) -> dict[str, dict[str, list[float]]]:
-    """The info dict (spec 2.8) as plain JSON."""
+    """The info dict (docs/benchmark.md §2.8) as plain JSON."""
     return {str(body): {"position": [float(v) for v in pos],
                         "orientation": [float(v) for v in quat],
                         "dimensions": [float(v) for v in dims]}
@@ -121,6 +139,34 @@ def _action_json(action: dict | None) -> dict | None:
         return None
     return {key: [[float(v) for v in action[key][0]], [float(v) for v in action[key][1]]]
             for key in ("pose0", "pose1")}
+
+
+def hello_reply() -> dict[str, Any]:
+    """The reply to {"op": "hello"} (see the module doc): version, pid and shared constants.
+
+    Returns:
+        {"ok", "protocol", "pid", "tasks", "workspace", "cameras"} as plain JSON values.
+    """
+    return {
+        "ok": True,
+        "protocol": PROTOCOL_VERSION,
+        "pid": os.getpid(),
+        "tasks": sorted(TASKS),
+        "workspace": {
+            "bounds": [[float(lo), float(hi)] for lo, hi in AGENT_BOUNDS],
+            "pixel_size": float(PIXEL_SIZE),
+            "heightmap_shape": [int(n) for n in HEIGHTMAP_SHAPE],
+        },
+        "cameras": [
+            {"name": cam.name,
+             "image_size": [int(n) for n in cam.image_size],
+             "intrinsics": [float(v) for v in cam.intrinsics],
+             "position": [float(v) for v in cam.position],
+             "rotation": [float(v) for v in cam.rotation],
+             "zrange": [float(v) for v in cam.zrange]}
+            for cam in AGENT_CAMERAS
+        ],
+    }
 
 
 class Server:
@@ -150,7 +196,7 @@ class Server:
         """
         op = request.get("op")
         if op == "hello":
-            return {"ok": True, "protocol": PROTOCOL_VERSION, "pid": os.getpid()}, None
+            return hello_reply(), None
         if op == "reset":
             for key in ("task", "seed"):
                 if key not in request:

@@ -1,4 +1,4 @@
-"""assembling-kits (spec 8.7, 9.3): kit shapes, scene layout, symmetry-aware rewards, oracle."""
+"""assembling-kits (docs/benchmark.md §8.7, 9.3): kit shapes, scene layout, symmetry-aware rewards, oracle."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ from ravens_sim.tasks.assembling_kits import SLOTS, AssemblingKits
 
 TASK = "assembling-kits"
 
-#: Outline bounding boxes (x extent, y extent) in units from spec 9.3.
+#: Outline bounding boxes (x extent, y extent) in units from docs/benchmark.md §9.3.
 SPEC_BBOX = {0: (13.5, 18.92), 1: (16.6, 19.0), 2: (20, 20), 3: (20, 20), 4: (20, 20), 5: (20, 20),
              6: (25, 20), 8: (25, 15), 9: (20, 20), 11: (20, 20), 12: (15.1, 19.4),
              13: (15.65, 18.9), 14: (10.66, 18.92), 15: (20, 20), 16: (20, 20), 17: (17.32, 20),
@@ -60,7 +60,7 @@ def test_object_and_silhouette_collide_as_one_hull(client, assets_root, index):
         # The AABB carries PyBullet's collision margin on both sides.
         assert hi[2] - lo[2] == pytest.approx(height, abs=0.007)
         assert max(hi[0] - lo[0], hi[1] - lo[1]) == pytest.approx(0.06, abs=0.008)
-    # A ball dropped into the ring's hole rests on its hull's top (spec 9.1, 9.3).
+    # A ball dropped into the ring's hole rests on its hull's top (docs/benchmark.md §9.1, 9.3).
     if index == 16:
         ring = p.loadURDF(cache.path(assets_kits.kit_object(16, (1, 0, 0, 1))), (1.0, 1.0, 0.0),
                           useFixedBase=True, physicsClientId=client)

@@ -1,4 +1,4 @@
-"""Procedural assets load in PyBullet; cache naming and atomic writes (spec 9)."""
+"""Procedural assets load in PyBullet; cache naming and atomic writes (docs/benchmark.md §9)."""
 
 from __future__ import annotations
 
@@ -49,9 +49,22 @@ def test_cache_is_content_addressed_and_atomic(tmp_path, monkeypatch):
     bowl_path = cache.path(assets.bowl())
     assert any(f.endswith(".obj") for f in os.listdir(cache.root))
     assert os.path.exists(bowl_path)
-    assert not [f for f in os.listdir(cache.root) if f.startswith(".tmp-")]
+    assert not [f for f in os.listdir(cache.root) if f.startswith(".")]  # no temporary left
     explicit = assets.AssetCache(tmp_path / "explicit")
     assert explicit.root == tmp_path / "explicit"
+
+
+def test_cache_writes_a_file_only_when_it_is_missing(tmp_path, monkeypatch):
+    bowl = assets.bowl()
+    first = assets.AssetCache(tmp_path).path(bowl)
+    written = []
+    monkeypatch.setattr(assets, "write_atomic", lambda path, data: written.append(path))
+    # Another process (a fresh cache object) finds every file present and writes nothing.
+    assert assets.AssetCache(tmp_path).path(bowl) == first
+    assert written == []
+    os.remove(first)
+    assets.AssetCache(tmp_path).path(bowl)
+    assert [p.name for p in written] == [os.path.basename(first)]
 
 
 def test_ur5_kinematics_and_home_pose(env):

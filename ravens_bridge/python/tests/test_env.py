@@ -74,7 +74,7 @@ def test_suction_tip_attach_and_lift(env):
         p.stepSimulation(physicsClientId=env.client)
     tip_z = p.getLinkState(env.robot, TOOL_TIP_LINK, physicsClientId=env.client)[0][2]
     lowest = p.getLinkState(head, 0, physicsClientId=env.client)[0][2] - 0.014  # half of 28 mm
-    assert 0.002 < tip_z - lowest < 0.004  # spec 5.1: about 3 mm below the IK point
+    assert 0.002 < tip_z - lowest < 0.004  # docs/benchmark.md §5.1: about 3 mm below the IK point
     cube = env.add_object(red_block(), ((0.5, 0.0, 0.02), IDENTITY_QUAT))
     env.task.goals = []
     target = (np.array([0.5, 0.0, 0.10]), IDENTITY_QUAT)
@@ -160,7 +160,7 @@ def test_inertia_scaling_and_contact_block(fast_env):
     cube = fast_env.add_object(red_block(), ((0.5, 0.0, 0.02), IDENTITY_QUAT))
     info = p.getDynamicsInfo(cube, -1, physicsClientId=fast_env.client)
     assert info[0] == pytest.approx(0.01) and info[1] == pytest.approx(1.0)
-    assert np.allclose(info[2], 8.0e-6)  # spec 9.1: 3 x m (a^2 + b^2) / 12
+    assert np.allclose(info[2], 8.0e-6)  # docs/benchmark.md §9.1: 3 x m (a^2 + b^2) / 12
     assert info[6] == pytest.approx(1e-4)
 
 

@@ -1,4 +1,4 @@
-"""Pixel maps, erosion and fusion rules (spec 1, 4, 7.5; acceptance check 20.1)."""
+"""Pixel maps, erosion and fusion rules (docs/benchmark.md §1, 4, 7.5; acceptance check 20.1)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""manipulating-rope (spec 8.9, 17.10, 18): scene, slots, reward edge cases, short oracle runs."""
+"""manipulating-rope (docs/benchmark.md §8.9, 17.10, 18): scene, slots, reward edge cases, short oracle runs."""
 
 from __future__ import annotations
 
@@ -74,7 +74,7 @@ def test_scene_slots_colours_and_chain(fast_env):
     links = [p.getConstraintInfo(p.getConstraintUniqueId(k, physicsClientId=cid), physicsClientId=cid)
              for k in range(p.getNumConstraints(physicsClientId=cid))]
     links = [c for c in links if c[4] == p.JOINT_POINT2POINT]
-    assert [(c[0], c[2]) for c in links] == list(zip(beads[:-1], beads[1:]))
+    assert [(c[0], c[2]) for c in links] == list(zip(beads[:-1], beads[1:], strict=True))
     for c in links:
         assert c[6] == pytest.approx((0, 0, SPACING)) and c[7] == pytest.approx((0, 0, 0))
         assert c[10] == pytest.approx(LINK_FORCE)
@@ -88,7 +88,7 @@ def test_either_direction_per_bead_scores_full_credit(fast_env):
     fast_env.reset(TASK, 3)
     task, goal = fast_env.task, fast_env.task.goals[0]
     beads = _beads(fast_env)
-    # Each bead may use either direction on its own (spec 17.10, copied): even a rope folded
+    # Each bead may use either direction on its own (docs/benchmark.md §17.10, copied): even a rope folded
     # in half over the first ten slots scores full credit.
     for layout in ("forward", "reverse", "mixed", "folded"):
         for i, body in enumerate(beads):

@@ -1,4 +1,4 @@
-"""packing-boxes (spec 8.8): k-d split statistics, container, zone rewards, oracle."""
+"""packing-boxes (docs/benchmark.md §8.8): k-d split statistics, container, zone rewards, oracle."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""palletizing-boxes (spec 8.6, 17.9, 18): stack layout, depalletising, spawning, rewards."""
+"""palletizing-boxes (docs/benchmark.md §8.6, 17.9, 18): stack layout, depalletising, spawning, rewards."""
 
 from __future__ import annotations
 
@@ -50,7 +50,7 @@ def test_reset_spawning_rewards_and_last_box_rule(fast_env):
     slot_world = sorted(tuple(np.round(compose(PALLET_POSE, (np.array(pos), PALLET_POSE[1]))[0], 4))
                         for _, pos in stack_slots())
     assert sorted(tuple(np.round(t[0], 4)) for t in goal.targets) == slot_world
-    # Pairing (spec 17.9): object k, in creation order, fits the k-th removed slot's footprint.
+    # Pairing (docs/benchmark.md §17.9): object k, in creation order, fits the k-th removed slot's footprint.
     sizes = {tuple(np.round(compose(PALLET_POSE, (np.array(pos), PALLET_POSE[1]))[0][:2], 4)): s
              for s, pos in stack_slots()}
     for k, body in enumerate(boxes):
@@ -98,7 +98,7 @@ def test_oracle_rewards_one_eighteenth_per_box(fast_env):
 
 
 def _set_arm(env, joints):
-    for index, value in zip(ARM_JOINTS, joints):
+    for index, value in zip(ARM_JOINTS, joints, strict=True):
         p.resetJointState(env.robot, index, float(value), physicsClientId=env.client)
 
 
@@ -110,7 +110,7 @@ def _tip(env):
 def test_top_layer_approach_ik_can_flip_the_arm(fast_env):
     """Oracle failures on test seeds 21 and 31 are spec behaviour, not a port bug.
 
-    A bottom-layer box is paired with a top-layer slot (spec 17.9), so its place
+    A bottom-layer box is paired with a top-layer slot (docs/benchmark.md §17.9), so its place
     approach Q + h is at z ~ 0.56, near the UR5's reach with the tool down. The
     spec's IK (2.4), started from the post-pick joint state (captured from seed 21,
     step 5), converges to a far-away configuration with the pan beyond its
@@ -131,7 +131,7 @@ def test_top_layer_approach_ik_can_flip_the_arm(fast_env):
 def test_pick_just_outside_a_box_edge_gets_no_tip_contact(fast_env):
     """Oracle failure on test seed 3 is spec behaviour, not a port bug.
 
-    The oracle's pick point is a heightmap cell corner (spec 17.13), here 3.6 mm
+    The oracle's pick point is a heightmap cell corner (docs/benchmark.md §17.13), here 3.6 mm
     outside the long edge of a spawned box (seed 3, step 12). The 1 mm tip misses
     the box while the 5 mm head body lands on its edge, so the tip never reports
     contact (5.1) and the descent, which has no lower limit (6.1), drives the IK

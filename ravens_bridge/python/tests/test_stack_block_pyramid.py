@@ -1,4 +1,4 @@
-"""stack-block-pyramid (spec 8.5, 18): scene, stage rewards (1/6 per block), symmetry, oracle."""
+"""stack-block-pyramid (docs/benchmark.md §8.5, 18): scene, stage rewards (1/6 per block), symmetry, oracle."""
 
 from __future__ import annotations
 

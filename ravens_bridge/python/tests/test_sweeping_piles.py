@@ -1,4 +1,4 @@
-"""sweeping-piles (spec 8.10, 6.2, 17.11, 18): scene, zone reward edge cases, one-push runs."""
+"""sweeping-piles (docs/benchmark.md §8.10, 6.2, 17.11, 18): scene, zone reward edge cases, one-push runs."""
 
 from __future__ import annotations
 
@@ -37,7 +37,7 @@ def test_constants():
     cls = TASKS[TASK]
     assert cls.max_steps == 20
     assert cls.end_effector == "spatula" and cls.primitive == "push"
-    # handed to the push as its approach height and stroke speed (spec 6.2)
+    # handed to the push as its approach height and stroke speed (docs/benchmark.md §6.2)
     assert cls.lift_height == 0.31 and cls.speed == 0.003
 
 
@@ -98,7 +98,7 @@ def test_zone_credit_boundaries_partial_credit_and_undo(fast_env):
     for body in particles:
         _put_local(fast_env, body, 0.1, 0.1)
     assert task.reward(fast_env) == 0.0
-    # Strict |x|, |y| < 0.06 in the (rotated) zone frame and z < 0.30 (spec 7.3).
+    # Strict |x|, |y| < 0.06 in the (rotated) zone frame and z < 0.30 (docs/benchmark.md §7.3).
     for (x, y, z), inside in [((0.059, 0.0, 0.005), True), ((0.061, 0.0, 0.005), False),
                               ((-0.059, 0.059, 0.005), True), ((0.0, -0.0605, 0.005), False),
                               ((0.0, 0.0, 0.29), True), ((0.0, 0.0, 0.31), False)]:
@@ -151,7 +151,7 @@ def test_one_oracle_push_is_deterministic_and_well_formed(fast_env):
     farthest = positions[np.argmax(np.linalg.norm(positions - zone[0], axis=1))]
     assert np.linalg.norm(action["pose0"][0][:2] - farthest[:2]) < 0.012
     assert np.linalg.norm(action["pose1"][0][:2] - zone[0][:2]) < 0.012
-    # Push (spec 6.2): approach at 0.31, stroke at z 0.005 and speed 0.003, 2 cm behind the
+    # Push (docs/benchmark.md §6.2): approach at 0.31, stroke at z 0.005 and speed 0.003, 2 cm behind the
     # start, ending 5 cm short of the end point.
     start, end = action["pose0"][0][:2], action["pose1"][0][:2]
     e = (end - start) / np.linalg.norm(end - start)

@@ -1,4 +1,4 @@
-"""Task registry, oracle success, determinism and reward edge cases (spec 7, 8, 14, 20.4)."""
+"""Task registry, oracle success, determinism and reward edge cases (docs/benchmark.md §7, 8, 14, 20.4)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""towers-of-hanoi (spec 8.3, 18): assets, the 7-move goal sequence and per-move rewards."""
+"""towers-of-hanoi (docs/benchmark.md §8.3, 18): assets, the 7-move goal sequence and per-move rewards."""
 
 from __future__ import annotations
 
@@ -40,7 +40,7 @@ def test_scene_and_stages(fast_env):
     rod0 = task.rod_positions[0]
     assert rod0[2] == pytest.approx(0.035)
     heights = []
-    for disk, (outer, _, _) in zip(task.disks, DISKS, strict=True):
+    for disk, _ in zip(task.disks, DISKS, strict=True):
         pos = fast_env.pose(disk)[0]
         assert np.linalg.norm(pos[:2] - rod0[:2]) < 0.002  # stacked on rod 0
         heights.append(pos[2])

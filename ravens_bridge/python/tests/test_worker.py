@@ -14,7 +14,17 @@ import numpy as np
 import pytest
 
 from ravens_sim import __main__ as cli
-from ravens_sim.worker import DTYPES, ProtocolError, read_frame, write_frame
+from ravens_sim.constants import AGENT_BOUNDS, AGENT_CAMERAS, HEIGHTMAP_SHAPE, PIXEL_SIZE
+from ravens_sim.tasks import TASKS
+from ravens_sim.worker import (
+    DTYPES,
+    PROTOCOL_VERSION,
+    ProtocolError,
+    Server,
+    hello_reply,
+    read_frame,
+    write_frame,
+)
 
 
 def _request(proc, header):
@@ -49,12 +59,36 @@ def test_truncated_frame_is_a_protocol_error():
     assert read_frame(io.BytesIO(b"")) is None
 
 
+def test_hello_reply_carries_the_shared_constants_exactly():
+    reply, arrays = Server(env=None).handle({"op": "hello"})
+    assert arrays is None
+    assert list(reply) == ["ok", "protocol", "pid", "tasks", "workspace", "cameras"]
+    assert reply["ok"] is True and reply["protocol"] == PROTOCOL_VERSION == 2
+    assert reply["tasks"] == sorted(TASKS) and len(reply["tasks"]) == 10
+    assert reply["workspace"] == {"bounds": AGENT_BOUNDS.tolist(), "pixel_size": PIXEL_SIZE,
+                                  "heightmap_shape": list(HEIGHTMAP_SHAPE)}
+    assert [c["name"] for c in reply["cameras"]] == ["front", "left", "right"]
+    for cam, const in zip(reply["cameras"], AGENT_CAMERAS, strict=True):
+        assert list(cam) == ["name", "image_size", "intrinsics", "position", "rotation", "zrange"]
+        assert cam == {"name": const.name, "image_size": list(const.image_size),
+                       "intrinsics": list(const.intrinsics), "position": list(const.position),
+                       "rotation": list(const.rotation), "zrange": list(const.zrange)}
+    # Plain Python floats and ints (no numpy scalars), which JSON round-trips bit for bit.
+    workspace, cameras = reply["workspace"], reply["cameras"]
+    floats = [v for bound in workspace["bounds"] for v in bound] + [workspace["pixel_size"]] + [
+        v for cam in cameras for key in ("intrinsics", "position", "rotation", "zrange")
+        for v in cam[key]]
+    ints = workspace["heightmap_shape"] + [n for cam in cameras for n in cam["image_size"]]
+    assert {type(v) for v in floats} == {float} and {type(n) for n in ints} == {int}
+    assert json.loads(json.dumps(reply)) == reply
+
+
 def test_worker_serves_an_oracle_episode_and_reports_errors(assets_root):
     proc = subprocess.Popen([sys.executable, "-m", "ravens_sim", "worker", "--assets", assets_root],
                             stdin=subprocess.PIPE, stdout=subprocess.PIPE)
     try:
         hello, _ = _request(proc, {"op": "hello"})
-        assert hello["ok"] and hello["protocol"] == 1 and hello["pid"] == proc.pid
+        assert hello == {**hello_reply(), "pid": proc.pid}
         reset, arrays = _request(proc, {"op": "reset", "task": "block-insertion", "seed": 1})
         assert reset["ok"] and reset["reward"] == 0.0 and not reset["done"]
         assert reset["max_steps"] == 3
@@ -84,6 +118,8 @@ def test_oracle_report_is_written_per_episode_and_resumes(tmp_path, assets_root,
     assert cli.main([*base, "--n", "1"]) == 0
     first = json.loads(out.read_text())
     assert first["complete"] and [e["seed"] for e in first["episodes"]] == [1]
+    assert list(first) == ["provenance", "scale", "complete", "summary", "episodes"]
+    assert first["provenance"]["command"].endswith(" -m ravens_sim " + " ".join([*base, "--n", "1"]))
     assert cli.main([*base, "--n", "2", "--resume"]) == 0
     assert "resuming after 1 finished episodes" in capsys.readouterr().out
     second = json.loads(out.read_text())

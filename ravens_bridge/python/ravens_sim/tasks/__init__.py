@@ -1,4 +1,4 @@
-"""Task registry (spec 8): `TASKS` maps the benchmark's task names to classes.
+"""Task registry (docs/benchmark.md §8): `TASKS` maps the benchmark's task names to classes.
 
 Add a task by writing a `Task` subclass in its own module and listing it here.
 """
@@ -18,7 +18,9 @@ from .sweeping_piles import SweepingPiles
 from .towers_of_hanoi import TowersOfHanoi
 
 TASKS: dict[str, type[Task]] = {
-    cls.name: cls for cls in (BlockInsertion, PlaceRedInGreen, AlignBoxCorner, AssemblingKits, PackingBoxes, ManipulatingRope, SweepingPiles, TowersOfHanoi, StackBlockPyramid, PalletizingBoxes)
+    cls.name: cls
+    for cls in (BlockInsertion, PlaceRedInGreen, AlignBoxCorner, AssemblingKits, PackingBoxes,
+                ManipulatingRope, SweepingPiles, TowersOfHanoi, StackBlockPyramid, PalletizingBoxes)
 }
 
 

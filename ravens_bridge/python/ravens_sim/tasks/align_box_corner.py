@@ -1,4 +1,4 @@
-"""align-box-corner (spec 8.4): push a random box's corner into a green L-shaped marker."""
+"""align-box-corner (docs/benchmark.md §8.4): push a random box's corner into a green L-shaped marker."""
 
 from __future__ import annotations
 

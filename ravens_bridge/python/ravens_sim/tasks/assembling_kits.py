@@ -1,4 +1,4 @@
-"""assembling-kits (spec 8.7): put five shaped objects onto their silhouettes on a kit board.
+"""assembling-kits (docs/benchmark.md §8.7): put five shaped objects onto their silhouettes on a kit board.
 
 Scene, in draw order: the kit board (sample(0.28, 0.20, 0.005)); five shape
 indices with replacement from the mode's set (train 0-13, test 14-19); one
@@ -13,7 +13,7 @@ yaw: five steps, +0.2 each.
 
 Mode: the original's data script sets "train"/"test" on the task; here the
 task takes it from the seed's split by default (even seeds = train shapes,
-odd seeds = test shapes, spec 10.1/14), or from the `mode` argument.
+odd seeds = test shapes, docs/benchmark.md §10.1/14), or from the `mode` argument.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from ..constants import COLORS
 from ..geometry import compose, yaw_quat
 from .base import Task
 
-#: Slot positions in the kit frame (spec 8.7).
+#: Slot positions in the kit frame (docs/benchmark.md §8.7).
 SLOTS = ((-0.09, 0.045, 0.0014), (0.0, 0.045, 0.0014), (0.09, 0.045, 0.0014),
          (-0.045, -0.045, 0.0014), (0.045, -0.045, 0.0014))
 N_OBJECTS = 5
@@ -59,7 +59,7 @@ class AssemblingKits(Task):
         self.shapes: list[int] = []
 
     def reset(self, env) -> None:
-        """Kit, shape draw, silhouettes with their yaws, then the objects (spec 8.7 order).
+        """Kit, shape draw, silhouettes with their yaws, then the objects (docs/benchmark.md §8.7 order).
 
         Args:
             env: the environment.

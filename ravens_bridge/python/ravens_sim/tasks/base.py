@@ -1,4 +1,4 @@
-"""Task framework shared by all ten tasks (spec section 7).
+"""Task framework shared by all ten tasks (docs/benchmark.md section 7).
 
 A task builds its scene in `reset(env)` (objects via `env.add_object`,
 placed with `random_pose`), declares what success means as an ordered list
@@ -12,7 +12,7 @@ of `Goal` stages (`add_goal`), and inherits:
 
 Per-task constants (7.8) are class attributes. All randomness is drawn from
 `self.rng`, one `numpy.random.RandomState` (MT19937) seeded with the episode
-seed (spec 14); nothing else in the package draws random numbers.
+seed (docs/benchmark.md §14); nothing else in the package draws random numbers.
 """
 
 from __future__ import annotations
@@ -29,13 +29,13 @@ from ..heightmap import pix_to_xyz
 if TYPE_CHECKING:
     from ..env import Environment
 
-#: The zone metric's height limit (spec 1, 7.3).
+#: The zone metric's height limit (docs/benchmark.md §1, 7.3).
 ZONE_Z_MAX = 0.30
 
 
 @dataclass
 class Goal:
-    """One goal stage (spec 7.2).
+    """One goal stage (docs/benchmark.md §7.2).
 
     Attributes:
         objects: (body ID, symmetry in radians) per object; 0 ignores
@@ -62,7 +62,7 @@ class Goal:
 
 
 def seeds(split: str, n: int, start: int = 0) -> list[int]:
-    """Episode seeds of a split: train even (0, 2, ...), test odd (1, 3, ...) (spec 10.1, 14).
+    """Episode seeds of a split: train even (0, 2, ...), test odd (1, 3, ...) (docs/benchmark.md §10.1, 14).
 
     Args:
         split: "train" or "test".
@@ -82,7 +82,7 @@ def seeds(split: str, n: int, start: int = 0) -> list[int]:
 
 
 def erode(free: np.ndarray, k: int) -> np.ndarray:
-    """Binary erosion by a k x k square with OpenCV semantics (spec 7.5 step 4).
+    """Binary erosion by a k x k square with OpenCV semantics (docs/benchmark.md §7.5 step 4).
 
     The anchor is the kernel centre (k // 2), so output (i, j) is the minimum
     over rows i - k//2 ... i + k - 1 - k//2 (same for columns); pixels outside
@@ -114,7 +114,7 @@ class Task:
     Args:
         seed: episode seed; seeds `self.rng`.
 
-    Class attributes (spec 7.8):
+    Class attributes (docs/benchmark.md §7.8):
         name: registry name, e.g. "block-insertion".
         max_steps: episode step limit enforced by outer loops.
         pos_eps: planar position tolerance of the pose metric (m).
@@ -211,7 +211,7 @@ class Task:
         return True
 
     def stage_credit(self, env: Environment, goal: Goal) -> float:
-        """Credit of one stage under its metric (spec 7.3).
+        """Credit of one stage under its metric (docs/benchmark.md §7.3).
 
         Args:
             env: the environment.
@@ -242,7 +242,7 @@ class Task:
         return goal.max_reward * inside / max(total, 1)
 
     def reward(self, env: Environment) -> float:
-        """Delta reward after an action; completes and removes the stage when due (spec 7.3).
+        """Delta reward after an action; completes and removes the stage when due (docs/benchmark.md §7.3).
 
         Args:
             env: the environment.
@@ -262,7 +262,7 @@ class Task:
         return reward
 
     def done(self) -> bool:
-        """Whether all stages are complete or the cumulative reward exceeds 0.99 (spec 7.4).
+        """Whether all stages are complete or the cumulative reward exceeds 0.99 (docs/benchmark.md §7.4).
 
         Returns:
             Done flag.
@@ -272,7 +272,7 @@ class Task:
     # --- Sampler and helpers (7.5, 7.7) -----------------------------------
 
     def random_pose(self, env: Environment, size: tuple[float, float, float]) -> Pose | None:
-        """Free-space pose sampler (spec 7.5).
+        """Free-space pose sampler (docs/benchmark.md §7.5).
 
         Args:
             env: the environment (renders the oracle camera).
@@ -300,7 +300,7 @@ class Task:
 
     def random_size(self, lo: tuple[float, float, float], hi: tuple[float, float, float],
                     ) -> np.ndarray:
-        """Random box size from one 3-uniform draw in x, y, z order (spec 7.7).
+        """Random box size from one 3-uniform draw in x, y, z order (docs/benchmark.md §7.7).
 
         Args:
             lo: minimum (x, y, z).
@@ -313,7 +313,7 @@ class Task:
         return lo + self.rng.rand(3) * (hi - lo)
 
     def random_brown(self) -> tuple[float, float, float, float]:
-        """Random brown: shade ~ U[0.5, 1.5) times (156, 117, 95) (spec 7.7).
+        """Random brown: shade ~ U[0.5, 1.5) times (156, 117, 95) (docs/benchmark.md §7.7).
 
         Returns:
             rgba in [0, 1].
@@ -323,7 +323,7 @@ class Task:
 
     @staticmethod
     def object_points(env: Environment, body: int, spacing: float = 0.02) -> np.ndarray:
-        """Zone-metric point grid of a body from its first visual shape's extents (spec 7.3).
+        """Zone-metric point grid of a body from its first visual shape's extents (docs/benchmark.md §7.3).
 
         Args:
             env: the environment.
@@ -341,7 +341,7 @@ class Task:
     # --- Oracle (7.6) -------------------------------------------------------
 
     def oracle(self, env: Environment) -> dict[str, Any] | None:
-        """Scripted demonstrator action for the first unfinished stage (spec 7.6).
+        """Scripted demonstrator action for the first unfinished stage (docs/benchmark.md §7.6).
 
         Args:
             env: the environment (renders the oracle camera).

@@ -1,4 +1,4 @@
-"""block-insertion (spec 8.1): insert the red L-block into the grey L-shaped fixture."""
+"""block-insertion (docs/benchmark.md §8.1): insert the red L-block into the grey L-shaped fixture."""
 
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
-"""manipulating-rope (spec 8.9): lay a 20-bead rope along the open side of a green U.
+"""manipulating-rope (docs/benchmark.md §8.9): lay a 20-bead rope along the open side of a green U.
 
-Scene, in load order (spec 8.9):
+Scene, in load order (docs/benchmark.md §8.9):
 
 1. a fixed, visual-only three-sided square (green strips 1 mm tall, side
    L = 2·r·n·√2), sampled with footprint (L, L, 0);
@@ -11,8 +11,8 @@ Scene, in load order (spec 8.9):
 
 Goal: one pose stage, s = 0, pos_eps 2 cm, rotations off, replace off. Slot
 k = c0 + (k + ½)·δ on the missing fourth side; bead i may occupy slot i or
-slot 19 − i, each bead independently of the others (spec 17.10, copied). Each
-bead is worth 1/20. The generic oracle (spec 7.6) is the demonstrator.
+slot 19 − i, each bead independently of the others (docs/benchmark.md §17.10, copied). Each
+bead is worth 1/20. The generic oracle (docs/benchmark.md §7.6) is the demonstrator.
 
 Deviation, deliberate: the beads are loaded from a generated one-link URDF
 (no `<contact>` block, so PyBullet's defaults apply: lateral friction 0.5,
@@ -30,7 +30,7 @@ from ..assets import MARKER_GREEN, RED, Shape
 from ..geometry import IDENTITY_QUAT, compose
 from .base import Task
 
-#: Number of beads and bead "radius" (half the collision cube side), spec 8.9.
+#: Number of beads and bead "radius" (half the collision cube side), docs/benchmark.md §8.9.
 N_BEADS = 20
 BEAD_RADIUS = 0.005
 #: Side of the three-sided square: 2·r·n·√2 ≈ 0.28284 m.

@@ -1,4 +1,4 @@
-"""packing-boxes (spec 8.8): pack the boxes of a random k-d split back into their open container.
+"""packing-boxes (docs/benchmark.md §8.8): pack the boxes of a random k-d split back into their open container.
 
 Draw order: the container size (x, y ~ U[0.05, 0.30], z = 0.05), its pose
 sample(sx, sy, 0.05), the recursive k-d split of the interior (axis, then
@@ -26,7 +26,7 @@ from .base import Task
 CONTAINER_BROWN = (156 / 255, 117 / 255, 95 / 255, 1.0)
 WALL = 0.002
 HEIGHT = 0.05
-#: Interior margin and minimum box dimension of the k-d split (spec 8.8).
+#: Interior margin and minimum box dimension of the k-d split (docs/benchmark.md §8.8).
 MARGIN = 0.01
 MIN_DIM = 0.05
 #: Half of the gap left between two children of a split.
@@ -55,7 +55,7 @@ def container(size: tuple[float, float, float]) -> assets.Asset:
 
 def split_boxes(rng: np.random.RandomState, lo: np.ndarray, hi: np.ndarray,
                 ) -> list[tuple[np.ndarray, np.ndarray]]:
-    """Random k-d split of the region [lo, hi] into boxes (spec 8.8), depth first.
+    """Random k-d split of the region [lo, hi] into boxes (docs/benchmark.md §8.8), depth first.
 
     An axis is a candidate when its length exceeds 2 * MIN_DIM; with no
     candidate the region is a leaf. Otherwise one candidate axis is drawn
@@ -89,7 +89,7 @@ class PackingBoxes(Task):
     max_steps = 20
 
     def reset(self, env) -> None:
-        """Container, split, boxes in the container, targets, then scatter (spec 8.8 order).
+        """Container, split, boxes in the container, targets, then scatter (docs/benchmark.md §8.8 order).
 
         A box for which the sampler finds no free space stays in its slot (the
         original would crash there); it then counts as packed from the start.

@@ -1,10 +1,10 @@
-"""palletizing-boxes (spec 8.6): stack 18 boxes, spawned one at a time, onto a pallet.
+"""palletizing-boxes (docs/benchmark.md §8.6): stack 18 boxes, spawned one at a time, onto a pallet.
 
-Asset (spec 9.2) generated here: `pallet`, a solid 0.30 x 0.25 x 0.0375
+Asset (docs/benchmark.md §9.2) generated here: `pallet`, a solid 0.30 x 0.25 x 0.0375
 collision slab (the original's single convex hull) with slatted visuals
 (7 top deck boards along y, 3 stringers along x, 3 bottom boards).
 
-Reset (spec 8.6):
+Reset (docs/benchmark.md §8.6):
 
 1. the pallet at ((0.5, 0.25, 0.02), identity);
 2. 18 boxes in three layers of a 0.19 m stack with 1 cm gaps, x/y counts and
@@ -15,7 +15,7 @@ Reset (spec 8.6):
    not yet removed, record that box's pose as the next target and teleport the
    box 10 m along -y; the spawn order is the reverse of the removal order;
 4. one zone stage over all 18 boxes (identity match matrix: object k, in
-   creation order, is paired with the k-th removed slot, spec 17.9);
+   creation order, is paired with the k-th removed slot, docs/benchmark.md §17.9);
 5. the first spawn.
 
 Spawning (`_spawn`) runs at the end of reset and after every reward
@@ -58,7 +58,7 @@ MAX_DEPALLETISE_RENDERS = 10000
 
 
 def pallet() -> assets.Asset:
-    """Pallet: solid slab collision, slatted wooden visual (spec 9.2)."""
+    """Pallet: solid slab collision, slatted wooden visual (docs/benchmark.md §9.2)."""
     sx, sy, sz = PALLET_SIZE
     board = 0.005
     top_z, bottom_z = sz / 2 - board / 2, -sz / 2 + board / 2
@@ -144,7 +144,7 @@ class PalletizingBoxes(Task):
         self._spawn(env)
 
     def reward(self, env) -> float:
-        """The base delta reward, then the spawn check and 480 physics steps (spec 8.6).
+        """The base delta reward, then the spawn check and 480 physics steps (docs/benchmark.md §8.6).
 
         Args:
             env: the environment.

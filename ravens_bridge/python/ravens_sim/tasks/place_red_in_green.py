@@ -1,4 +1,4 @@
-"""place-red-in-green (spec 8.2): put every red block into a green bowl, among distractors."""
+"""place-red-in-green (docs/benchmark.md §8.2): put every red block into a green bowl, among distractors."""
 
 from __future__ import annotations
 

@@ -1,13 +1,13 @@
-"""stack-block-pyramid (spec 8.5): stack six coloured cubes into a 3-2-1 pyramid on a base.
+"""stack-block-pyramid (docs/benchmark.md §8.5): stack six coloured cubes into a 3-2-1 pyramid on a base.
 
-Asset (spec 9.2) generated here: `pyramid_base`, three 0.05 x 0.05 x 0.005
+Asset (docs/benchmark.md §9.2) generated here: `pyramid_base`, three 0.05 x 0.05 x 0.005
 plates on three links (light brown at y = -0.05, brown at 0, dark brown at
 +0.05). The centre (root) plate has friction 1.0; the two side links carry no
 `<contact>` block, so they keep PyBullet's default lateral friction 0.5, as
 in the original.
 
 Three sequential pose stages (bottom row 1/2, middle row 1/3, top 1/6), s =
-π/2, 1 cm / 15°; the metric ignores z (spec 17.6), so an upper-row block only
+π/2, 1 cm / 15°; the metric ignores z (docs/benchmark.md §17.6), so an upper-row block only
 needs the right xy and yaw. The inherited oracle moves the farthest block of
 the current stage first.
 """
@@ -27,7 +27,7 @@ BLOCK_SIZE = (0.04, 0.04, 0.04)
 LIGHT_BROWN = (0.918, 0.688, 0.559, 1.0)
 BROWN = (*COLORS["brown"], 1.0)
 DARK_BROWN = (0.306, 0.229, 0.186, 1.0)
-#: Block colours in creation order (spec 8.5).
+#: Block colours in creation order (docs/benchmark.md §8.5).
 BLOCK_COLORS = ("purple", "blue", "green", "yellow", "orange", "red")
 #: Slot positions in the base frame: bottom row 0-2, middle row 3-4, top 5.
 SLOTS = ((0.0, -0.05, 0.03), (0.0, 0.0, 0.03), (0.0, 0.05, 0.03),
@@ -37,7 +37,7 @@ STAGES = (((0, 1, 2), (0, 1, 2), 1 / 2), ((3, 4), (3, 4), 1 / 3), ((5,), (5,), 1
 
 
 def pyramid_base() -> assets.Asset:
-    """The 0.05 x 0.15 x 0.005 three-plate base (spec 8.5, 9.2)."""
+    """The 0.05 x 0.15 x 0.005 three-plate base (docs/benchmark.md §8.5, 9.2)."""
     centre = assets.Shape("box", PLATE, rgba=BROWN)
     near = assets.Shape("box", PLATE, rgba=LIGHT_BROWN)
     far = assets.Shape("box", PLATE, rgba=DARK_BROWN)

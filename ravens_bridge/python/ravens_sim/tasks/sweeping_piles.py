@@ -1,10 +1,10 @@
-"""sweeping-piles (spec 8.10): push a pile of 50 small red cubes into a green square zone.
+"""sweeping-piles (docs/benchmark.md §8.10): push a pile of 50 small red cubes into a green square zone.
 
-Scene, in load order (spec 8.10):
+Scene, in load order (docs/benchmark.md §8.10):
 
 1. the goal zone: a fixed, visual-only green square frame (0.12 m outer,
    6 mm border, 1 mm tall), sampled with footprint (0.12, 0.12, 0) *before*
-   the pile, so it may overlap the pile region (spec 17.11, copied);
+   the pile, so it may overlap the pile region (docs/benchmark.md §17.11, copied);
 2. 50 rigid 1 cm cubes (mass 0.001, friction 0.5, red), each drawn as
    x ~ U[0.40, 0.60), y ~ U[−0.10, 0.10), yaw ~ U[0, 2π) in that order, at
    z = 0.01, with no collision avoidance (the first settle separates them).
@@ -12,8 +12,8 @@ Scene, in load order (spec 8.10):
 Goal: one zone stage over the 50 cubes (one point each, its centre), zone
 (zone pose, (0.12, 0.12, 0)), all-ones 50 x 1 matches, replace on, rotations
 off, max 1; each cube is worth 0.02 and completion needs all 50 inside
-(49/50 misses the 0.01 tolerance; spec 17.11). The end effector is the
-spatula and the primitive the push (spec 5.2, 6.2). The generic oracle (7.6)
+(49/50 misses the 0.01 tolerance; docs/benchmark.md §17.11). The end effector is the
+spatula and the primitive the push (docs/benchmark.md §5.2, 6.2). The generic oracle (7.6)
 pushes from the cube farthest from the zone centre toward the zone centre.
 """
 
@@ -38,7 +38,7 @@ PARTICLE_FRICTION = 0.5
 PILE_X = (0.40, 0.60)
 PILE_Y = (-0.10, 0.10)
 PILE_Z = 0.01
-#: Push primitive parameters (spec 6.2): approach height of the tool tip and
+#: Push primitive parameters (docs/benchmark.md §6.2): approach height of the tool tip and
 #: the joint-space speed (rad/step) of the stroke.
 PUSH_APPROACH_HEIGHT = 0.31
 PUSH_STROKE_SPEED = 0.003
@@ -77,7 +77,7 @@ class SweepingPiles(Task):
     end_effector = "spatula"
     primitive = "push"
     #: The environment hands `lift_height`/`speed` to every primitive; for the
-    #: push they are the approach height and the stroke speed (spec 6.2).
+    #: push they are the approach height and the stroke speed (docs/benchmark.md §6.2).
     lift_height = PUSH_APPROACH_HEIGHT
     speed = PUSH_STROKE_SPEED
 

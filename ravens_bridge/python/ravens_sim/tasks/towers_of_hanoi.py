@@ -1,6 +1,6 @@
-"""towers-of-hanoi (spec 8.3): move a three-disk tower from rod 0 to rod 2 in 7 moves.
+"""towers-of-hanoi (docs/benchmark.md §8.3): move a three-disk tower from rod 0 to rod 2 in 7 moves.
 
-Assets (spec 9.2) are generated here:
+Assets (docs/benchmark.md §9.2) are generated here:
 
 * `hanoi_stand`: three 0.12 x 0.12 x 0.01 plates on three links (brown root
   with the three rods, light brown at y = -0.12, dark brown at y = +0.12),
@@ -8,7 +8,7 @@ Assets (spec 9.2) are generated here:
 * `hanoi_disk`: an annulus (inner radius 0.015, thickness 0.01, centred),
   collision made of `DISK_SECTORS` (8) convex sector prisms, all in one OBJ with
   one group per sector, so PyBullet builds one convex hull per sector and the
-  disk is a concave compound whose hole slides over a rod (spec 9.1). The
+  disk is a concave compound whose hole slides over a rod (docs/benchmark.md §9.1). The
   visual is the same prisms in a single group.
 
 Each of the 7 moves is its own pose stage (1/7 each, s = 0, 1 cm); the
@@ -34,13 +34,13 @@ LIGHT_BROWN = (0.918, 0.688, 0.559, 1.0)
 DARK_BROWN = (0.306, 0.229, 0.186, 1.0)
 
 DISK_INNER, DISK_THICKNESS = 0.015, 0.010
-#: (outer radius, rgba, start offset above rod 0) of disks 0-2 (spec 8.3).
+#: (outer radius, rgba, start offset above rod 0) of disks 0-2 (docs/benchmark.md §8.3).
 DISKS = ((0.030, (*COLORS["red"], 1.0), 0.015),
          (0.035, (*COLORS["yellow"], 1.0), 0.0),
          (0.040, (*COLORS["green"], 1.0), -0.015))
-#: Convex collision pieces per disk: 8 x 45 degrees, as in the original (spec 9.2). With
+#: Convex collision pieces per disk: 8 x 45 degrees, as in the original (docs/benchmark.md §9.2). With
 #: 16 the extra internal radial faces produced sideways contact normals when a disk
-#: was pressed onto the one below (descent overshoot, spec 17.2), tilting both.
+#: was pressed onto the one below (descent overshoot, docs/benchmark.md §17.2), tilting both.
 DISK_SECTORS = 8
 #: Outer-arc vertices per sector (the inner side of a sector is its chord).
 ARC_POINTS = 3
@@ -140,7 +140,7 @@ def annulus_sectors(inner: float, outer: float, thickness: float, sectors: int =
 
 
 def hanoi_disk(outer: float, rgba: tuple[float, float, float, float]) -> assets.Asset:
-    """One hanoi disk: annulus with a concave compound collision (spec 8.3, 9.2).
+    """One hanoi disk: annulus with a concave compound collision (docs/benchmark.md §8.3, 9.2).
 
     Args:
         outer: outer radius.
@@ -163,7 +163,7 @@ def hanoi_disk(outer: float, rgba: tuple[float, float, float, float]) -> assets.
 
 
 def hanoi_stand() -> assets.Asset:
-    """The three-plate stand with its rods (spec 8.3); friction 0.5 on all links."""
+    """The three-plate stand with its rods (docs/benchmark.md §8.3); friction 0.5 on all links."""
     rods = [assets.Shape("cylinder", (ROD_RADIUS, ROD_LENGTH), rod, rgba=BROWN) for rod in RODS]
     centre = assets.Shape("box", PLATE, rgba=BROWN)
     near = assets.Shape("box", PLATE, rgba=LIGHT_BROWN)

@@ -1,9 +1,23 @@
-//! The agent's workspace and pixel grid (Ravens spec §1 and §4.3), defined once.
+//! The agent's workspace and pixel grid (docs/benchmark.md §1 and §4.3), defined once.
 //!
 //! Heightmap pixels are addressed (row, col); rows run along world y, columns along world x.
 //! Row 0 is y = −0.5 and column 0 is x = 0.25. Pixel size 3.125 mm gives 320 rows × 160 columns.
 
-use crate::geometry::Pixel;
+/// A heightmap pixel `(row, col)`; rows run along world y, columns along world x.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+pub struct Pixel {
+    /// Row index (world y).
+    pub row: i64,
+    /// Column index (world x).
+    pub col: i64,
+}
+
+impl Pixel {
+    /// Builds a pixel from `(row, col)`.
+    pub fn new(row: i64, col: i64) -> Self {
+        Self { row, col }
+    }
+}
 
 /// Axis-aligned workspace bounds in metres, and the heightmap pixel size.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -33,7 +47,7 @@ impl Workspace {
         ((self.x[1] - self.x[0]) / self.pixel_size).round() as i64
     }
 
-    /// World position of a pixel's corner (no half-pixel offset, spec §4.3); `height` is the
+    /// World position of a pixel's corner (no half-pixel offset, docs/benchmark.md §4.3); `height` is the
     /// heightmap value at that pixel, added to `z0`.
     pub fn pix_to_xyz(&self, pixel: Pixel, height: f64) -> [f64; 3] {
         [
@@ -43,7 +57,7 @@ impl Workspace {
         ]
     }
 
-    /// Pixel of a world position, rounding to the nearest pixel (spec §4.3; binning in the
+    /// Pixel of a world position, rounding to the nearest pixel (docs/benchmark.md §4.3; binning in the
     /// heightmap uses floor, so the two maps are deliberately asymmetric).
     pub fn xyz_to_pix(&self, xyz: [f64; 3]) -> Pixel {
         Pixel {

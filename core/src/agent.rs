@@ -1,0 +1,165 @@
+//! The agent: one model's whole observation-to-action path and its training step, in one place,
+//! as the original benchmark's `TransporterAgent` (get input, get sample, train step, act;
+//! docs/benchmark.md §12.1–§12.8, thesis §3.2).
+//!
+//! * [`to_input`]: a fused [`Heightmap`] → the `[6, H, W]` input `[R, G, B, H, H, H]`;
+//! * [`Agent::get_sample`]: a training sample of an episode (a uniform step, then the SE(2)
+//!   augmentation when asked);
+//! * [`Agent::train_step`]: one Adam step on the pick and place cross-entropies;
+//! * [`Agent::act`]: the argmax pick, then the argmax place for that pick, decoded to poses on
+//!   the current heightmap.
+
+use crate::augment::{augment, sample_step, Sample};
+use crate::checkpoint::{self, CheckpointPaths, CheckpointState};
+use crate::decode::{argmax, decode_action, MapIndex};
+use crate::model::PickPlaceModel;
+use crate::optim::Adam;
+use crate::rng::Rng;
+use crate::train::{self, StepLosses};
+use crate::CoreError;
+use tch::{Kind, Tensor};
+use tptf_episode::{Episode, Heightmap, PickPlace, Workspace};
+
+/// The raw model input `[6, rows, cols]` float tensor `[R, G, B, H, H, H]` of a map (colour
+/// 0–255 as float, height in metres, docs/benchmark.md §12.1), on the CPU; the layout
+/// [`PickPlaceModel::forward_t`] expects before [`crate::preprocess::normalize`].
+///
+/// # Panics
+///
+/// If the map's buffers do not hold `rows·cols` cells ([`Heightmap::check`]).
+pub fn to_input(map: &Heightmap) -> Tensor {
+    if let Err(e) = map.check() {
+        panic!("to_input: {e}");
+    }
+    let (r, c) = (map.rows as i64, map.cols as i64);
+    // [H*W*3] -> [H, W, 3] -> [3, H, W]
+    let color =
+        Tensor::from_slice(&map.color).view([r, c, 3]).permute([2, 0, 1]).to_kind(Kind::Float);
+    // [H*W] -> [1, H, W] -> [3, H, W]
+    let height = Tensor::from_slice(&map.height).view([1, r, c]).repeat([3, 1, 1]);
+    Tensor::cat(&[color, height], 0)
+}
+
+/// Acts on a raw `[6, H, W]` input (docs/benchmark.md §12.8): argmax pick, then argmax place
+/// for that pick, positions from `heights` (`[H, W]`, metres), yaw-only orientations.
+pub fn act_on_input(
+    model: &dyn PickPlaceModel,
+    workspace: &Workspace,
+    obs: &Tensor,
+    heights: &Tensor,
+) -> Result<PickPlace, CoreError> {
+    let _guard = tch::no_grad_guard();
+    let logits = model.forward_t(obs, None, false)?;
+    let pick = MapIndex { rotation: 0, pixel: logits.pick_pixel };
+    let place = argmax(&logits.place);
+    Ok(decode_action(workspace, heights, pick, place, model.n_rotations()))
+}
+
+/// A model, the workspace its pixels map to, and (when training) its optimiser.
+#[derive(Debug)]
+pub struct Agent {
+    model: Box<dyn PickPlaceModel>,
+    workspace: Workspace,
+    optimizer: Option<Adam>,
+}
+
+impl Agent {
+    /// An agent that acts with `model` on `workspace` (no optimiser).
+    pub fn new(model: Box<dyn PickPlaceModel>, workspace: Workspace) -> Self {
+        Self { model, workspace, optimizer: None }
+    }
+
+    /// The same agent with an Adam optimiser at learning rate `lr` (docs/benchmark.md §12.7).
+    pub fn with_optimizer(mut self, lr: f64) -> Self {
+        self.optimizer = Some(Adam::new(self.model.var_store(), lr));
+        self
+    }
+
+    /// The model.
+    pub fn model(&self) -> &dyn PickPlaceModel {
+        self.model.as_ref()
+    }
+
+    /// The optimiser, if the agent trains.
+    pub fn optimizer(&self) -> Option<&Adam> {
+        self.optimizer.as_ref()
+    }
+
+    /// The workspace.
+    pub fn workspace(&self) -> &Workspace {
+        &self.workspace
+    }
+
+    /// The input tensor of a map on the model's device.
+    pub fn get_input(&self, map: &Heightmap) -> Tensor {
+        to_input(map).to_device(self.model.var_store().device())
+    }
+
+    /// A training sample of `episode` (docs/benchmark.md §10.3, §12.2): a uniform step with
+    /// its labels, SE(2)-augmented when `augment`. All randomness comes from `rng`.
+    pub fn get_sample(
+        &self,
+        episode: &Episode,
+        augment_sample: bool,
+        rng: &mut Rng,
+    ) -> Result<Sample, CoreError> {
+        let sample = sample_step(episode, &self.workspace, self.model.n_rotations(), rng)?;
+        if augment_sample {
+            augment(&sample, true, rng)
+        } else {
+            Ok(sample)
+        }
+    }
+
+    /// One Adam step on `sample`'s pick and place losses; fails if the agent has no optimiser
+    /// or a loss is not finite.
+    pub fn train_step(&mut self, sample: &Sample) -> Result<StepLosses, CoreError> {
+        let obs = self.get_input(&sample.map);
+        let opt = self.optimizer.as_mut().ok_or_else(|| {
+            CoreError::config("agent", "train_step needs an optimiser (Agent::with_optimizer)")
+        })?;
+        let losses = train::train_step(self.model.as_ref(), opt, &obs, &sample.labels)?;
+        if !(losses.pick.is_finite() && losses.place.is_finite()) {
+            return Err(CoreError::NonFinite { pick: losses.pick, place: losses.place });
+        }
+        Ok(losses)
+    }
+
+    /// Acts on a fused map (docs/benchmark.md §12.8): [`act_on_input`] with the map's input
+    /// and heights.
+    pub fn act(&self, map: &Heightmap) -> Result<PickPlace, CoreError> {
+        let obs = self.get_input(map);
+        // [H*W] -> [H, W]
+        let heights = Tensor::from_slice(&map.height).view([map.rows as i64, map.cols as i64]);
+        act_on_input(self.model.as_ref(), &self.workspace, &obs, &heights)
+    }
+
+    /// Writes a complete checkpoint of the weights, the optimiser and `state`.
+    pub fn save_checkpoint(
+        &self,
+        paths: &CheckpointPaths,
+        state: &CheckpointState,
+    ) -> Result<(), CoreError> {
+        let opt = self.optimizer.as_ref().ok_or_else(|| {
+            CoreError::config("agent", "a training checkpoint needs an optimiser")
+        })?;
+        checkpoint::save(paths, self.model.var_store(), opt, state)
+    }
+
+    /// Restores the weights and the optimiser from a complete checkpoint; returns its state.
+    pub fn load_checkpoint(
+        &mut self,
+        paths: &CheckpointPaths,
+    ) -> Result<CheckpointState, CoreError> {
+        let opt = self
+            .optimizer
+            .as_mut()
+            .ok_or_else(|| CoreError::config("agent", "resuming training needs an optimiser"))?;
+        checkpoint::load(paths, self.model.var_store_mut(), opt)
+    }
+
+    /// Loads only the weights of a checkpoint (for acting).
+    pub fn load_weights(&mut self, paths: &CheckpointPaths) -> Result<(), CoreError> {
+        checkpoint::load_weights(self.model.var_store_mut(), &paths.weights)
+    }
+}

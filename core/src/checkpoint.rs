@@ -1,0 +1,136 @@
+//! Training checkpoints: where their files live, what the JSON half holds, which are complete,
+//! and how they are written and read (docs/benchmark.md §12.7 for what is trained).
+//!
+//! A checkpoint at iteration N of a run directory is three files under `checkpoints/`:
+//!
+//! * `iter-NNNNNN.safetensors`: the model's weights;
+//! * `iter-NNNNNN.adam.safetensors`: Adam's moments and step count ([`crate::optim`]);
+//! * `iter-NNNNNN.json`: [`CheckpointState`], written last, so that its presence marks a
+//!   complete checkpoint.
+//!
+//! Every file is written atomically ([`tptf_episode::atomic`]). On CPU, a run resumed from a
+//! checkpoint writes bit-identical later checkpoints: all sampling randomness is the
+//! checkpointed [`Rng`], libtorch's generator is used only for the initial weights.
+
+use crate::optim::Adam;
+use crate::rng::Rng;
+use crate::CoreError;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use tch::nn;
+
+/// The JSON half of a checkpoint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CheckpointState {
+    /// Iterations done.
+    pub iteration: u64,
+    /// The sampler's generator after `iteration` iterations.
+    pub rng: Rng,
+    /// The run's episode subset (seeds), in draw order.
+    pub demos: Vec<u64>,
+    /// Mean pick loss since the previous checkpoint.
+    pub mean_pick_loss: f64,
+    /// Mean place loss since the previous checkpoint.
+    pub mean_place_loss: f64,
+}
+
+/// Paths of one checkpoint's three files.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct CheckpointPaths {
+    /// Weights.
+    pub weights: PathBuf,
+    /// Adam state.
+    pub adam: PathBuf,
+    /// JSON state (the completion marker).
+    pub state: PathBuf,
+}
+
+impl CheckpointPaths {
+    /// The files of the checkpoint at `iteration` in `run_dir`.
+    pub fn new(run_dir: &Path, iteration: u64) -> Self {
+        let dir = checkpoint_dir(run_dir);
+        Self {
+            weights: dir.join(format!("iter-{iteration:06}.safetensors")),
+            adam: dir.join(format!("iter-{iteration:06}.adam.safetensors")),
+            state: dir.join(format!("iter-{iteration:06}.json")),
+        }
+    }
+}
+
+/// `run_dir/checkpoints`.
+pub fn checkpoint_dir(run_dir: &Path) -> PathBuf {
+    run_dir.join("checkpoints")
+}
+
+/// Iterations of the complete checkpoints (those with their JSON marker) in `run_dir`,
+/// ascending; none when the directory does not exist yet.
+pub fn complete(run_dir: &Path) -> Result<Vec<u64>, CoreError> {
+    let dir = checkpoint_dir(run_dir);
+    if !dir.exists() {
+        return Ok(Vec::new());
+    }
+    let io = |source| CoreError::Io { path: dir.clone(), source };
+    let mut its = Vec::new();
+    for entry in std::fs::read_dir(&dir).map_err(io)? {
+        let name = entry.map_err(io)?.file_name().to_string_lossy().into_owned();
+        if let Some(it) = name.strip_prefix("iter-").and_then(|r| r.strip_suffix(".json")) {
+            if let Ok(it) = it.parse::<u64>() {
+                its.push(it);
+            }
+        }
+    }
+    its.sort_unstable();
+    Ok(its)
+}
+
+/// Reads a checkpoint's JSON state; errors name the file.
+pub fn read_state(path: &Path) -> Result<CheckpointState, CoreError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|source| CoreError::Io { path: path.into(), source })?;
+    serde_json::from_str(&text).map_err(|e| CoreError::CheckpointContent {
+        path: path.into(),
+        message: format!("bad JSON state: {e}"),
+    })
+}
+
+/// Saves `vs` as a `.safetensors` file, atomically.
+pub fn save_weights(vs: &nn::VarStore, path: &Path) -> Result<(), CoreError> {
+    tptf_episode::write_atomic_with(path, |tmp| {
+        vs.save(tmp).map_err(|source| CoreError::Checkpoint { path: path.into(), source })
+    })
+}
+
+/// Loads a `.safetensors` file into `vs`; every variable must be present.
+pub fn load_weights(vs: &mut nn::VarStore, path: &Path) -> Result<(), CoreError> {
+    vs.load(path).map_err(|source| CoreError::Checkpoint { path: path.into(), source })
+}
+
+/// Writes a complete checkpoint: weights, Adam's state, then the JSON marker.
+pub fn save(
+    paths: &CheckpointPaths,
+    vs: &nn::VarStore,
+    adam: &Adam,
+    state: &CheckpointState,
+) -> Result<(), CoreError> {
+    save_weights(vs, &paths.weights)?;
+    adam.save(&paths.adam)?;
+    let json = serde_json::to_string_pretty(state).map_err(|e| CoreError::CheckpointContent {
+        path: paths.state.clone(),
+        message: e.to_string(),
+    })? + "\n";
+    tptf_episode::write_atomic(&paths.state, json.as_bytes())?;
+    Ok(())
+}
+
+/// Loads a complete checkpoint into `vs` and `adam`; returns its JSON state.
+pub fn load(
+    paths: &CheckpointPaths,
+    vs: &mut nn::VarStore,
+    adam: &mut Adam,
+) -> Result<CheckpointState, CoreError> {
+    let state = read_state(&paths.state)?;
+    load_weights(vs, &paths.weights)?;
+    adam.load(&paths.adam)?;
+    Ok(state)
+}

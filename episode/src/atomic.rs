@@ -1,0 +1,46 @@
+//! Atomic file output, the one helper every writer of the Rust code goes through: the bytes go
+//! to a hidden sibling in the same directory, are synced, and the sibling is renamed over the
+//! target. A reader never sees a partial file; a failed write leaves the previous file intact
+//! and removes the sibling.
+
+use crate::EpisodeError;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// The hidden sibling `dir/.<name>.tmp[.<ext>]` a write of `path` goes through; the target's
+/// extension is repeated at the end, for writers (libtorch) that pick the format from it.
+pub fn temp_sibling(path: &Path) -> PathBuf {
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let ext = path.extension().map(|e| format!(".{}", e.to_string_lossy())).unwrap_or_default();
+    path.with_file_name(format!(".{name}.tmp{ext}"))
+}
+
+/// Writes `path` atomically with `write`, which receives the temporary path and must create
+/// the file there. Parent directories are created. On success the temporary file is synced to
+/// disk and renamed over `path`; on failure it is removed and the error returned.
+pub fn write_atomic_with<E: From<EpisodeError>>(
+    path: &Path,
+    write: impl FnOnce(&Path) -> Result<(), E>,
+) -> Result<(), E> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| EpisodeError::io(dir, e))?;
+    }
+    let tmp = temp_sibling(path);
+    let result = write(&tmp).and_then(|()| {
+        let sync = std::fs::File::open(&tmp).and_then(|f| f.sync_all());
+        sync.map_err(|e| EpisodeError::io(&tmp, e))?;
+        std::fs::rename(&tmp, path).map_err(|e| E::from(EpisodeError::io(path, e)))
+    });
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+/// Writes `bytes` to `path` atomically (see [`write_atomic_with`]).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), EpisodeError> {
+    write_atomic_with(path, |tmp| {
+        let mut file = std::fs::File::create(tmp).map_err(|e| EpisodeError::io(tmp, e))?;
+        file.write_all(bytes).map_err(|e| EpisodeError::io(tmp, e))
+    })
+}
