@@ -7,7 +7,7 @@ VENV := .venv
 PYTEST := $(VENV)/bin/python -m pytest
 TPTF := target/release/tptf
 
-.PHONY: setup build test check fmt-check clippy cargo-test pytest pytest-all ruff quickstart smoke \
+.PHONY: setup build test check fmt-check clippy doc cargo-test pytest pytest-all ruff quickstart smoke \
 	throughput complexity bench clean-venv
 
 ## Create .venv with the pinned torch/numpy/pybullet and install ravens_sim (idempotent, fast).
@@ -19,7 +19,7 @@ build: setup
 	$(CARGO) build --release -p tptf-cli
 
 ## Everything CI runs, cheapest first.
-test: setup fmt-check ruff clippy cargo-test pytest
+test: setup fmt-check ruff clippy doc cargo-test pytest
 
 check: test
 
@@ -28,6 +28,10 @@ fmt-check:
 
 clippy: setup
 	$(CARGO) clippy --workspace --all-targets -- -D warnings
+
+## The API docs, with every rustdoc warning (broken links included) an error.
+doc: setup
+	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --workspace --no-deps --lib
 
 cargo-test: setup
 	$(CARGO) test --workspace
@@ -45,14 +49,14 @@ ruff: setup
 	  ravens_bridge/tests/fixture.py
 
 ## The main command: oracle demos for block-insertion, the Transporter trained at the CPU-sized
-## config (configs/experiments/quickstart.yaml), every checkpoint evaluated on 20 test seeds;
+## config (configs/cpu/quickstart.yaml), every checkpoint evaluated on 20 test seeds;
 ## resumable; results (config, losses, scores, curves, wall times) in results/quickstart/.
 quickstart: build
-	$(TPTF) run --config configs/experiments/quickstart.yaml --results results/quickstart
+	$(TPTF) run --config configs/cpu/quickstart.yaml --results results/quickstart
 
 ## The same pipeline at the smoke config (1 demo, 4 iterations, 1 test episode).
 smoke: build
-	$(TPTF) run --config configs/experiments/smoke.yaml
+	$(TPTF) run --config configs/smoke/block-insertion.yaml
 
 ## Demo-generation and evaluation throughput with 1 and 2 simulator workers, and heightmap
 ## fusion in Rust vs numpy, into results/bridge/ (needs a trained quickstart run).

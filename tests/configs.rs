@@ -1,9 +1,9 @@
-//! Every YAML file under `configs/` parses into its schema and validates; the model configs
-//! equal the presets the crates document.
+//! Every YAML file under `configs/` parses into its schema and validates; experiments refer to
+//! their model by name; the model configs equal the presets the crates document.
 
 use sptptf::SptptfConfig;
 use std::path::{Path, PathBuf};
-use tptf::TptfConfig;
+use tptf::{TptfConfig, TptfXsConfig};
 use tptf_baselines::TransporterConfig;
 use tptf_cli::config::{ModelConfig, MODEL_NAMES};
 use tptf_cli::experiment::ExperimentConfig;
@@ -35,8 +35,16 @@ fn every_yaml_in_configs_parses_and_validates() {
             Some("models") => {
                 ModelConfig::from_yaml_file(&f).unwrap_or_else(|e| panic!("{e:#}"));
             }
-            Some("experiments") => {
-                ExperimentConfig::from_yaml_file(&f).unwrap_or_else(|e| panic!("{e:#}"));
+            Some(tier @ ("smoke" | "cpu" | "paper")) => {
+                let cfg = ExperimentConfig::from_yaml_file(&f).unwrap_or_else(|e| panic!("{e:#}"));
+                assert_eq!(serde_yaml::to_value(cfg.scale).unwrap(), tier, "{}", f.display());
+                let raw: serde_yaml::Value =
+                    serde_yaml::from_str(&std::fs::read_to_string(&f).unwrap()).unwrap();
+                assert!(
+                    raw["model"]["name"].is_string() && raw["model"].get("kind").is_none(),
+                    "{}: experiments name their model (`model: {{name: ...}}`), not inline it",
+                    f.display()
+                );
             }
             other => panic!("{}: no schema known for configs/{other:?}", f.display()),
         }
@@ -68,7 +76,7 @@ fn transformer_yamls_are_the_paper_presets() {
         ModelConfig::from_yaml_file(&repo().join(format!("configs/models/{name}.yaml"))).unwrap()
     };
     assert_eq!(load("tptf"), ModelConfig::Tptf(TptfConfig::paper()));
-    assert_eq!(load("tptf-xs"), ModelConfig::TptfXs(TptfConfig::paper_xs()));
+    assert_eq!(load("tptf-xs"), ModelConfig::TptfXs(TptfXsConfig::paper()));
     assert_eq!(load("sptptf"), ModelConfig::Sptptf(SptptfConfig::paper()));
 }
 
@@ -98,7 +106,7 @@ fn invalid_values_name_the_field() {
 
 #[test]
 fn experiment_configs_reject_inconsistent_counts_naming_the_field() {
-    let path = repo().join("configs/experiments/smoke.yaml");
+    let path = repo().join("configs/smoke/block-insertion.yaml");
     let mut cfg = ExperimentConfig::from_yaml_file(&path).unwrap();
     cfg.train.n_demos = cfg.data.train_episodes + 1;
     let err = format!("{:#}", cfg.validate().unwrap_err());
@@ -113,11 +121,69 @@ fn experiment_configs_reject_inconsistent_counts_naming_the_field() {
     assert!(err.contains("workres"), "{err}");
 }
 
+/// An experiment file in a scratch `configs/` tree with a `models/` directory beside it.
+fn scratch_experiment(name: &str, model: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("tptf-cfg-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.join("models")).unwrap();
+    std::fs::create_dir_all(dir.join("smoke")).unwrap();
+    std::fs::copy(
+        repo().join("configs/models/transporter.yaml"),
+        dir.join("models/transporter.yaml"),
+    )
+    .unwrap();
+    let text = std::fs::read_to_string(repo().join("configs/smoke/block-insertion.yaml")).unwrap();
+    let start = text.find("model:").unwrap();
+    let end = text.find("train:").unwrap();
+    let path = dir.join("smoke/experiment.yaml");
+    std::fs::write(&path, format!("{}{model}{}", &text[..start], &text[end..])).unwrap();
+    path
+}
+
+#[test]
+fn model_overrides_merge_field_by_field_into_the_named_model() {
+    let path = scratch_experiment(
+        "merge",
+        "model:\n  name: transporter\n  base_width: 16\n  transport: {n_rotations: 8}\n",
+    );
+    let cfg = ExperimentConfig::from_yaml_file(&path).unwrap();
+    let mut want = TransporterConfig::paper();
+    want.base_width = 16;
+    want.transport.n_rotations = 8; // the other transport fields stay the named model's
+    assert_eq!(cfg.model, ModelConfig::Transporter(want));
+    std::fs::remove_dir_all(path.parent().unwrap().parent().unwrap()).unwrap();
+}
+
+#[test]
+fn bad_model_references_name_the_file_and_the_field() {
+    for (case, model, needle) in [
+        ("unknown", "model: {name: resnet}\n", "models/resnet.yaml"),
+        ("typo", "model: {name: transporter, base_widht: 8}\n", "base_widht"),
+        ("both", "model: {name: transporter, kind: tptf}\n", "both `name` and `kind`"),
+        ("missing", "model: {base_width: 8}\n", "model.name"),
+    ] {
+        let path = scratch_experiment(case, model);
+        let err = format!("{:#}", ExperimentConfig::from_yaml_file(&path).unwrap_err());
+        assert!(err.contains(needle) && err.contains("experiment.yaml"), "{case}: {err}");
+        std::fs::remove_dir_all(path.parent().unwrap().parent().unwrap()).unwrap();
+    }
+}
+
+#[test]
+fn the_quickstart_resolves_to_the_config_of_its_committed_run() {
+    let cfg =
+        ExperimentConfig::from_yaml_file(&repo().join("configs/cpu/quickstart.yaml")).unwrap();
+    let committed: ExperimentConfig = serde_yaml::from_str(
+        &std::fs::read_to_string(repo().join("results/quickstart/config.yaml")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(cfg, committed);
+}
+
 #[test]
 fn checkpoint_schedule_ends_at_the_last_iteration() {
     let mut cfg =
-        ExperimentConfig::from_yaml_file(&repo().join("configs/experiments/quickstart.yaml"))
-            .unwrap();
+        ExperimentConfig::from_yaml_file(&repo().join("configs/cpu/quickstart.yaml")).unwrap();
     cfg.train.iterations = 1000;
     cfg.train.interval = 300;
     assert_eq!(cfg.checkpoint_iterations(), vec![300, 600, 900, 1000]);

@@ -4,8 +4,10 @@
 //! * [`resnet`]: the ResNet43-8s hourglass FCN (no batch normalisation, Glorot init).
 //! * [`transporter`]: attention (6 → 1), key (6 → 3) and query (6 → 3) ResNet43-8s on the
 //!   shared [`tptf_core::heads`], 36 rotations, crop 64; 29.50M parameters.
+//! * `count`: their FLOP/MAC accounting (thesis Table 4.3).
 #![deny(missing_docs)]
 
+mod count;
 pub mod resnet;
 pub mod transporter;
 

@@ -7,7 +7,7 @@
 use serde::{Deserialize, Serialize};
 use tch::nn::{self, Module};
 use tch::Tensor;
-use tptf_core::complexity::{Complexity, ConvSpec, Counter, Shape};
+use tptf_core::complexity::ConvSpec;
 use tptf_core::layers::{Conv2d, ConvInit};
 use tptf_core::CoreError;
 
@@ -46,28 +46,41 @@ fn conv(path: nn::Path, cin: i64, cout: i64, kernel: i64, stride: i64) -> Conv2d
 }
 
 /// Filters `(f1, f2, f3)` of a bottleneck block.
-#[derive(Debug, Clone, Copy)]
-struct Filters(i64, i64, i64);
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Filters(pub i64, pub i64, pub i64);
+
+/// One stage of ResNet43-8s, a row of the layer table (docs/benchmark.md §12.4): its input
+/// channels, the bottleneck filters, the conv block's stride, whether a ×2 bilinear upsampling
+/// comes first, and whether the blocks end with a ReLU.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct StageConfig {
+    pub in_channels: i64,
+    pub filters: Filters,
+    pub stride: i64,
+    pub upsample: bool,
+    pub relu: bool,
+}
 
 /// Bottleneck conv block: 1×1 (stride s) → ReLU → 3×3 → ReLU → 1×1, plus a 1×1 (stride s)
 /// shortcut, then an optional ReLU.
 #[derive(Debug)]
-struct ConvBlock {
-    conv1: Conv2d,
-    conv2: Conv2d,
-    conv3: Conv2d,
-    shortcut: Conv2d,
-    out_relu: bool,
+pub(crate) struct ConvBlock {
+    pub(crate) conv1: Conv2d,
+    pub(crate) conv2: Conv2d,
+    pub(crate) conv3: Conv2d,
+    pub(crate) shortcut: Conv2d,
+    pub(crate) out_relu: bool,
 }
 
 impl ConvBlock {
-    fn new(path: nn::Path, cin: i64, f: Filters, stride: i64, out_relu: bool) -> Self {
+    fn new(path: nn::Path, cfg: &StageConfig) -> Self {
+        let (cin, f, stride) = (cfg.in_channels, cfg.filters, cfg.stride);
         Self {
             conv1: conv(&path / "conv1", cin, f.0, 1, stride),
             conv2: conv(&path / "conv2", f.0, f.1, 3, 1),
             conv3: conv(&path / "conv3", f.1, f.2, 1, 1),
             shortcut: conv(&path / "shortcut", cin, f.2, 1, stride),
-            out_relu,
+            out_relu: cfg.relu,
         }
     }
 }
@@ -85,39 +98,24 @@ impl Module for ConvBlock {
     }
 }
 
-impl Complexity for ConvBlock {
-    fn count(&self, c: &mut Counter, x: Shape) -> Shape {
-        let y = self.conv1.count(c, x);
-        c.activation(y.numel());
-        let y = self.conv2.count(c, y);
-        c.activation(y.numel());
-        let y = self.conv3.count(c, y);
-        self.shortcut.count(c, x);
-        c.elementwise(y.numel(), 1.0);
-        if self.out_relu {
-            c.activation(y.numel());
-        }
-        y
-    }
-}
-
 /// Bottleneck identity block: 1×1 → ReLU → 3×3 → ReLU → 1×1, plus the input, then an optional
 /// ReLU. Needs input channels = f3.
 #[derive(Debug)]
-struct IdentityBlock {
-    conv1: Conv2d,
-    conv2: Conv2d,
-    conv3: Conv2d,
-    out_relu: bool,
+pub(crate) struct IdentityBlock {
+    pub(crate) conv1: Conv2d,
+    pub(crate) conv2: Conv2d,
+    pub(crate) conv3: Conv2d,
+    pub(crate) out_relu: bool,
 }
 
 impl IdentityBlock {
-    fn new(path: nn::Path, f: Filters, out_relu: bool) -> Self {
+    fn new(path: nn::Path, cfg: &StageConfig) -> Self {
+        let f = cfg.filters;
         Self {
             conv1: conv(&path / "conv1", f.2, f.0, 1, 1),
             conv2: conv(&path / "conv2", f.0, f.1, 3, 1),
             conv3: conv(&path / "conv3", f.1, f.2, 1, 1),
-            out_relu,
+            out_relu: cfg.relu,
         }
     }
 }
@@ -135,36 +133,21 @@ impl Module for IdentityBlock {
     }
 }
 
-impl Complexity for IdentityBlock {
-    fn count(&self, c: &mut Counter, x: Shape) -> Shape {
-        let y = self.conv1.count(c, x);
-        c.activation(y.numel());
-        let y = self.conv2.count(c, y);
-        c.activation(y.numel());
-        let y = self.conv3.count(c, y);
-        c.elementwise(y.numel(), 1.0);
-        if self.out_relu {
-            c.activation(y.numel());
-        }
-        y
-    }
-}
-
 /// One stage: a conv block followed by an identity block, optionally preceded by a ×2
 /// bilinear upsampling.
 #[derive(Debug)]
-struct Stage {
-    upsample: bool,
-    conv: ConvBlock,
-    identity: IdentityBlock,
+pub(crate) struct Stage {
+    pub(crate) upsample: bool,
+    pub(crate) conv: ConvBlock,
+    pub(crate) identity: IdentityBlock,
 }
 
 impl Stage {
-    fn new(path: nn::Path, cin: i64, f: Filters, stride: i64, upsample: bool, relu: bool) -> Self {
+    fn new(path: nn::Path, cfg: &StageConfig) -> Self {
         Self {
-            upsample,
-            conv: ConvBlock::new(&path / "conv", cin, f, stride, relu),
-            identity: IdentityBlock::new(&path / "identity", f, relu),
+            upsample: cfg.upsample,
+            conv: ConvBlock::new(&path / "conv", cfg),
+            identity: IdentityBlock::new(&path / "identity", cfg),
         }
     }
 }
@@ -182,20 +165,12 @@ impl Module for Stage {
     }
 }
 
-impl Complexity for Stage {
-    fn count(&self, c: &mut Counter, x: Shape) -> Shape {
-        let x = if self.upsample { c.upsample_bilinear(x, 2 * x.h, 2 * x.w) } else { x };
-        let y = self.conv.count(c, x);
-        self.identity.count(c, y)
-    }
-}
-
 /// The ResNet43-8s network: 3×3 stem + ReLU and eight stages (three stride-2 down, three ×2
 /// bilinear up).
 #[derive(Debug)]
 pub struct ResNet43 {
-    stem: Conv2d,
-    stages: Vec<Stage>,
+    pub(crate) stem: Conv2d,
+    pub(crate) stages: Vec<Stage>,
 }
 
 impl ResNet43 {
@@ -215,11 +190,12 @@ impl ResNet43 {
             (Filters(b / 4, b / 4, cfg.out_channels), 1, true, false),
         ];
         let stages_path = &path / "stages";
-        let mut cin = b;
+        let mut in_channels = b;
         let mut stages = Vec::with_capacity(plan.len());
-        for (i, (f, stride, up, relu)) in plan.into_iter().enumerate() {
-            stages.push(Stage::new(&stages_path / i, cin, f, stride, up, relu));
-            cin = f.2;
+        for (i, (filters, stride, upsample, relu)) in plan.into_iter().enumerate() {
+            let stage = StageConfig { in_channels, filters, stride, upsample, relu };
+            stages.push(Stage::new(&stages_path / i, &stage));
+            in_channels = filters.2;
         }
         Self { stem, stages }
     }
@@ -229,13 +205,5 @@ impl nn::ModuleT for ResNet43 {
     fn forward_t(&self, xs: &Tensor, _train: bool) -> Tensor {
         let x = self.stem.forward(xs).relu();
         self.stages.iter().fold(x, |x, s| s.forward(&x))
-    }
-}
-
-impl Complexity for ResNet43 {
-    fn count(&self, c: &mut Counter, x: Shape) -> Shape {
-        let y = self.stem.count(c, x);
-        c.activation(y.numel());
-        self.stages.iter().fold(y, |y, s| s.count(c, y))
     }
 }

@@ -7,7 +7,7 @@ use crate::resnet::{ResNet43, ResNet43Config};
 use serde::{Deserialize, Serialize};
 use tch::nn::{self, ModuleT};
 use tch::{Device, Tensor};
-use tptf_core::complexity::{Convention, Counter, Counts};
+use tptf_core::complexity::{Convention, Counts};
 use tptf_core::decode::argmax;
 use tptf_core::geometry::Padding;
 use tptf_core::heads::{Attention, Transport, TransportConfig};
@@ -40,6 +40,12 @@ impl TransporterConfig {
             feature_channels: 3,
             transport: TransportConfig { crop_size: 8, n_rotations: 4, ..TransportConfig::paper() },
         }
+    }
+
+    /// Builds the Transporter with fresh weights on `device` (initialisation follows
+    /// libtorch's global seed, see `tch::manual_seed`).
+    pub fn build(&self, device: Device) -> Result<Transporter, CoreError> {
+        Transporter::new(self, device)
     }
 
     /// Checks the ranges.
@@ -160,10 +166,7 @@ impl PickPlaceModel for Transporter {
     }
 
     fn forward_counts(&self, convention: Convention, h: i64, w: i64) -> Counts {
-        let mut counter = Counter::new(convention);
-        self.attention.count(&mut counter, h, w);
-        self.transport.count(&mut counter, h, w);
-        counter.counts()
+        crate::count::transporter(self, convention, h, w)
     }
 }
 

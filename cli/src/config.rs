@@ -5,8 +5,8 @@ use serde::{Deserialize, Serialize};
 use sptptf::SptptfConfig;
 use std::path::{Path, PathBuf};
 use tch::Device;
-use tptf::{Tptf, TptfConfig};
-use tptf_baselines::{Transporter, TransporterConfig};
+use tptf::{TptfConfig, TptfXsConfig};
+use tptf_baselines::TransporterConfig;
 use tptf_core::model::PickPlaceModel;
 
 /// Every model the project can build, tagged by `kind`.
@@ -18,7 +18,7 @@ pub enum ModelConfig {
     /// The Transporting Transformer (thesis §3.3).
     Tptf(TptfConfig),
     /// TpTf with a smaller embedding (same schema as `tptf`).
-    TptfXs(TptfConfig),
+    TptfXs(TptfXsConfig),
     /// The Spectral Transporting Transformer (thesis §3.4).
     Sptptf(SptptfConfig),
 }
@@ -41,19 +41,20 @@ impl ModelConfig {
     pub fn validate(&self) -> Result<()> {
         match self {
             ModelConfig::Transporter(c) => c.validate()?,
-            ModelConfig::Tptf(c) | ModelConfig::TptfXs(c) => c.validate()?,
+            ModelConfig::Tptf(c) => c.validate()?,
+            ModelConfig::TptfXs(c) => c.validate()?,
             ModelConfig::Sptptf(c) => c.validate()?,
         }
         Ok(())
     }
 
-    /// Builds the model with fresh weights.
+    /// Builds the model with fresh weights (each kind's config builds its own model; the
+    /// initialisation follows libtorch's global seed).
     pub fn build(&self, device: Device) -> Result<Box<dyn PickPlaceModel>> {
         Ok(match self {
-            ModelConfig::Transporter(c) => Box::new(Transporter::new(c, device)?),
-            ModelConfig::Tptf(c) | ModelConfig::TptfXs(c) => {
-                Box::new(Tptf::from_config(self.name(), c, device)?)
-            }
+            ModelConfig::Transporter(c) => Box::new(c.build(device)?),
+            ModelConfig::Tptf(c) => Box::new(c.build(device)?),
+            ModelConfig::TptfXs(c) => Box::new(c.build(device)?),
             ModelConfig::Sptptf(c) => Box::new(c.build(device)?),
         })
     }

@@ -9,14 +9,22 @@ use std::process::Stdio;
 use std::time::{Duration, Instant};
 use tptf_episode::Episode;
 
-/// The smoke config with its data and runs moved under `dir`.
+/// The smoke config with its data and runs moved under `dir`, beside a copy of the model
+/// configs so that its `model.name` resolves.
 fn smoke_config(dir: &Path) -> PathBuf {
-    let text =
-        std::fs::read_to_string(common::repo().join("configs/experiments/smoke.yaml")).unwrap();
+    let configs = common::repo().join("configs");
+    let text = std::fs::read_to_string(configs.join("smoke/block-insertion.yaml")).unwrap();
     let text = text
         .replace("runs_dir: runs", &format!("runs_dir: {}", dir.join("runs").display()))
         .replace("root: data", &format!("root: {}", dir.join("data").display()));
-    let path = dir.join("smoke.yaml");
+    let models = dir.join("configs/models");
+    std::fs::create_dir_all(&models).unwrap();
+    for entry in std::fs::read_dir(configs.join("models")).unwrap() {
+        let entry = entry.unwrap();
+        std::fs::copy(entry.path(), models.join(entry.file_name())).unwrap();
+    }
+    std::fs::create_dir_all(dir.join("configs/smoke")).unwrap();
+    let path = dir.join("configs/smoke/block-insertion.yaml");
     std::fs::write(&path, text).unwrap();
     path
 }

@@ -11,7 +11,7 @@
 //! padded scene with their own networks and take the rotated crops *after* the network:
 //! [`place_from_maps`] applies the same geometry and correlation to those maps.
 
-use crate::complexity::{Complexity, Convention, Counter, Shape};
+use crate::complexity::Complexity;
 use crate::correlate::{correlate, CorrelationMethod};
 use crate::geometry::{rotated_crops, rotation_angles, CropStrategy, Interp, Padding};
 use crate::{preprocess, CoreError};
@@ -49,20 +49,6 @@ impl<B: Backbone> Attention<B> {
         let y = self.net.forward_t(&x, train);
         // [1, 1, S, S] -> [1, H, W]
         pad.remove(&y).squeeze_dim(0)
-    }
-
-    /// Forward cost on a `h × w` observation. The thesis convention runs the backbone on the
-    /// unpadded observation; the true count on the padded square one.
-    pub fn count(&self, counter: &mut Counter, h: i64, w: i64) {
-        let x = match counter.convention() {
-            Convention::Thesis => Shape::new(1, preprocess::IN_CHANNELS, h, w),
-            Convention::TrueStep => {
-                let s = h.max(w);
-                counter.elementwise((preprocess::IN_CHANNELS * s * s) as f64, 2.0);
-                Shape::new(1, preprocess::IN_CHANNELS, s, s)
-            }
-        };
-        self.net.count(counter, x);
     }
 }
 
@@ -157,27 +143,6 @@ impl<K: Backbone, Q: Backbone> Transport<K, Q> {
         // [1, R, H, W] -> [R, H, W]
         Ok(correlate(&key, &kernels, self.cfg.correlation)?.squeeze_dim(0))
     }
-
-    /// Forward cost on a `h × w` observation. The thesis convention runs key and query once
-    /// each on the unpadded observation; the true count adds the padding, the R crops and the
-    /// correlation as computed.
-    pub fn count(&self, counter: &mut Counter, h: i64, w: i64) {
-        let cin = preprocess::IN_CHANNELS;
-        match counter.convention() {
-            Convention::Thesis => {
-                self.key.count(counter, Shape::new(1, cin, h, w));
-                self.query.count(counter, Shape::new(1, cin, h, w));
-            }
-            Convention::TrueStep => {
-                let (p, c, r) = (self.cfg.pad(), self.cfg.crop_size, self.cfg.n_rotations);
-                let (hp, wp) = (h + 2 * p, w + 2 * p);
-                counter.elementwise((cin * hp * wp) as f64, 2.0);
-                let kf = self.key.count(counter, Shape::new(1, cin, hp, wp));
-                let qf = self.query.count(counter, Shape::new(r, cin, c, c));
-                count_correlation(counter, self.cfg.correlation, kf, qf.n, c + 1);
-            }
-        }
-    }
 }
 
 /// Place logits from key and query feature maps of the scene padded by `cfg.pad()`, with the
@@ -221,36 +186,6 @@ pub fn place_from_maps(
     let kernels = crops.constant_pad_nd([0, 1, 0, 1]);
     // [1, R, H, W] -> [R, H, W]
     Ok(correlate(&key.contiguous(), &kernels, cfg.correlation)?.squeeze_dim(0))
-}
-
-/// Counts [`place_from_maps`] on a `key` feature map of the padded scene (the rotated crops
-/// are lookups and are not counted, as in [`Transport::count`]).
-pub fn count_place_from_maps(counter: &mut Counter, cfg: &TransportConfig, key: Shape) {
-    count_correlation(counter, cfg.correlation, key, cfg.n_rotations, cfg.crop_size + 1);
-}
-
-/// Counts [`correlate`] of a `key` feature map with `r` kernels of side `k`.
-pub fn count_correlation(
-    counter: &mut Counter,
-    method: CorrelationMethod,
-    key: Shape,
-    r: i64,
-    k: i64,
-) {
-    let (oh, ow) = (key.h - k + 1, key.w - k + 1);
-    match method {
-        CorrelationMethod::Conv => {
-            let macs = (r * oh * ow * key.c * k * k) as f64;
-            counter.add(crate::complexity::Counts { macs, flops: 2.0 * macs });
-        }
-        CorrelationMethod::Fft => {
-            let points = (key.h * key.w) as f64;
-            let bins = (key.h * (key.w / 2 + 1)) as f64;
-            // rfft2 of the key channels and of every kernel channel, irfft2 of every output.
-            counter.fft((key.c + r * key.c + r) as f64, points, true);
-            counter.complex_macs(r as f64 * key.c as f64 * bins);
-        }
-    }
 }
 
 fn hw(x: &Tensor) -> (i64, i64) {

@@ -2,10 +2,10 @@
 //! the token layers of the transformer backbones (thesis §3.3–3.4): a [`Linear`] layer and a
 //! [`LayerNorm`] over the last (feature) dimension.
 //!
-//! Token tensors are channels-last grids `[B, H, W, C]`; their [`Shape`] is counted as
+//! Token tensors are channels-last grids `[B, H, W, C]`; their [`crate::complexity::Shape`] is counted as
 //! `Shape { n: B, c: C, h: H, w: W }`, so the same counter serves convolutions and tokens.
 
-use crate::complexity::{Complexity, ConvSpec, Counter, Shape};
+use crate::complexity::ConvSpec;
 use tch::{nn, Tensor};
 
 /// Weight initialisation of a [`Conv2d`].
@@ -20,8 +20,8 @@ pub enum ConvInit {
 /// A 2-D convolution with its spec, so that it can be counted.
 #[derive(Debug)]
 pub struct Conv2d {
-    conv: nn::Conv2D,
-    spec: ConvSpec,
+    pub(crate) conv: nn::Conv2D,
+    pub(crate) spec: ConvSpec,
 }
 
 impl Conv2d {
@@ -58,22 +58,16 @@ impl nn::Module for Conv2d {
     }
 }
 
-impl Complexity for Conv2d {
-    fn count(&self, counter: &mut Counter, x: Shape) -> Shape {
-        counter.conv2d(x, self.spec)
-    }
-}
-
 /// A linear layer over the last dimension of `[.., in_features]`, countable.
 ///
 /// Initialisation is libtorch's default (Kaiming uniform weights, uniform biases), as
 /// `tch::nn::linear`. Variables `weight` `[out, in]` and, if `bias`, `bias` `[out]`.
 #[derive(Debug)]
 pub struct Linear {
-    linear: nn::Linear,
-    in_features: i64,
-    out_features: i64,
-    bias: bool,
+    pub(crate) linear: nn::Linear,
+    pub(crate) in_features: i64,
+    pub(crate) out_features: i64,
+    pub(crate) bias: bool,
 }
 
 impl Linear {
@@ -101,20 +95,12 @@ impl nn::Module for Linear {
     }
 }
 
-impl Complexity for Linear {
-    /// `x` is a channels-last token grid: `x.c` features on each of `x.n · x.h · x.w` tokens.
-    fn count(&self, counter: &mut Counter, x: Shape) -> Shape {
-        counter.linear(x.n * x.h * x.w, self.in_features, self.out_features, self.bias);
-        Shape { c: self.out_features, ..x }
-    }
-}
-
 /// Layer normalisation over the last dimension (ε = 1e-5, affine), countable: not counted under
 /// the thesis convention (the `calflops` rules ignore normalisation), ~5 FLOPs per element in the
 /// true count (mean, variance, normalise, scale, shift). Variables `weight` and `bias`.
 #[derive(Debug)]
 pub struct LayerNorm {
-    norm: nn::LayerNorm,
+    pub(crate) norm: nn::LayerNorm,
 }
 
 impl LayerNorm {
@@ -127,12 +113,5 @@ impl LayerNorm {
 impl nn::Module for LayerNorm {
     fn forward(&self, xs: &Tensor) -> Tensor {
         xs.apply(&self.norm)
-    }
-}
-
-impl Complexity for LayerNorm {
-    fn count(&self, counter: &mut Counter, x: Shape) -> Shape {
-        counter.elementwise(x.numel(), 5.0);
-        x
     }
 }

@@ -20,7 +20,8 @@
 //! * [`agent`]: a model's observation-to-action path and training step, in one place;
 //! * [`testing`]: fixtures and checks shared by every model crate's tests and benches;
 //! * [`thesis`]: the numbers the thesis publishes (Table 4.3), kept apart and labelled;
-//! * [`complexity`]: FLOP/MAC accounting under the thesis convention and the true per-step count.
+//! * [`complexity`]: FLOP/MAC accounting under the thesis convention and the true per-step count;
+//! * [`count`]: that accounting for the shared layers and heads.
 #![deny(missing_docs)]
 
 pub mod agent;
@@ -28,6 +29,7 @@ pub mod augment;
 pub mod checkpoint;
 pub mod complexity;
 pub mod correlate;
+pub mod count;
 pub mod decode;
 pub mod error;
 pub mod geometry;

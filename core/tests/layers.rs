@@ -4,8 +4,9 @@ use tch::nn::Module;
 use tch::{nn, Kind, Tensor};
 use tptf_core::complexity::{Complexity, Convention, Counter, Shape};
 use tptf_core::correlate::{correlate, CorrelationMethod};
+use tptf_core::count::count_place_from_maps;
 use tptf_core::geometry::{rotated_crops, rotation_angles, CropStrategy, Interp};
-use tptf_core::heads::{count_place_from_maps, place_from_maps, TransportConfig};
+use tptf_core::heads::{place_from_maps, TransportConfig};
 use tptf_core::layers::{LayerNorm, Linear};
 use tptf_episode::Pixel;
 

@@ -396,3 +396,61 @@ impl Drop for Worker {
         let _ = self.child.wait();
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The hello reply a worker with exactly this crate's constants sends.
+    fn ours() -> Hello {
+        let cameras = agent_cameras()
+            .iter()
+            .zip(["front", "left", "right"])
+            .map(|(c, name)| {
+                let q = c.rotation.quaternion();
+                HelloCamera {
+                    name: name.into(),
+                    image_size: [c.image_size.0, c.image_size.1],
+                    intrinsics: [c.fx, c.fy, c.cx, c.cy],
+                    position: [c.position.x, c.position.y, c.position.z],
+                    rotation: [q.i, q.j, q.k, q.w],
+                    zrange: [0.01, 10.0],
+                }
+            })
+            .collect();
+        Hello {
+            protocol: PROTOCOL_VERSION,
+            pid: 1,
+            tasks: tptf_episode::tasks::TASKS.iter().map(|t| t.to_string()).collect(),
+            workspace: HelloWorkspace {
+                bounds: [AGENT.x, AGENT.y, AGENT.z],
+                pixel_size: AGENT.pixel_size,
+                heightmap_shape: [AGENT.rows() as usize, AGENT.cols() as usize],
+            },
+            cameras,
+        }
+    }
+
+    #[test]
+    fn a_worker_whose_constants_differ_in_any_one_place_is_refused() {
+        assert_eq!(ours().mismatch(), None);
+        let mut h = ours();
+        h.tasks.pop();
+        assert!(h.mismatch().unwrap().contains("tasks"));
+        let mut h = ours();
+        h.workspace.bounds[2][1] = 0.30; // the task-side z bound instead of the agent's
+        assert!(h.mismatch().unwrap().contains("workspace"));
+        let mut h = ours();
+        h.workspace.heightmap_shape = [160, 320];
+        assert!(h.mismatch().unwrap().contains("heightmap shape"));
+        let mut h = ours();
+        h.cameras[1].rotation[0] += 1e-9;
+        assert!(h.mismatch().unwrap().contains("\"left\""));
+        let mut h = ours();
+        h.cameras[2].intrinsics[0] = 451.0;
+        assert!(h.mismatch().unwrap().contains("\"right\""));
+        let mut h = ours();
+        h.cameras.pop();
+        assert!(h.mismatch().unwrap().contains("2 cameras"));
+    }
+}

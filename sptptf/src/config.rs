@@ -4,7 +4,7 @@ use crate::mixer::{SpectralConfig, SpectralMixer};
 use serde::{Deserialize, Serialize};
 use tch::Device;
 use tptf::config::tiny_backbone;
-use tptf::{BackboneConfig, TptfConfig, TransportingTransformer};
+use tptf::{BackboneConfig, FamilyConfig, TptfConfig, TransportingTransformer};
 use tptf_core::heads::TransportConfig;
 use tptf_core::CoreError;
 
@@ -57,6 +57,18 @@ impl SptptfConfig {
     /// Builds SpTpTf with fresh weights on `device` (seeded by `tch::manual_seed`).
     pub fn build(&self, device: Device) -> Result<Sptptf, CoreError> {
         self.validate()?;
-        Ok(Sptptf::new("sptptf", &self.backbone, &self.spectral, &self.transport, device))
+        Ok(Sptptf::new("sptptf", self, device))
+    }
+}
+
+impl FamilyConfig<SpectralMixer> for SptptfConfig {
+    fn backbone(&self) -> &BackboneConfig {
+        &self.backbone
+    }
+    fn mixer(&self) -> &SpectralConfig {
+        &self.spectral
+    }
+    fn transport(&self) -> &TransportConfig {
+        &self.transport
     }
 }

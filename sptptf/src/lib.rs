@@ -26,6 +26,7 @@
 #![deny(missing_docs)]
 
 pub mod config;
+mod count;
 pub mod mixer;
 
 pub use config::{Sptptf, SptptfConfig};

@@ -21,8 +21,7 @@
 use serde::{Deserialize, Serialize};
 use tch::nn::{self, Module};
 use tch::Tensor;
-use tptf::blocks::{Grid, TokenMixer};
-use tptf_core::complexity::{Complexity, Counter, Shape};
+use tptf::blocks::{BlockConfig, TokenMixer};
 
 /// Settings of the spectral mixer.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -55,7 +54,8 @@ impl SpectralMixer {
 impl TokenMixer for SpectralMixer {
     type Config = SpectralConfig;
 
-    fn new(path: nn::Path, cfg: &SpectralConfig, dim: i64, grid: Grid) -> Self {
+    fn new(path: nn::Path, cfg: &SpectralConfig, block: &BlockConfig) -> Self {
+        let (dim, grid) = (block.dim, block.grid);
         let init = nn::Init::Randn { mean: 0.0, stdev: cfg.init_std };
         Self { filter: path.var("filter", &[grid.0, grid.1, dim, 2], init) }
     }
@@ -70,19 +70,5 @@ impl Module for SpectralMixer {
         let z = spectrum * self.filter();
         // eq. 3.10: [B, r, c, C] complex -> real part [B, r, c, C]
         z.fft_ifftn(None::<&[i64]>, dims.as_slice(), "backward").real()
-    }
-}
-
-impl Complexity for SpectralMixer {
-    /// Nothing under the thesis convention (it does not count FFTs or complex products); the
-    /// true count has one real-input forward transform, the complex products, and one complex
-    /// inverse transform per sample.
-    fn count(&self, counter: &mut Counter, x: Shape) -> Shape {
-        let points = (x.h * x.w * x.c) as f64;
-        counter.fft(x.n as f64, points, true);
-        counter.complex_macs(x.n as f64 * points);
-        counter.fft(x.n as f64, points, false);
-        counter.elementwise(x.numel(), 1.0); // taking the real part
-        x
     }
 }

@@ -6,7 +6,7 @@ use rustfft::FftPlanner;
 use sptptf::{SpectralConfig, SpectralMixer};
 use tch::nn::{self, Module};
 use tch::{Kind, Tensor};
-use tptf::blocks::TokenMixer;
+use tptf::blocks::{BlockConfig, TokenMixer};
 
 const R: usize = 2;
 const C: usize = 3;
@@ -57,8 +57,7 @@ fn setup_unlocked() -> (nn::VarStore, SpectralMixer, Tensor) {
     let mixer = SpectralMixer::new(
         vs.root() / "mixer",
         &SpectralConfig { init_std: 0.5 },
-        F as i64,
-        (R as i64, C as i64),
+        &BlockConfig { dim: F as i64, mlp_ratio: 1, grid: (R as i64, C as i64) },
     );
     vs.double();
     let x = Tensor::randn([1, R as i64, C as i64, F as i64], (Kind::Double, tch::Device::Cpu));

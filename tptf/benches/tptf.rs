@@ -7,14 +7,22 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::time::Duration;
 use tch::Kind;
-use tptf::{Tptf, TptfConfig};
+use tptf::{Tptf, TptfConfig, TptfXsConfig};
 use tptf_core::heads::place_from_maps;
 use tptf_core::model::PickPlaceModel;
 use tptf_core::{testing, train};
 
+/// TpTf or, named `tptf-xs`, TpTf-xs of `cfg`'s schema.
+fn build(name: &str, cfg: &TptfConfig) -> Result<Tptf, tptf_core::CoreError> {
+    match name {
+        "tptf-xs" => TptfXsConfig(*cfg).build(tch::Device::Cpu),
+        _ => cfg.build(tch::Device::Cpu),
+    }
+}
+
 fn model(name: &str, cfg: &TptfConfig) -> Tptf {
     tch::manual_seed(0);
-    Tptf::from_config(name, cfg, tch::Device::Cpu).unwrap()
+    build(name, cfg).unwrap()
 }
 
 fn iteration(c: &mut Criterion) {

@@ -8,20 +8,32 @@
 use crate::config::{AttentionConfig, BackboneConfig};
 use tch::nn::{self, Module};
 use tch::Tensor;
-use tptf_core::complexity::{Complexity, ConvSpec, Counter, Shape};
+use tptf_core::complexity::{Complexity, ConvSpec};
 use tptf_core::layers::{Conv2d, ConvInit, LayerNorm, Linear};
 use tptf_core::preprocess;
 
 /// A token grid `(rows, cols)`.
 pub type Grid = (i64, i64);
 
+/// Where an encoder block sits and how wide its MLP is: what a [`Block`], its [`Mlp`] and its
+/// [`TokenMixer`] are built from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct BlockConfig {
+    /// Token width `C`.
+    pub dim: i64,
+    /// Hidden width of the MLP as a multiple of `dim`.
+    pub mlp_ratio: i64,
+    /// The token grid the block runs on.
+    pub grid: Grid,
+}
+
 /// The token-mixing half of an encoder block: `[B, rows, cols, C] → [B, rows, cols, C]`.
 pub trait TokenMixer: Module + Complexity + Sized {
     /// Mixer-specific settings.
     type Config: std::fmt::Debug + Clone;
 
-    /// The mixer of a block of width `dim` on a `grid` of tokens, variables under `path`.
-    fn new(path: nn::Path, cfg: &Self::Config, dim: i64, grid: Grid) -> Self;
+    /// The mixer of `block` (its width and token grid), variables under `path`.
+    fn new(path: nn::Path, cfg: &Self::Config, block: &BlockConfig) -> Self;
 }
 
 /// Vanilla multi-head self-attention (thesis eq. 3.2–3.4), `MHA(Q, K, V) = concat(h_1, …,
@@ -31,15 +43,16 @@ pub trait TokenMixer: Module + Complexity + Sized {
 /// libtorch's fused `scaled_dot_product_attention` (no `N × N` matrix is kept for backward).
 #[derive(Debug)]
 pub struct Attention {
-    qkv: Linear,
-    proj: Linear,
-    head_dim: i64,
+    pub(crate) qkv: Linear,
+    pub(crate) proj: Linear,
+    pub(crate) head_dim: i64,
 }
 
 impl TokenMixer for Attention {
     type Config = AttentionConfig;
 
-    fn new(path: nn::Path, cfg: &AttentionConfig, dim: i64, _grid: Grid) -> Self {
+    fn new(path: nn::Path, cfg: &AttentionConfig, block: &BlockConfig) -> Self {
+        let dim = block.dim;
         Self {
             qkv: Linear::new(&path / "qkv", dim, 3 * dim, true),
             proj: Linear::new(&path / "proj", dim, dim, true),
@@ -73,32 +86,20 @@ impl Module for Attention {
     }
 }
 
-impl Complexity for Attention {
-    fn count(&self, counter: &mut Counter, x: Shape) -> Shape {
-        let (n, heads) = (x.h * x.w, x.c / self.head_dim);
-        self.qkv.count(counter, x);
-        // q k^T and attn v (true count only), softmax ~5 FLOPs per score
-        counter.matmul(x.n * heads, n, self.head_dim, n);
-        counter.elementwise((x.n * heads * n * n) as f64, 5.0);
-        counter.matmul(x.n * heads, n, n, self.head_dim);
-        self.proj.count(counter, x)
-    }
-}
-
 /// The MLP of an encoder block with a depthwise convolution (thesis §3.3: "the MLP layer
 /// incorporates depthwise convolutions to facilitate close proximity interactions across
 /// channels"): `fc1 → depthwise 3×3 conv on the token grid → GELU → fc2`.
 #[derive(Debug)]
 pub struct Mlp {
-    fc1: Linear,
-    dwconv: Conv2d,
-    fc2: Linear,
+    pub(crate) fc1: Linear,
+    pub(crate) dwconv: Conv2d,
+    pub(crate) fc2: Linear,
 }
 
 impl Mlp {
-    /// An MLP `dim → ratio·dim → dim` under `path`.
-    pub fn new(path: nn::Path, dim: i64, ratio: i64) -> Self {
-        let hidden = ratio * dim;
+    /// The MLP `dim → mlp_ratio·dim → dim` of `block`, under `path`.
+    pub fn new(path: nn::Path, block: &BlockConfig) -> Self {
+        let (dim, hidden) = (block.dim, block.mlp_ratio * block.dim);
         let spec = ConvSpec {
             out_channels: hidden,
             kernel: 3,
@@ -124,34 +125,25 @@ impl Module for Mlp {
     }
 }
 
-impl Complexity for Mlp {
-    fn count(&self, counter: &mut Counter, x: Shape) -> Shape {
-        let h = self.fc1.count(counter, x);
-        self.dwconv.count(counter, h);
-        counter.activation(h.numel());
-        self.fc2.count(counter, h)
-    }
-}
-
 /// A pre-norm encoder block: `x + mixer(norm1(x))`, then `x + mlp(norm2(x))` (thesis §3.3:
 /// "alternating layers of self-attention and multilayer perceptrons, with residual connections
 /// between them").
 #[derive(Debug)]
 pub struct Block<M> {
-    norm1: LayerNorm,
-    mixer: M,
-    norm2: LayerNorm,
-    mlp: Mlp,
+    pub(crate) norm1: LayerNorm,
+    pub(crate) mixer: M,
+    pub(crate) norm2: LayerNorm,
+    pub(crate) mlp: Mlp,
 }
 
 impl<M: TokenMixer> Block<M> {
-    /// A block of width `dim` on `grid`, MLP ratio `ratio`.
-    pub fn new(path: nn::Path, mixer: &M::Config, dim: i64, ratio: i64, grid: Grid) -> Self {
+    /// The block `cfg` with mixer settings `mixer`, under `path`.
+    pub fn new(path: nn::Path, mixer: &M::Config, cfg: &BlockConfig) -> Self {
         Self {
-            norm1: LayerNorm::new(&path / "norm1", dim),
-            mixer: M::new(&path / "mixer", mixer, dim, grid),
-            norm2: LayerNorm::new(&path / "norm2", dim),
-            mlp: Mlp::new(&path / "mlp", dim, ratio),
+            norm1: LayerNorm::new(&path / "norm1", cfg.dim),
+            mixer: M::new(&path / "mixer", mixer, cfg),
+            norm2: LayerNorm::new(&path / "norm2", cfg.dim),
+            mlp: Mlp::new(&path / "mlp", cfg),
         }
     }
 
@@ -168,28 +160,18 @@ impl<M: TokenMixer> Module for Block<M> {
     }
 }
 
-impl<M: TokenMixer> Complexity for Block<M> {
-    fn count(&self, counter: &mut Counter, x: Shape) -> Shape {
-        self.norm1.count(counter, x);
-        self.mixer.count(counter, x);
-        self.norm2.count(counter, x);
-        self.mlp.count(counter, x);
-        counter.elementwise(2.0 * x.numel(), 1.0);
-        x
-    }
-}
-
 /// The convolutional stem (thesis §3.3: "a convolutional stem that divides the input into
 /// Transformer-style tokens"): a `p × p` convolution of stride `p`, then a layer norm.
 #[derive(Debug)]
 pub struct PatchEmbed {
-    conv: Conv2d,
-    norm: LayerNorm,
+    pub(crate) conv: Conv2d,
+    pub(crate) norm: LayerNorm,
 }
 
 impl PatchEmbed {
-    /// The stem `6 → dim` with patches of side `patch` under `path`.
-    pub fn new(path: nn::Path, dim: i64, patch: i64) -> Self {
+    /// The stem `6 → dim` with patches of side `patch_size` of `cfg`, under `path`.
+    pub fn new(path: nn::Path, cfg: &BackboneConfig) -> Self {
+        let (dim, patch) = (cfg.dim, cfg.patch_size);
         let spec = ConvSpec {
             out_channels: dim,
             kernel: patch,
@@ -213,20 +195,13 @@ impl Module for PatchEmbed {
     }
 }
 
-impl Complexity for PatchEmbed {
-    fn count(&self, counter: &mut Counter, x: Shape) -> Shape {
-        let t = self.conv.count(counter, x);
-        self.norm.count(counter, t)
-    }
-}
-
 /// Patch expansion (thesis §3.3: the upsampling encoder layers "iteratively expand patches while
 /// reducing embedding dimensionality"): a linear layer `C → 2C` whose output is rearranged into
 /// 2×2 tokens of width `C/2`, then a layer norm. Four times the tokens, half the width.
 #[derive(Debug)]
 pub struct PatchExpand {
-    expand: Linear,
-    norm: LayerNorm,
+    pub(crate) expand: Linear,
+    pub(crate) norm: LayerNorm,
 }
 
 impl PatchExpand {
@@ -254,19 +229,11 @@ impl Module for PatchExpand {
     }
 }
 
-impl Complexity for PatchExpand {
-    fn count(&self, counter: &mut Counter, x: Shape) -> Shape {
-        let y = self.expand.count(counter, x);
-        counter.elementwise(y.numel(), 1.0); // the rearranging copy
-        self.norm.count(counter, Shape::new(x.n, x.c / 2, 2 * x.h, 2 * x.w))
-    }
-}
-
 /// One head stage: a patch expansion, then encoder blocks at the new width.
 #[derive(Debug)]
 pub struct Stage<M> {
-    expand: PatchExpand,
-    blocks: Vec<Block<M>>,
+    pub(crate) expand: PatchExpand,
+    pub(crate) blocks: Vec<Block<M>>,
 }
 
 impl<M: TokenMixer> Stage<M> {
@@ -278,10 +245,13 @@ impl<M: TokenMixer> Stage<M> {
         dim: i64,
         grid: Grid,
     ) -> Self {
-        let out_grid = (2 * grid.0, 2 * grid.1);
-        let blocks = (0..cfg.head_blocks)
-            .map(|i| Block::new(&path / "blocks" / i, mixer, dim / 2, cfg.head_mlp_ratio, out_grid))
-            .collect();
+        let block = BlockConfig {
+            dim: dim / 2,
+            mlp_ratio: cfg.head_mlp_ratio,
+            grid: (2 * grid.0, 2 * grid.1),
+        };
+        let blocks =
+            (0..cfg.head_blocks).map(|i| Block::new(&path / "blocks" / i, mixer, &block)).collect();
         Self { expand: PatchExpand::new(&path / "expand", dim), blocks }
     }
 }
@@ -292,13 +262,6 @@ impl<M: TokenMixer> Module for Stage<M> {
     }
 }
 
-impl<M: TokenMixer> Complexity for Stage<M> {
-    fn count(&self, counter: &mut Counter, x: Shape) -> Shape {
-        let y = self.expand.count(counter, x);
-        self.blocks.iter().fold(y, |y, b| b.count(counter, y))
-    }
-}
-
 /// One of the three smaller heads (pick, key, query): patch-expansion stages, a layer norm, then
 /// "bilinear upsampling followed by a linear layer" (thesis §3.3) to `out` channels per pixel.
 ///
@@ -306,10 +269,10 @@ impl<M: TokenMixer> Complexity for Stage<M> {
 /// `[B, rows, cols, C]` → `[B, out, rows·p, cols·p]`, `p` the patch size.
 #[derive(Debug)]
 pub struct Head<M> {
-    stages: Vec<Stage<M>>,
-    norm: LayerNorm,
-    out: Linear,
-    upsample: i64,
+    pub(crate) stages: Vec<Stage<M>>,
+    pub(crate) norm: LayerNorm,
+    pub(crate) out: Linear,
+    pub(crate) upsample: i64,
 }
 
 impl<M: TokenMixer> Head<M> {
@@ -353,15 +316,6 @@ impl<M: TokenMixer> Module for Head<M> {
     }
 }
 
-impl<M: TokenMixer> Complexity for Head<M> {
-    fn count(&self, counter: &mut Counter, x: Shape) -> Shape {
-        let y = self.stages.iter().fold(x, |y, s| s.count(counter, y));
-        let y = self.norm.count(counter, y);
-        let up = counter.upsample_bilinear(y, y.h * self.upsample, y.w * self.upsample);
-        self.out.count(counter, up)
-    }
-}
-
 /// The single encoder (thesis §3.3: "A single transformer encoder processes a single scene
 /// copy to produce dense features"): stem, pre-norm blocks, a final layer norm.
 ///
@@ -369,19 +323,19 @@ impl<M: TokenMixer> Complexity for Head<M> {
 /// `[B, 6, H, W]` (normalised) → `[B, H/p, W/p, C]`.
 #[derive(Debug)]
 pub struct Encoder<M> {
-    stem: PatchEmbed,
-    blocks: Vec<Block<M>>,
-    norm: LayerNorm,
+    pub(crate) stem: PatchEmbed,
+    pub(crate) blocks: Vec<Block<M>>,
+    pub(crate) norm: LayerNorm,
 }
 
 impl<M: TokenMixer> Encoder<M> {
     /// The encoder of `cfg` under `path`.
     pub fn new(path: nn::Path, cfg: &BackboneConfig, mixer: &M::Config) -> Self {
-        let blocks = (0..cfg.depth)
-            .map(|i| Block::new(&path / "blocks" / i, mixer, cfg.dim, cfg.mlp_ratio, cfg.grid()))
-            .collect();
+        let block = BlockConfig { dim: cfg.dim, mlp_ratio: cfg.mlp_ratio, grid: cfg.grid() };
+        let blocks =
+            (0..cfg.depth).map(|i| Block::new(&path / "blocks" / i, mixer, &block)).collect();
         Self {
-            stem: PatchEmbed::new(&path / "stem", cfg.dim, cfg.patch_size),
+            stem: PatchEmbed::new(&path / "stem", cfg),
             blocks,
             norm: LayerNorm::new(&path / "norm", cfg.dim),
         }
@@ -397,13 +351,5 @@ impl<M: TokenMixer> Module for Encoder<M> {
     fn forward(&self, xs: &Tensor) -> Tensor {
         let t = self.blocks.iter().fold(self.stem.forward(xs), |t, b| b.forward(&t));
         self.norm.forward(&t)
-    }
-}
-
-impl<M: TokenMixer> Complexity for Encoder<M> {
-    fn count(&self, counter: &mut Counter, x: Shape) -> Shape {
-        let t = self.stem.count(counter, x);
-        let t = self.blocks.iter().fold(t, |t, b| b.count(counter, t));
-        self.norm.count(counter, t)
     }
 }

@@ -1,7 +1,9 @@
 //! Hyper-parameters of the Transporting Transformer family (thesis §3.3; the thesis publishes
 //! none, see the crate docs for how these were chosen).
 
+use crate::model::{Tptf, TransportingTransformer};
 use serde::{Deserialize, Serialize};
+use tch::Device;
 use tptf_core::heads::TransportConfig;
 use tptf_core::CoreError;
 
@@ -164,6 +166,12 @@ impl TptfConfig {
         }
     }
 
+    /// Builds TpTf with fresh weights on `device` (seeded by `tch::manual_seed`).
+    pub fn build(&self, device: Device) -> Result<Tptf, CoreError> {
+        self.validate()?;
+        Ok(TransportingTransformer::new("tptf", self, device))
+    }
+
     /// Checks the ranges, the grid divisibility and that every width splits into heads.
     pub fn validate(&self) -> Result<(), CoreError> {
         self.transport.validate("transport")?;
@@ -177,6 +185,30 @@ impl TptfConfig {
             ));
         }
         Ok(())
+    }
+}
+
+/// TpTf-xs (thesis §3.3, Table 4.3): the schema of [`TptfConfig`] under its own name, so that
+/// the model it builds is named `tptf-xs`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct TptfXsConfig(pub TptfConfig);
+
+impl TptfXsConfig {
+    /// TpTf-xs at the Ravens input ([`TptfConfig::paper_xs`]).
+    pub fn paper() -> Self {
+        Self(TptfConfig::paper_xs())
+    }
+
+    /// Builds TpTf-xs with fresh weights on `device` (seeded by `tch::manual_seed`).
+    pub fn build(&self, device: Device) -> Result<Tptf, CoreError> {
+        self.0.validate()?;
+        Ok(TransportingTransformer::new("tptf-xs", &self.0, device))
+    }
+
+    /// Checks the fields (those of [`TptfConfig`]).
+    pub fn validate(&self) -> Result<(), CoreError> {
+        self.0.validate()
     }
 }
 

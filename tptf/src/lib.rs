@@ -57,7 +57,8 @@
 
 pub mod blocks;
 pub mod config;
+mod count;
 pub mod model;
 
-pub use config::{AttentionConfig, BackboneConfig, TptfConfig};
-pub use model::{Maps, Tptf, TransportingTransformer};
+pub use config::{AttentionConfig, BackboneConfig, TptfConfig, TptfXsConfig};
+pub use model::{FamilyConfig, Maps, Tptf, TransportingTransformer};

@@ -2,12 +2,12 @@
 //! the token mixer: [`Tptf`] with self-attention; SpTpTf instantiates it with its spectral mixer.
 
 use crate::blocks::{Attention, Encoder, Head, TokenMixer};
-use crate::config::{BackboneConfig, TptfConfig};
+use crate::config::{AttentionConfig, BackboneConfig, TptfConfig};
 use tch::nn::{self, Module};
 use tch::{Device, Tensor};
-use tptf_core::complexity::{Complexity, Convention, Counter, Counts, Shape};
+use tptf_core::complexity::{Convention, Counts};
 use tptf_core::decode::argmax;
-use tptf_core::heads::{count_place_from_maps, place_from_maps, TransportConfig};
+use tptf_core::heads::{place_from_maps, TransportConfig};
 use tptf_core::model::{Logits, PickPlaceModel};
 use tptf_core::{preprocess, CoreError};
 use tptf_episode::Pixel;
@@ -31,33 +31,43 @@ pub struct TransportingTransformer<M> {
     name: String,
     backbone: BackboneConfig,
     transport: TransportConfig,
-    encoder: Encoder<M>,
-    pick: Head<M>,
-    key: Head<M>,
-    query: Head<M>,
+    pub(crate) encoder: Encoder<M>,
+    pub(crate) pick: Head<M>,
+    pub(crate) key: Head<M>,
+    pub(crate) query: Head<M>,
 }
 
 /// TpTf and TpTf-xs: the Transporting Transformer with multi-head self-attention.
 pub type Tptf = TransportingTransformer<Attention>;
 
-impl Tptf {
-    /// Builds TpTf (or TpTf-xs, by its config) named `name`, with fresh weights on `device`
-    /// (initialisation follows libtorch's global seed, see `tch::manual_seed`).
-    pub fn from_config(name: &str, cfg: &TptfConfig, device: Device) -> Result<Self, CoreError> {
-        cfg.validate()?;
-        Ok(Self::new(name, &cfg.backbone, &cfg.attention, &cfg.transport, device))
+/// The config of one member of the Transporting Transformer family: its backbone, the
+/// settings of its token mixer `M`, and the transport settings.
+pub trait FamilyConfig<M: TokenMixer> {
+    /// Stem, encoder and heads.
+    fn backbone(&self) -> &BackboneConfig;
+    /// The token mixer's settings.
+    fn mixer(&self) -> &M::Config;
+    /// Crop, rotations, interpolation, correlation.
+    fn transport(&self) -> &TransportConfig;
+}
+
+impl FamilyConfig<Attention> for TptfConfig {
+    fn backbone(&self) -> &BackboneConfig {
+        &self.backbone
+    }
+    fn mixer(&self) -> &AttentionConfig {
+        &self.attention
+    }
+    fn transport(&self) -> &TransportConfig {
+        &self.transport
     }
 }
 
 impl<M: TokenMixer> TransportingTransformer<M> {
-    /// Builds the model from validated configs.
-    pub fn new(
-        name: &str,
-        backbone: &BackboneConfig,
-        mixer: &M::Config,
-        transport: &TransportConfig,
-        device: Device,
-    ) -> Self {
+    /// Builds the model named `name` from a validated config, with fresh weights on `device`
+    /// (initialisation follows libtorch's global seed, see `tch::manual_seed`).
+    pub fn new(name: &str, cfg: &impl FamilyConfig<M>, device: Device) -> Self {
+        let (backbone, mixer, transport) = (cfg.backbone(), cfg.mixer(), cfg.transport());
         let vs = nn::VarStore::new(device);
         let root = vs.root();
         let (grid, padded) = (backbone.grid(), backbone.padded_grid(transport.pad()));
@@ -156,27 +166,8 @@ impl<M: TokenMixer> PickPlaceModel for TransportingTransformer<M> {
         Ok(Logits { pick: maps.pick, place, pick_pixel })
     }
 
-    /// The thesis convention runs the encoder and each head once on the unpadded observation
-    /// (as it ran each Transporter network once); the true count runs the key and query heads
-    /// on the padded grid and adds the correlation.
+    /// See the crate's `count` module.
     fn forward_counts(&self, convention: Convention, h: i64, w: i64) -> Counts {
-        let mut counter = Counter::new(convention);
-        let cin = preprocess::IN_CHANNELS;
-        counter.elementwise((cin * h * w) as f64, 2.0);
-        let t = self.encoder.count(&mut counter, Shape::new(1, cin, h, w));
-        self.pick.count(&mut counter, t);
-        let padded = match convention {
-            Convention::Thesis => t,
-            Convention::TrueStep => {
-                let q = self.transport.pad() / self.backbone.patch_size;
-                Shape { h: t.h + 2 * q, w: t.w + 2 * q, ..t }
-            }
-        };
-        let key = self.key.count(&mut counter, padded);
-        self.query.count(&mut counter, padded);
-        if convention == Convention::TrueStep {
-            count_place_from_maps(&mut counter, &self.transport, key);
-        }
-        counter.counts()
+        crate::count::forward(self, convention, h, w)
     }
 }

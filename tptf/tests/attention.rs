@@ -2,7 +2,7 @@
 
 use tch::nn::{self, Module};
 use tch::{Kind, Tensor};
-use tptf::blocks::{Attention, TokenMixer};
+use tptf::blocks::{Attention, BlockConfig, TokenMixer};
 use tptf::AttentionConfig;
 
 /// `softmax(q k^T / √d_k) v` per head, written out: scores, max-shifted exponentials, row sums.
@@ -36,7 +36,8 @@ fn naive_attention(
 fn attention_equals_naive_softmax_attention() {
     let (vs, att, x) = tptf_core::testing::seeded(0, || {
         let vs = nn::VarStore::new(tch::Device::Cpu);
-        let att = Attention::new(vs.root() / "att", &AttentionConfig { head_dim: 8 }, 16, (3, 2));
+        let block = BlockConfig { dim: 16, mlp_ratio: 1, grid: (3, 2) };
+        let att = Attention::new(vs.root() / "att", &AttentionConfig { head_dim: 8 }, &block);
         let x = Tensor::randn([1, 3, 2, 16], (Kind::Float, tch::Device::Cpu));
         (vs, att, x)
     });

@@ -1,10 +1,18 @@
 //! Table 4.3's TpTf and TpTf-xs rows under the thesis convention, and the true per-step count.
 
-use tptf::{Tptf, TptfConfig};
+use tptf::{Tptf, TptfConfig, TptfXsConfig};
 use tptf_core::testing;
 
+/// TpTf or, named `tptf-xs`, TpTf-xs of `cfg`'s schema.
+fn build(name: &str, cfg: &TptfConfig) -> Result<Tptf, tptf_core::CoreError> {
+    match name {
+        "tptf-xs" => TptfXsConfig(*cfg).build(tch::Device::Cpu),
+        _ => cfg.build(tch::Device::Cpu),
+    }
+}
+
 fn paper(name: &str, cfg: &TptfConfig) -> Tptf {
-    testing::seeded(0, || Tptf::from_config(name, cfg, tch::Device::Cpu).unwrap())
+    testing::seeded(0, || build(name, cfg).unwrap())
 }
 
 #[test]

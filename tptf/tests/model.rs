@@ -2,7 +2,7 @@
 //! overfitting one sample, checkpoint round trip.
 
 use tch::{Kind, Tensor};
-use tptf::{Tptf, TptfConfig};
+use tptf::{Tptf, TptfConfig, TptfXsConfig};
 use tptf_core::agent::act_on_input;
 use tptf_core::correlate::{correlate, CorrelationMethod};
 use tptf_core::decode::{argmax, Labels};
@@ -12,11 +12,17 @@ use tptf_core::testing;
 use tptf_episode::Pixel;
 use tptf_episode::Workspace;
 
+/// TpTf or, named `tptf-xs`, TpTf-xs of `cfg`'s schema.
+fn build(name: &str, cfg: &TptfConfig) -> Result<Tptf, tptf_core::CoreError> {
+    match name {
+        "tptf-xs" => TptfXsConfig(*cfg).build(tch::Device::Cpu),
+        _ => cfg.build(tch::Device::Cpu),
+    }
+}
+
 fn tiny(seed: i64) -> Tptf {
     tch::set_num_threads(1);
-    testing::seeded(seed, || {
-        Tptf::from_config("tptf", &TptfConfig::tiny(), tch::Device::Cpu).unwrap()
-    })
+    testing::seeded(seed, || TptfConfig::tiny().build(tch::Device::Cpu).unwrap())
 }
 
 #[test]
@@ -84,7 +90,7 @@ fn tiny_variants() -> [(&'static str, TptfConfig); 2] {
 fn one_sample_is_overfit_and_decoded_back_to_its_labels() {
     for (name, cfg) in tiny_variants() {
         tch::set_num_threads(1);
-        let m = testing::seeded(4, || Tptf::from_config(name, &cfg, tch::Device::Cpu).unwrap());
+        let m = testing::seeded(4, || build(name, &cfg).unwrap());
         let obs = testing::observation(32, 16, 5);
         let labels = Labels { pick: Pixel::new(9, 4), place: Pixel::new(22, 11), rotation: 3 };
         let (first, last) = testing::overfit(&m, &obs, &labels, 60, 1e-2).unwrap();

@@ -13,15 +13,8 @@ data:
   train_episodes: 10
   test_episodes: 20
 model:
-  kind: transporter
+  name: transporter       # configs/models/transporter.yaml at half width
   base_width: 32
-  feature_channels: 3
-  transport:
-    crop_size: 64
-    n_rotations: 36
-    interp: nearest
-    crop_strategy: window
-    correlation: fft
 train:
   n_demos: 10
   iterations: 1200

@@ -11,15 +11,9 @@ data:
   train_episodes: 1
   test_episodes: 1
 model:
-  kind: transporter
+  name: transporter       # configs/models/transporter.yaml, shrunk:
   base_width: 8
-  feature_channels: 3
-  transport:
-    crop_size: 16
-    n_rotations: 4
-    interp: nearest
-    crop_strategy: window
-    correlation: fft
+  transport: {crop_size: 16, n_rotations: 4}
 train:
   n_demos: 1
   iterations: 4
