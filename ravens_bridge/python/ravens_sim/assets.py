@@ -466,7 +466,10 @@ def suction_head() -> Asset:
 
 
 def spatula() -> Asset:
-    """Spatula for sweeping-piles: disc + 5 cm x 5 mm blade spanning z 0.020-0.135 (docs/benchmark.md §5.2)."""
+    """Spatula for sweeping-piles: disc + 5 cm x 5 mm blade spanning z 0.020-0.135.
+
+    See docs/benchmark.md §5.2.
+    """
     disc = Shape("cylinder", (0.038, 0.025), (0, 0, 0.0125), rgba=DARK)
     blade = Shape("box", (0.050, 0.005, 0.110), (0, 0, 0.075), rgba=LIGHT)
     end = Shape("box", (0.050, 0.005, 0.005), (0, 0, 0.1075), rgba=LIGHT)
@@ -496,7 +499,10 @@ def box(size: tuple[float, float, float], mass: float = 0.1, friction: float = 1
 
 
 def l_block() -> Asset:
-    """Red L-shaped block of block-insertion (docs/benchmark.md §8.1): two boxes, origin at the corner square."""
+    """Red L-shaped block of block-insertion: two boxes, origin at the corner square.
+
+    See docs/benchmark.md §8.1.
+    """
     arms = [Shape("box", (0.08, 0.03, 0.04), (0.025, 0, 0)),
             Shape("box", (0.03, 0.08, 0.0399), (0, 0.025, 0))]
     return single_link_asset("l_block", arms, mass=0.1, friction=0.3, rgba=RED)

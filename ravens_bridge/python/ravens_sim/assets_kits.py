@@ -1,4 +1,6 @@
-"""Procedural assets of assembling-kits (docs/benchmark.md §8.7, 9.2, 9.3): the kit board and the 20 kit shapes.
+"""Procedural assets of assembling-kits: the kit board and the 20 kit shapes.
+
+See docs/benchmark.md §8.7, 9.2, 9.3.
 
 Every kit shape is described in "units" (about ±10 per side; 1 unit = 0.003 m
 in x/y) as a *union of convex polygons*. The polygons are extruded from z = 0

@@ -1,4 +1,7 @@
-"""manipulating-rope (docs/benchmark.md §8.9, 17.10, 18): scene, slots, reward edge cases, short oracle runs."""
+"""manipulating-rope: scene, slots, reward edge cases, short oracle runs.
+
+See docs/benchmark.md §8.9, 17.10, 18.
+"""
 
 from __future__ import annotations
 

@@ -1,4 +1,7 @@
-"""stack-block-pyramid (docs/benchmark.md §8.5, 18): scene, stage rewards (1/6 per block), symmetry, oracle."""
+"""stack-block-pyramid: scene, stage rewards (1/6 per block), symmetry, oracle.
+
+See docs/benchmark.md §8.5, 18.
+"""
 
 from __future__ import annotations
 

@@ -1,4 +1,6 @@
-"""packing-boxes (docs/benchmark.md §8.8): pack the boxes of a random k-d split back into their open container.
+"""packing-boxes: pack the boxes of a random k-d split back into their open container.
+
+See docs/benchmark.md §8.8.
 
 Draw order: the container size (x, y ~ U[0.05, 0.30], z = 0.05), its pose
 sample(sx, sy, 0.05), the recursive k-d split of the interior (axis, then
