@@ -179,12 +179,3 @@ fn the_quickstart_resolves_to_the_config_of_its_committed_run() {
     .unwrap();
     assert_eq!(cfg, committed);
 }
-
-#[test]
-fn checkpoint_schedule_ends_at_the_last_iteration() {
-    let mut cfg =
-        ExperimentConfig::from_yaml_file(&repo().join("configs/cpu/quickstart.yaml")).unwrap();
-    cfg.train.iterations = 1000;
-    cfg.train.interval = 300;
-    assert_eq!(cfg.checkpoint_iterations(), vec![300, 600, 900, 1000]);
-}

@@ -7,7 +7,6 @@ use crate::resnet::{ResNet43, ResNet43Config};
 use serde::{Deserialize, Serialize};
 use tch::nn::{self, ModuleT};
 use tch::{Device, Tensor};
-use tptf_core::complexity::{Convention, Counts};
 use tptf_core::decode::argmax;
 use tptf_core::geometry::Padding;
 use tptf_core::heads::{Attention, Transport, TransportConfig};
@@ -163,10 +162,6 @@ impl PickPlaceModel for Transporter {
         let pick_pixel = pick.unwrap_or_else(|| argmax(&pick_logits).pixel);
         let place = self.transport.forward_t(obs, pick_pixel, train)?;
         Ok(Logits { pick: pick_logits, place, pick_pixel })
-    }
-
-    fn forward_counts(&self, convention: Convention, h: i64, w: i64) -> Counts {
-        crate::count::transporter(self, convention, h, w)
     }
 }
 

@@ -2,6 +2,7 @@
 
 use tptf_baselines::{Transporter, TransporterConfig};
 use tptf_core::complexity::{parameter_count, Convention};
+use tptf_core::model::ForwardCounts;
 use tptf_core::model::PickPlaceModel;
 
 fn paper() -> Transporter {

@@ -220,16 +220,6 @@ impl ExperimentConfig {
     pub fn dataset_dir(&self, split: Split) -> PathBuf {
         tptf_episode::dataset::dataset_dir(&self.data.root, &self.task, split)
     }
-
-    /// Checkpoint iterations of the schedule: every `interval`, and the last iteration.
-    pub fn checkpoint_iterations(&self) -> Vec<u64> {
-        let t = &self.train;
-        let mut its: Vec<u64> = (1..=t.iterations / t.interval).map(|k| k * t.interval).collect();
-        if its.last() != Some(&t.iterations) {
-            its.push(t.iterations);
-        }
-        its
-    }
 }
 
 /// Replaces a `model: {name: N, ...overrides}` mapping by `models/N.yaml` (found from

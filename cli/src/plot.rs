@@ -129,16 +129,15 @@ pub fn training_curves(
     Ok(tptf_episode::write_atomic(path, svg.as_bytes())?)
 }
 
-/// `curves.svg` of a run: its loss log and the scores of its evaluation summary.
+/// `curves.svg` of a run titled `title`: its loss log and the `(iteration, mean %, SD %)`
+/// score of each evaluated checkpoint.
 pub fn run_curves(
     run_dir: &Path,
-    summary: &crate::commands::eval::Summary,
+    title: &str,
+    scores: &[(u64, f64, f64)],
     out: &Path,
 ) -> Result<()> {
     let losses = read_losses(&run_dir.join("loss.csv"))?;
-    let scores: Vec<(u64, f64, f64)> =
-        summary.checkpoints.iter().map(|(it, s)| (*it, s.mean_percent, s.sd_percent)).collect();
-    let title = format!("{} on {}", summary.model, summary.task);
     let window = (losses.len() / 40).clamp(1, 100);
-    training_curves(out, &title, &losses, &scores, window)
+    training_curves(out, title, &losses, scores, window)
 }

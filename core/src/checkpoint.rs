@@ -58,6 +58,16 @@ impl CheckpointPaths {
     }
 }
 
+/// The iterations a run of `iterations` checkpoints at: every `interval`, and the last one.
+pub fn schedule(iterations: u64, interval: u64) -> Vec<u64> {
+    let interval = interval.max(1);
+    let mut its: Vec<u64> = (1..=iterations / interval).map(|k| k * interval).collect();
+    if its.last() != Some(&iterations) {
+        its.push(iterations);
+    }
+    its
+}
+
 /// `run_dir/checkpoints`.
 pub fn checkpoint_dir(run_dir: &Path) -> PathBuf {
     run_dir.join("checkpoints")

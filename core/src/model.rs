@@ -18,8 +18,15 @@ pub struct Logits {
     pub pick_pixel: Pixel,
 }
 
+/// The forward cost of a model (thesis Table 4.3), implemented in each model crate's `count`
+/// module so that the model files read as models.
+pub trait ForwardCounts {
+    /// Forward cost of one training step on an `h × w` observation under `convention`.
+    fn forward_counts(&self, convention: Convention, h: i64, w: i64) -> Counts;
+}
+
 /// A pick-and-place policy network over a fused `[6, H, W]` observation.
-pub trait PickPlaceModel: std::fmt::Debug + Send {
+pub trait PickPlaceModel: ForwardCounts + std::fmt::Debug + Send {
     /// Short model name (`transporter`, `tptf`, ...).
     fn name(&self) -> &str;
 
@@ -44,7 +51,4 @@ pub trait PickPlaceModel: std::fmt::Debug + Send {
         pick: Option<Pixel>,
         train: bool,
     ) -> Result<Logits, CoreError>;
-
-    /// Forward cost of one training step on an `h × w` observation under `convention`.
-    fn forward_counts(&self, convention: Convention, h: i64, w: i64) -> Counts;
 }

@@ -2,6 +2,7 @@
 
 mod agent;
 mod augment;
+mod checkpoint;
 mod complexity;
 mod correlate;
 mod decode;

@@ -1,9 +1,7 @@
 //! Hyper-parameters of the Transporting Transformer family (thesis §3.3; the thesis publishes
 //! none, see the crate docs for how these were chosen).
 
-use crate::model::{Tptf, TransportingTransformer};
 use serde::{Deserialize, Serialize};
-use tch::Device;
 use tptf_core::heads::TransportConfig;
 use tptf_core::CoreError;
 
@@ -166,12 +164,6 @@ impl TptfConfig {
         }
     }
 
-    /// Builds TpTf with fresh weights on `device` (seeded by `tch::manual_seed`).
-    pub fn build(&self, device: Device) -> Result<Tptf, CoreError> {
-        self.validate()?;
-        Ok(TransportingTransformer::new("tptf", self, device))
-    }
-
     /// Checks the ranges, the grid divisibility and that every width splits into heads.
     pub fn validate(&self) -> Result<(), CoreError> {
         self.transport.validate("transport")?;
@@ -198,12 +190,6 @@ impl TptfXsConfig {
     /// TpTf-xs at the Ravens input ([`TptfConfig::paper_xs`]).
     pub fn paper() -> Self {
         Self(TptfConfig::paper_xs())
-    }
-
-    /// Builds TpTf-xs with fresh weights on `device` (seeded by `tch::manual_seed`).
-    pub fn build(&self, device: Device) -> Result<Tptf, CoreError> {
-        self.0.validate()?;
-        Ok(TransportingTransformer::new("tptf-xs", &self.0, device))
     }
 
     /// Checks the fields (those of [`TptfConfig`]).

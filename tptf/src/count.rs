@@ -8,13 +8,20 @@ use crate::blocks::{
 use crate::model::TransportingTransformer;
 use tptf_core::complexity::{Complexity, Convention, Counter, Counts, Shape};
 use tptf_core::count::count_place_from_maps;
+use tptf_core::model::ForwardCounts;
 use tptf_core::preprocess;
 
 /// Forward cost of one training step on an `h × w` observation. The thesis convention runs the
 /// encoder and each head once on the unpadded observation (as it ran each Transporter network
 /// once); the true count runs the key and query heads on the padded grid and adds the
 /// correlation.
-pub(crate) fn forward<M: TokenMixer>(
+impl<M: TokenMixer> ForwardCounts for TransportingTransformer<M> {
+    fn forward_counts(&self, convention: Convention, h: i64, w: i64) -> Counts {
+        forward(self, convention, h, w)
+    }
+}
+
+fn forward<M: TokenMixer>(
     model: &TransportingTransformer<M>,
     convention: Convention,
     h: i64,

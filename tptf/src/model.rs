@@ -2,10 +2,9 @@
 //! the token mixer: [`Tptf`] with self-attention; SpTpTf instantiates it with its spectral mixer.
 
 use crate::blocks::{Attention, Encoder, Head, TokenMixer};
-use crate::config::{AttentionConfig, BackboneConfig, TptfConfig};
+use crate::config::{AttentionConfig, BackboneConfig, TptfConfig, TptfXsConfig};
 use tch::nn::{self, Module};
 use tch::{Device, Tensor};
-use tptf_core::complexity::{Convention, Counts};
 use tptf_core::decode::argmax;
 use tptf_core::heads::{place_from_maps, TransportConfig};
 use tptf_core::model::{Logits, PickPlaceModel};
@@ -60,6 +59,22 @@ impl FamilyConfig<Attention> for TptfConfig {
     }
     fn transport(&self) -> &TransportConfig {
         &self.transport
+    }
+}
+
+impl TptfConfig {
+    /// Builds TpTf with fresh weights on `device` (seeded by `tch::manual_seed`).
+    pub fn build(&self, device: Device) -> Result<Tptf, CoreError> {
+        self.validate()?;
+        Ok(TransportingTransformer::new("tptf", self, device))
+    }
+}
+
+impl TptfXsConfig {
+    /// Builds TpTf-xs with fresh weights on `device` (seeded by `tch::manual_seed`).
+    pub fn build(&self, device: Device) -> Result<Tptf, CoreError> {
+        self.0.validate()?;
+        Ok(TransportingTransformer::new("tptf-xs", &self.0, device))
     }
 }
 
@@ -164,10 +179,5 @@ impl<M: TokenMixer> PickPlaceModel for TransportingTransformer<M> {
         let pick_pixel = pick.unwrap_or_else(|| argmax(&maps.pick).pixel);
         let place = place_from_maps(&maps.key, &maps.query, pick_pixel, &self.transport)?;
         Ok(Logits { pick: maps.pick, place, pick_pixel })
-    }
-
-    /// See the crate's `count` module.
-    fn forward_counts(&self, convention: Convention, h: i64, w: i64) -> Counts {
-        crate::count::forward(self, convention, h, w)
     }
 }

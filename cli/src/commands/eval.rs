@@ -258,7 +258,10 @@ pub fn evaluate(
     };
     let path = run_dir.join("eval").join("summary.json");
     write_atomic(&path, (serde_json::to_string_pretty(&summary)? + "\n").as_bytes())?;
-    crate::plot::run_curves(&run_dir, &summary, &run_dir.join("eval").join("curves.svg"))?;
+    let scores: Vec<(u64, f64, f64)> =
+        summary.checkpoints.iter().map(|(it, s)| (*it, s.mean_percent, s.sd_percent)).collect();
+    let title = format!("{} on {}", summary.model, summary.task);
+    crate::plot::run_curves(&run_dir, &title, &scores, &run_dir.join("eval").join("curves.svg"))?;
     Ok(summary)
 }
 

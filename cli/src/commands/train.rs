@@ -134,7 +134,7 @@ pub fn train(cfg: &ExperimentConfig, quiet: bool) -> Result<Report> {
     let mut log = open_loss_log(&run_dir.join("loss.csv"), start)?;
     let mut cache: HashMap<u64, Episode> = HashMap::new();
     let total = cfg.train.iterations;
-    let schedule = cfg.checkpoint_iterations();
+    let schedule = checkpoint::schedule(total, cfg.train.interval);
     let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(total) };
     bar.set_style(
         ProgressStyle::with_template(
