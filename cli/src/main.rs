@@ -26,6 +26,8 @@ enum Command {
     Train(commands::train::Args),
     /// Evaluate every checkpoint of a run on held-out test episodes.
     Eval(commands::eval::Args),
+    /// Pick and place errors of every checkpoint on held-out train-split episodes.
+    Probe(commands::probe::Args),
     /// Copy a run's small outputs (run.json, config, losses, scores, curves) to a results folder.
     Export(commands::run::ExportArgs),
     /// Thesis Table 4.3: FLOPs, MACs, params, peak memory and size of every model.
@@ -61,6 +63,10 @@ fn dispatch(command: Command) -> Result<()> {
         }
         Command::Eval(args) => {
             commands::eval::run(&args)?.print();
+            Ok(())
+        }
+        Command::Probe(args) => {
+            commands::probe::run(&args)?.print();
             Ok(())
         }
         Command::Export(args) => {

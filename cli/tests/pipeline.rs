@@ -161,3 +161,32 @@ fn sigkill_at_three_points_and_resume_gives_identical_checkpoints() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("different config"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn probe_scores_every_checkpoint_on_train_episodes_outside_the_demo_pool() {
+    let dir = scratch("probe");
+    synthetic_dataset(&dir.join("data"), 5); // seeds 0..=8; the pool is the first 3
+    let config = tiny_train_config(&dir, "probed", TINY_TRANSPORTER, 10, 5);
+    run_ok(tptf().args(["train", "--quiet", "--config"]).arg(&config));
+    let run = dir.join("runs/probed");
+    let out = run_ok(tptf().args(["probe", "--quiet", "--validation", "2", "--run"]).arg(&run));
+    assert!(out.contains("iteration     10: pick"), "{out}");
+    let summary = json(&run.join("eval/probe.json"));
+    assert_eq!(summary["seeds"], serde_json::json!([6, 8]));
+    let checkpoints = summary["checkpoints"].as_array().unwrap();
+    assert_eq!(checkpoints.len(), 2);
+    for c in checkpoints {
+        assert_eq!(c[1]["steps"], 4, "two actions in each of two episodes");
+        let place = c[1]["place_error_px"].as_f64().unwrap();
+        assert!(place >= 0.0 && c[1]["pick_hit"].as_f64().unwrap() <= 1.0, "{c}");
+    }
+    let record = json(&run.join("eval/probe-iter-000005.json"));
+    assert!(record["provenance"]["commit"].is_string());
+    assert_eq!(record["steps"][0]["seed"], 6);
+    // Asking for more validation episodes than exist names the command that makes them.
+    let fail = tptf().args(["probe", "--quiet", "--validation", "3", "--run"]).arg(&run).output();
+    let fail = fail.unwrap();
+    assert!(!fail.status.success());
+    assert!(String::from_utf8_lossy(&fail.stderr).contains("tptf demos"), "{fail:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

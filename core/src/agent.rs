@@ -7,7 +7,8 @@
 //!   augmentation when asked);
 //! * [`Agent::train_step`]: one Adam step on the pick and place cross-entropies;
 //! * [`Agent::act`]: the argmax pick, then the argmax place for that pick, decoded to poses on
-//!   the current heightmap.
+//!   the current heightmap;
+//! * [`Agent::probe`]: how far the argmaxes land from an expert's labels, pick and place apart.
 
 use crate::augment::{augment, sample_step, Sample};
 use crate::checkpoint::{self, CheckpointPaths, CheckpointState};
@@ -18,7 +19,7 @@ use crate::rng::Rng;
 use crate::train::{self, StepLosses};
 use crate::CoreError;
 use tch::{Kind, Tensor};
-use tptf_episode::{Episode, Heightmap, PickPlace, Workspace};
+use tptf_episode::{Episode, Heightmap, PickPlace, Pixel, Workspace};
 
 /// The raw model input `[6, rows, cols]` float tensor `[R, G, B, H, H, H]` of a map (colour
 /// 0–255 as float, height in metres, docs/benchmark.md §12.1), on the CPU; the layout
@@ -53,6 +54,25 @@ pub fn act_on_input(
     let pick = MapIndex { rotation: 0, pixel: logits.pick_pixel };
     let place = argmax(&logits.place);
     Ok(decode_action(workspace, heights, pick, place, model.n_rotations()))
+}
+
+/// How close an agent's argmaxes come to an expert's labels on one sample, and its losses there
+/// (no gradient): the pick map's argmax against the expert pick, and the place map conditioned
+/// on the *expert* pick against the expert place and rotation, so that an error is located in
+/// the pick head or in the place head.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Probe {
+    /// Euclidean distance in pixels from the pick argmax to the expert pick.
+    pub pick_error_px: f64,
+    /// Euclidean distance in pixels from the place argmax (given the expert pick) to the expert
+    /// place.
+    pub place_error_px: f64,
+    /// Rotation bins between the place argmax's bin and the expert's, the shorter way round.
+    pub rotation_error_bins: i64,
+    /// Pick cross-entropy.
+    pub pick_loss: f64,
+    /// Place cross-entropy.
+    pub place_loss: f64,
 }
 
 /// A model, the workspace its pixels map to, and (when training) its optimiser.
@@ -132,6 +152,27 @@ impl Agent {
         // [H*W] -> [H, W]
         let heights = Tensor::from_slice(&map.height).view([map.rows as i64, map.cols as i64]);
         act_on_input(self.model.as_ref(), &self.workspace, &obs, &heights)
+    }
+
+    /// Compares the agent's argmaxes with `sample`'s labels ([`Probe`]).
+    pub fn probe(&self, sample: &Sample) -> Result<Probe, CoreError> {
+        let _guard = tch::no_grad_guard();
+        let obs = self.get_input(&sample.map);
+        let labels = &sample.labels;
+        let logits = self.model.forward_t(&obs, Some(labels.pick), false)?;
+        let (pick_loss, place_loss) = train::logit_losses(&logits, labels);
+        let distance = |a: Pixel, b: Pixel| ((a.row - b.row) as f64).hypot((a.col - b.col) as f64);
+        let pick = argmax(&logits.pick).pixel;
+        let place = argmax(&logits.place);
+        let r = self.model.n_rotations();
+        let bins = (place.rotation - labels.rotation).rem_euclid(r);
+        Ok(Probe {
+            pick_error_px: distance(pick, labels.pick),
+            place_error_px: distance(place.pixel, labels.place),
+            rotation_error_bins: bins.min(r - bins),
+            pick_loss: pick_loss.double_value(&[]),
+            place_loss: place_loss.double_value(&[]),
+        })
     }
 
     /// Writes a complete checkpoint of the weights, the optimiser and `state`.

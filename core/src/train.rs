@@ -8,7 +8,7 @@
 
 use crate::decode::Labels;
 use crate::loss::{cross_entropy, flat_index};
-use crate::model::PickPlaceModel;
+use crate::model::{Logits, PickPlaceModel};
 use crate::optim::Adam;
 use crate::CoreError;
 use tch::nn;
@@ -36,10 +36,15 @@ pub fn losses(
     train: bool,
 ) -> Result<(Tensor, Tensor), CoreError> {
     let logits = model.forward_t(obs, Some(labels.pick), train)?;
+    Ok(logit_losses(&logits, labels))
+}
+
+/// Pick and place cross-entropies of logits whose place map is conditioned on `labels.pick`.
+pub fn logit_losses(logits: &Logits, labels: &Labels) -> (Tensor, Tensor) {
     let (h, w) = (logits.pick.size()[1], logits.pick.size()[2]);
     let pick = cross_entropy(&logits.pick, flat_index(0, labels.pick, h, w));
     let place = cross_entropy(&logits.place, flat_index(labels.rotation, labels.place, h, w));
-    Ok((pick, place))
+    (pick, place)
 }
 
 /// One Adam step on one labelled observation.

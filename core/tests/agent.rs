@@ -25,3 +25,83 @@ fn model_input_is_rgb_then_three_heights() {
         }
     }
 }
+
+/// A model whose logits are zero but for one peak of 10 in each map, at known places.
+#[derive(Debug)]
+struct Peaks {
+    vs: tch::nn::VarStore,
+    pick: tptf_episode::Pixel,
+    place: (i64, tptf_episode::Pixel),
+}
+
+impl tptf_core::model::ForwardCounts for Peaks {
+    fn forward_counts(
+        &self,
+        _: tptf_core::complexity::Convention,
+        _: i64,
+        _: i64,
+    ) -> tptf_core::complexity::Counts {
+        tptf_core::complexity::Counts { macs: 0.0, flops: 0.0 }
+    }
+}
+
+impl tptf_core::model::PickPlaceModel for Peaks {
+    fn name(&self) -> &str {
+        "peaks"
+    }
+    fn var_store(&self) -> &tch::nn::VarStore {
+        &self.vs
+    }
+    fn var_store_mut(&mut self) -> &mut tch::nn::VarStore {
+        &mut self.vs
+    }
+    fn n_rotations(&self) -> i64 {
+        4
+    }
+    fn forward_t(
+        &self,
+        obs: &tch::Tensor,
+        pick: Option<tptf_episode::Pixel>,
+        _train: bool,
+    ) -> Result<tptf_core::model::Logits, tptf_core::CoreError> {
+        let (h, w) = (obs.size()[1], obs.size()[2]);
+        let opts = (tch::Kind::Float, tch::Device::Cpu);
+        let pick_logits = tch::Tensor::zeros([1, h, w], opts);
+        let _ = pick_logits.get(0).get(self.pick.row).get(self.pick.col).fill_(10.0);
+        let place = tch::Tensor::zeros([4, h, w], opts);
+        let (r, p) = self.place;
+        let _ = place.get(r).get(p.row).get(p.col).fill_(10.0);
+        Ok(tptf_core::model::Logits {
+            pick: pick_logits,
+            place,
+            pick_pixel: pick.unwrap_or(self.pick),
+        })
+    }
+}
+
+#[test]
+fn probes_measure_pick_place_and_rotation_errors_and_the_losses() {
+    use tptf_core::augment::Sample;
+    use tptf_core::decode::Labels;
+    use tptf_core::Agent;
+    use tptf_episode::{Pixel, AGENT};
+    let (rows, cols) = (32, 16);
+    let sample = Sample {
+        map: Heightmap::zeros(rows, cols),
+        labels: Labels { pick: Pixel::new(9, 4), place: Pixel::new(22, 11), rotation: 3 },
+    };
+    let model = Peaks {
+        vs: tch::nn::VarStore::new(tch::Device::Cpu),
+        pick: Pixel::new(12, 8),
+        place: (0, Pixel::new(22, 15)),
+    };
+    let probe = Agent::new(Box::new(model), AGENT).probe(&sample).unwrap();
+    assert_eq!(probe.pick_error_px, 5.0); // (3, 4) pixels away
+    assert_eq!(probe.place_error_px, 4.0);
+    assert_eq!(probe.rotation_error_bins, 1); // bin 0 against 3 of 4: one bin the short way
+                                              // zero logit at the label, one 10 among n: −log(1 / (n − 1 + e^10))
+    let ce = |n: f64| (n - 1.0 + 10f64.exp()).ln();
+    let n = (rows * cols) as f64;
+    assert!((probe.pick_loss - ce(n)).abs() < 1e-4, "{probe:?}");
+    assert!((probe.place_loss - ce(4.0 * n)).abs() < 1e-4, "{probe:?}");
+}

@@ -4,5 +4,6 @@ pub mod complexity;
 pub mod dataset;
 pub mod demos;
 pub mod eval;
+pub mod probe;
 pub mod run;
 pub mod train;
