@@ -68,6 +68,43 @@ pub struct TransportConfig {
     /// How the correlation is computed.
     #[serde(default)]
     pub correlation: CorrelationMethod,
+    /// How the correlation is scaled into place logits (none in the original and by default).
+    #[serde(default)]
+    pub logit_scale: LogitScale,
+}
+
+/// The scale of the place logits. Each logit sums `d = C · c²` products of key and query features
+/// (`C` feature channels, crop side `c`); with smooth, unit-scale maps (TpTf's heads end in a
+/// layer norm and a linear layer) the raw sums start in the thousands, the softmax over them is
+/// all but one-hot and the place loss swings by hundreds from one step to the next. Dividing by
+/// `√d`, as attention divides `q·k` by `√d_k`, is a choice the thesis does not state; it is
+/// here to be tested (issue: "the TpTf family learns").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LogitScale {
+    /// The raw correlation, as the original Transporter.
+    #[default]
+    None,
+    /// The correlation divided by `√(C · c²)`.
+    InvSqrtD,
+}
+
+impl LogitScale {
+    /// The factor for `channels` feature channels and crop side `crop`.
+    pub fn factor(self, channels: i64, crop: i64) -> f64 {
+        match self {
+            LogitScale::None => 1.0,
+            LogitScale::InvSqrtD => 1.0 / ((channels * crop * crop) as f64).sqrt(),
+        }
+    }
+
+    /// `logits` scaled (returned as they are for [`LogitScale::None`]).
+    pub fn apply(self, logits: Tensor, channels: i64, crop: i64) -> Tensor {
+        match self {
+            LogitScale::None => logits,
+            LogitScale::InvSqrtD => logits * self.factor(channels, crop),
+        }
+    }
 }
 
 impl TransportConfig {
@@ -79,6 +116,7 @@ impl TransportConfig {
             interp: Interp::Nearest,
             crop_strategy: CropStrategy::Window,
             correlation: CorrelationMethod::Fft,
+            logit_scale: LogitScale::None,
         }
     }
 
@@ -141,7 +179,8 @@ impl<K: Backbone, Q: Backbone> Transport<K, Q> {
         // [R, C_f, c, c] -> [R, C_f, c + 1, c + 1]: one zero row below, one zero column right
         let kernels = self.query.forward_t(&crops, train).constant_pad_nd([0, 1, 0, 1]);
         // [1, R, H, W] -> [R, H, W]
-        Ok(correlate(&key, &kernels, self.cfg.correlation)?.squeeze_dim(0))
+        let logits = correlate(&key, &kernels, self.cfg.correlation)?.squeeze_dim(0);
+        Ok(self.cfg.logit_scale.apply(logits, kernels.size()[1], c))
     }
 }
 
@@ -185,7 +224,8 @@ pub fn place_from_maps(
     // [R, C, c, c] -> [R, C, c + 1, c + 1]: one zero row below, one zero column right
     let kernels = crops.constant_pad_nd([0, 1, 0, 1]);
     // [1, R, H, W] -> [R, H, W]
-    Ok(correlate(&key.contiguous(), &kernels, cfg.correlation)?.squeeze_dim(0))
+    let logits = correlate(&key.contiguous(), &kernels, cfg.correlation)?.squeeze_dim(0);
+    Ok(cfg.logit_scale.apply(logits, kernels.size()[1], cfg.crop_size))
 }
 
 fn hw(x: &Tensor) -> (i64, i64) {

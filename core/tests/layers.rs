@@ -77,3 +77,20 @@ fn place_from_maps_crops_the_query_map_around_the_padded_pick_and_correlates() {
     count_place_from_maps(&mut t, &cfg, Shape::new(1, 3, 24, 20));
     assert!(t.counts().macs > 0.0);
 }
+
+#[test]
+fn inv_sqrt_d_divides_the_place_logits_by_the_root_of_the_products_summed() {
+    use tptf_core::heads::LogitScale;
+    tch::manual_seed(4);
+    let opts = (Kind::Float, tch::Device::Cpu);
+    let raw = TransportConfig { crop_size: 8, n_rotations: 4, ..TransportConfig::paper() };
+    let scaled = TransportConfig { logit_scale: LogitScale::InvSqrtD, ..raw };
+    let key = Tensor::randn([1, 3, 24, 20], opts);
+    let query = Tensor::randn([1, 3, 24, 20], opts);
+    let pick = Pixel::new(5, 9);
+    let a = place_from_maps(&key, &query, pick, &raw).unwrap();
+    let b = place_from_maps(&key, &query, pick, &scaled).unwrap();
+    let d = (3 * 8 * 8) as f64; // feature channels × crop²
+    assert!((b * d.sqrt() - a).abs().max().double_value(&[]) < 1e-3);
+    assert_eq!(LogitScale::None.factor(3, 8), 1.0);
+}
