@@ -33,6 +33,9 @@ ORIGINAL = {
 # Where a task's time columns come from a separate quiet-machine run (timing/<task>.json),
 # because its 50-seed sweep shared the machine with other work.
 TIMING_NOTE = []
+# Tasks whose 50-seed sweep shared the two cores with other jobs (builds, a training run) and
+# that have no quiet-machine timing file: their time columns overstate the cost.
+SHARED_MACHINE = {"place-red-in-green", "manipulating-rope"}
 
 # Why the oracle fails where it does: traced seed by seed (place a pick, follow the contacts,
 # replay the action); every failure follows behaviour the original code has too.
@@ -42,8 +45,10 @@ FAILURES = [
     "Reproduce any of these with `python -m ravens_sim run --task T --seed S --out DIR`",
     "(PNGs after every step). Section numbers (§) are those of `docs/benchmark.md`.",
     "",
-    "* **Edge picks that miss the object** (place-red-in-green 79, stack-block-pyramid 87,",
-    "  palletizing-boxes 3). The",
+    "* **Edge picks that miss the object** (stack-block-pyramid 87, palletizing-boxes 3, and",
+    "  place-red-in-green 79 in the sweep before the bowl got the original's off-centre geometry",
+    "  (§9.2), which moves the bowls' footprints and so where the sampler puts the distractors;",
+    "  seed 79 now succeeds). The",
     "  oracle samples a pick pixel from the object's mask and `pix_to_xyz` returns the cell's",
     "  corner (§17.13; the original's mask erosion is commented out), so a few mask pixels",
     "  lie just outside the block's face. The suction tip then descends beside the block while",
@@ -55,8 +60,8 @@ FAILURES = [
     "  On palletizing seed 3 the same jam (head on the box edge, the wrist then against the",
     "  head) stops the arm short of its descent target until movej's step budget runs out; a",
     "  larger budget would not help, and the original's wall-clock timeout fires the same way.",
-    "  Replaying seed 79's first action from every pixel of the mask reproduces this only for",
-    "  the handful of pixels furthest outside the face.",
+    "  Replaying place-red-in-green 79's first action (centred bowls) from every pixel of the",
+    "  mask reproduced this only for the handful of pixels furthest outside the face.",
     "* **IK converging to the wrong arm configuration** (align-box-corner 95,",
     "  stack-block-pyramid 55). From the post-pick joints, PyBullet's damped least squares",
     "  (parameters of §2.4) lands on a flipped elbow far from the target for a wide range",
@@ -85,6 +90,14 @@ FAILURES = [
     "  a flipped cube's yaw mirrored, so each correction turns it the wrong way.",
     "* **Rope** (manipulating-rope 59): picks aimed at a bead's visual sphere miss its smaller",
     "  collision shape (8.9) and one pick drags the rope away; chaotic, one episode in 50.",
+    "* **Sweeping: the cube counted outside is not the one pushed** (sweeping-piles 53, 49/50",
+    "  cubes at max steps). The zone test point of a cube is its corner (8.10), but the oracle",
+    "  pushes the cube whose *centre* is farthest from the zone centre (7.6), as the original's",
+    "  does. After the 15th push the one cube counted outside (body 30) has its centre inside",
+    "  the zone (5.8 cm from its centre line, its corner 6.5 cm), while cubes in the zone's",
+    "  corners are farther from the centre, so pushes 16-19 go to cubes that already count",
+    "  (one knocks two out) and body 30 gets only the 20th and last push. With the centre as",
+    "  the test point (the port before) this seed finished in 15 steps.",
     "",
 ]
 
@@ -127,6 +140,13 @@ def main():
                 f"episodes, commit {timed['commit'][:7]}), run on a quiet machine two tasks at a "
                 "time like the others, because its 50-seed sweep shared the machine with a "
                 "training run.")
+        elif task in SHARED_MACHINE:
+            task_label = f"{task}†"
+            TIMING_NOTE.append(
+                f"† {task}: its sweep (commit {origin(d)['commit'][:7]}) ran two tasks at a time but "
+                "shared the machine with other jobs (builds, a training run), so its time columns "
+                "overstate the cost on a quiet machine; success, reward and steps do not depend "
+                "on load.")
         else:
             task_label = task
         commits.add(origin(d)["commit"])

@@ -524,13 +524,27 @@ BOWL_PROFILE = ((0.0, 0.0445, None), (0.006, 0.046, 0.0), (0.010, 0.047, 0.033),
                 (0.0275, 0.053, 0.050), (0.0325, 0.0556, 0.051), (0.035, 0.0572, 0.0524))
 
 
+#: The original bowl's quirk (docs/benchmark.md §9.2, 17.12): the offsets from the body origin
+#: of its mesh (visual and collision alike) and of its inertial frame.
+BOWL_MESH_OFFSET = (-0.0254, 0.0089, 0.0)
+BOWL_INERTIAL_OFFSET = (-0.01, 0.0, 0.02)
+
+
 def bowl(rgba: tuple[float, float, float, float] = GREEN_BOWL, wall_segments: int = 16) -> Asset:
-    """Bowl of place-red-in-green (docs/benchmark.md §9.2), centred on its origin.
+    """Bowl of place-red-in-green (docs/benchmark.md §9.2), off-centre like the original's.
 
     Visual: the revolved profile of `BOWL_PROFILE`. Collision: a concave
     compound of a floor disc (top at 6 mm) plus `wall_segments` tilted boxes
     following the flared wall, i.e. the "floor disc plus N convex wall
     segments" recipe of docs/benchmark.md §9.2.
+
+    Geometry as the original's (docs/benchmark.md §9.2, 17.12): the bowl's axis
+    (visual and collision alike) is at `BOWL_MESH_OFFSET` = (−0.0254, +0.0089, 0)
+    in the body frame, not at the origin, and the inertial frame is at
+    `BOWL_INERTIAL_OFFSET` = (−0.01, 0, 0.02). A pose given to `loadURDF` is
+    the body origin's, so a target at a bowl's sampled pose lies about 2.7 cm
+    from the visible bowl centre, and PyBullet's base pose (the inertial
+    frame) is a third point.
 
     Args:
         rgba: colour.
@@ -539,6 +553,7 @@ def bowl(rgba: tuple[float, float, float, float] = GREEN_BOWL, wall_segments: in
     Returns:
         The asset.
     """
+    ox, oy, oz = BOWL_MESH_OFFSET
     outer = [(r, z) for z, r, _ in BOWL_PROFILE]
     inner = [(r, z) for z, _, r in BOWL_PROFILE[1:]][::-1]
     profile = [(0.0, 0.0)] + outer + inner
@@ -551,14 +566,17 @@ def bowl(rgba: tuple[float, float, float, float] = GREEN_BOWL, wall_segments: in
     length = float(np.hypot(r1 - r0, z1 - z0))
     rc, zc = (r0 + r1) / 2, (z0 + z1) / 2
     width = 2 * rc * np.tan(np.pi / wall_segments) * 1.1
-    collisions = [Shape("cylinder", (0.046, 0.006), (0, 0, 0.003))]
+    collisions = [Shape("cylinder", (0.046, 0.006), (ox, oy, oz + 0.003))]
     for k in range(wall_segments):
         phi = 2 * np.pi * k / wall_segments
         collisions.append(Shape("box", (0.0042, float(width), length),
-                                (float(rc * np.cos(phi)), float(rc * np.sin(phi)), zc),
+                                (float(ox + rc * np.cos(phi)), float(oy + rc * np.sin(phi)),
+                                 oz + zc),
                                 (0.0, float(tilt), float(phi))))
-    visual = Shape("mesh", mesh=mesh, rgba=rgba)
-    return single_link_asset("bowl", collisions, [visual], mass=0.1, friction=1.0)
+    visual = Shape("mesh", xyz=BOWL_MESH_OFFSET, rgba=rgba, mesh=mesh)
+    link = Link("base_link", 0.1, (visual,), tuple(collisions), inertial_xyz=BOWL_INERTIAL_OFFSET,
+                friction=1.0)
+    return make_urdf("bowl", [link])
 
 
 def corner_marker(size_xy: tuple[float, float]) -> Asset:

@@ -46,9 +46,20 @@ IK_RESIDUAL = 1e-5
 #: movej: per-step joint-space increment (rad) and convergence tolerance.
 DEFAULT_SPEED = 0.01
 JOINT_TOLERANCE = 0.01
-#: movej step budget replacing the original's 5 s wall-clock timeout
-#: (5 s of simulated time at 480 Hz; docs/benchmark.md §2.5 and 17.1).
+#: movej step budget, which replaces the original's 5 s wall-clock timeout
+#: (docs/benchmark.md §2.5 and 17.1). The rule (`env.movej_step_budget`): a move of
+#: joint-space length d at `speed` rad per step may take
+#: max(MOVEJ_STEP_BUDGET, ceil(MOVEJ_BUDGET_MARGIN · d / speed)) physics steps, d measured
+#: from the joints at the call. An unobstructed move takes about d / speed steps (one
+#: `speed` step per physics step; measured, never more), so the margin covers moves
+#: slowed by contact. The floor
+#: (5 s of simulated time at 480 Hz) is the budget every move had before, so a move that
+#: completed under it runs identically; the distance term lets slow long moves (a 180°
+#: place rotation at manipulating-rope's 0.001 rad per step is over 3 rad) complete, as
+#: they do within the original's 5 s (about 10 000 steps on a fast idle CPU). The budget
+#: depends only on the simulation state, never on wall time.
 MOVEJ_STEP_BUDGET = 2400
+MOVEJ_BUDGET_MARGIN = 2.0
 #: Safety cap on the post-primitive settling loop (the original has none;
 #: docs/benchmark.md §2.6 step 3). 20 s of simulated time; never reached in normal runs.
 SETTLE_STEP_CAP = 9600

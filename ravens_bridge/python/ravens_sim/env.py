@@ -15,9 +15,12 @@ Cameras are stacked in the order (front, left, right) of docs/benchmark.md §2.7
 Deviations from the original, all deliberate:
 
 * **Step budget instead of wall-clock timeout** (docs/benchmark.md §2.5, 17.1). Each movej
-  may take at most `MOVEJ_STEP_BUDGET` = 2400 physics steps (5 s of
-  simulated time) instead of 5 s of real time. Results then no longer depend
-  on machine load, and the same seed gives the same trajectory bit for bit.
+  may take at most `movej_step_budget(d, speed)` physics steps instead of 5 s
+  of real time: twice the move's nominal step count d / speed (d its
+  joint-space length), and never fewer than `MOVEJ_STEP_BUDGET` = 2400 (5 s of
+  simulated time). Results then no longer depend on machine load, the same
+  seed gives the same trajectory bit for bit, and slow long moves (a 180°
+  place rotation at 0.001 rad per step) complete as in the original.
 * **Settling cap** (docs/benchmark.md §2.6, 17.3): the settle loop stops after
   `SETTLE_STEP_CAP` steps (20 s simulated) instead of looping forever; it is
   never reached in normal episodes.
@@ -61,6 +64,7 @@ from .constants import (
     IK_RESIDUAL,
     IK_UPPER,
     JOINT_TOLERANCE,
+    MOVEJ_BUDGET_MARGIN,
     MOVEJ_STEP_BUDGET,
     ORACLE_CAMERA_RENDERED,
     SETTLE_SPEED,
@@ -88,7 +92,8 @@ class Environment:
         assets_root: asset cache directory (default: see `assets.default_cache_dir`).
         renderer: "tiny" (CPU TinyRenderer, default) or "egl" (GPU/EGL plugin).
         time_step: physics time step (docs/benchmark.md §2.1: 1/480 s).
-        step_budget: maximum physics steps per movej call.
+        step_budget: the floor of every movej call's step budget (see
+            `movej_step_budget`).
         render_observations: if False, `step`/`reset` return no images
             (`obs` is None); useful for oracle-only runs.
 
@@ -397,6 +402,9 @@ class Environment:
     def movej(self, target: np.ndarray, speed: float = DEFAULT_SPEED) -> bool:
         """Move the arm in joint space toward `target` at `speed` rad per step (docs/benchmark.md §2.5).
 
+        The call may take `movej_step_budget` physics steps, computed from
+        the distance between the joints at the call and `target`.
+
         Args:
             target: six joint angles.
             speed: joint-space step length per physics step.
@@ -406,7 +414,9 @@ class Environment:
         """
         target = np.asarray(target, np.float64)
         gains = (1.0,) * len(ARM_JOINTS)
-        for _ in range(self.step_budget):
+        budget = movej_step_budget(float(np.linalg.norm(target - self.joint_positions())), speed,
+                                   self.step_budget)
+        for _ in range(budget):
             current = self.joint_positions()
             diff = target - current
             if np.all(np.abs(diff) < JOINT_TOLERANCE):
@@ -445,6 +455,32 @@ class Environment:
             if all(s < SETTLE_SPEED for s in speeds):
                 return
             self._step_physics()
+
+
+def movej_step_budget(distance: float, speed: float, floor: int = MOVEJ_STEP_BUDGET) -> int:
+    """Physics steps a movej of joint-space length `distance` at `speed` may take.
+
+    The rule of `constants.MOVEJ_STEP_BUDGET`: MOVEJ_BUDGET_MARGIN times the
+    nominal step count distance / speed, and never fewer than `floor`.
+
+    Args:
+        distance: Euclidean joint-space distance (rad) from the start joints to
+            the target; a non-finite one (a NaN IK solution) gets `floor`, the
+            budget such a move always had.
+        speed: joint-space step length per physics step (rad), > 0.
+        floor: the smallest budget (default `MOVEJ_STEP_BUDGET`).
+
+    Returns:
+        The step budget.
+
+    Raises:
+        ValueError: for a non-positive or non-finite speed.
+    """
+    if not (np.isfinite(speed) and speed > 0):
+        raise ValueError(f"movej speed must be a positive number of rad per step, got {speed!r}")
+    if not np.isfinite(distance):
+        return int(floor)
+    return max(int(floor), int(np.ceil(MOVEJ_BUDGET_MARGIN * distance / speed)))
 
 
 def _parse_action(action: dict[str, Any]) -> tuple[Pose, Pose]:

@@ -10,16 +10,22 @@ from conftest import empty_task, teleport
 from ravens_sim import assets
 from ravens_sim.constants import (
     AGENT_CAMERAS,
+    DEFAULT_SPEED,
+    MOVEJ_STEP_BUDGET,
     ORACLE_CAMERA,
     ORACLE_CAMERA_RENDERED,
     PIXEL_SIZE,
     TASK_BOUNDS,
     TOOL_TIP_LINK,
 )
-from ravens_sim.env import Environment
-from ravens_sim.geometry import IDENTITY_QUAT, rotate
+from ravens_sim.env import Environment, movej_step_budget
+from ravens_sim.geometry import IDENTITY_QUAT, rotate, yaw_quat
 from ravens_sim.heightmap import camera_points, fuse, heightmap_from_points
+from ravens_sim.tasks import TASKS
 from ravens_sim.tasks.place_red_in_green import red_block
+
+#: The distinct motion settings of the ten tasks: (end effector, primitive, lift height, speed).
+MOTION_SETTINGS = sorted({(c.end_effector, c.primitive, c.lift_height, c.speed) for c in TASKS.values()})
 
 
 def test_empty_scene_coverage_and_floor(env):
@@ -134,6 +140,71 @@ def test_free_space_sampler_no_overlap(fast_env):
 @pytest.mark.slow
 def test_free_space_sampler_no_overlap_many(fast_env):
     assert _sampler_run(fast_env, 400, seed=4) >= 300
+
+
+def test_movej_step_budget_is_twice_the_nominal_steps_never_below_2400():
+    assert MOVEJ_STEP_BUDGET == 2400
+    # Short moves keep the old fixed budget, so they run exactly as before.
+    assert movej_step_budget(0.0, DEFAULT_SPEED) == 2400
+    assert movej_step_budget(3.0, DEFAULT_SPEED) == 2400
+    assert movej_step_budget(1.2, 0.001) == 2400
+    # Long slow moves get 2 x distance / speed.
+    assert movej_step_budget(np.pi, 0.001) == 6284
+    assert movej_step_budget(4.0, 0.003) == 2667
+    assert movej_step_budget(30.0, DEFAULT_SPEED) == 6000
+    assert movej_step_budget(np.pi, 0.001, floor=10) == 6284
+    assert movej_step_budget(float("nan"), 0.001) == 2400  # a NaN IK target: the old budget
+    for bad in (0.0, -0.01, float("inf")):
+        with pytest.raises(ValueError, match="speed"):
+            movej_step_budget(1.0, bad)
+
+
+def _longest_motions(setting):
+    """Actions for the longest legitimate moves: a 180° place rotation at the workspace
+    centre, and transfers between opposite corners (inset 5 cm) with a 180° rotation."""
+    (x0, x1), (y0, y1) = TASK_BOUNDS[0, :2] + (0.05, -0.05), TASK_BOUNDS[1, :2] + (0.05, -0.05)
+    centre = (np.mean(TASK_BOUNDS[0, :2]), np.mean(TASK_BOUNDS[1, :2]))
+    moves = [(centre, centre), ((x0, y0), (x1, y1)), ((x1, y0), (x0, y1))]
+    if setting[1] == "push":  # the push only uses xy; also push back the other way
+        moves += [(b, a) for a, b in moves[1:]]
+    return moves
+
+
+@pytest.mark.parametrize("setting", MOTION_SETTINGS, ids=lambda s: f"{s[1]}-h{s[2]}-speed{s[3]}")
+def test_longest_legitimate_motions_complete_at_every_task_speed(fast_env, setting):
+    from conftest import EmptyTask
+
+    end_effector, primitive, lift_height, speed = setting
+
+    class MotionTask(EmptyTask):
+        pass
+
+    MotionTask.end_effector, MotionTask.primitive = end_effector, primitive
+    MotionTask.lift_height, MotionTask.speed = lift_height, speed
+    longest = []
+    movej = fast_env.movej
+
+    def recording_movej(target, speed=DEFAULT_SPEED):
+        start = fast_env.physics_steps
+        timed_out = movej(target, speed)
+        longest.append(fast_env.physics_steps - start)
+        return timed_out
+
+    fast_env.movej = recording_movej
+    try:
+        for (ax, ay), (bx, by) in _longest_motions(setting):
+            fast_env.reset(MotionTask(0), None)
+            if primitive == "pick_place":
+                fast_env.add_object(red_block(), ((ax, ay, 0.02), IDENTITY_QUAT))
+            action = {"pose0": ((ax, ay, 0.04), IDENTITY_QUAT),
+                      "pose1": ((bx, by, 0.04), yaw_quat(np.pi))}
+            result = fast_env.step(action)
+            assert not result["timed_out"], (setting, (ax, ay), (bx, by))
+    finally:
+        del fast_env.movej
+    if speed == TASKS["manipulating-rope"].speed:
+        # The slowest speed: some move takes more steps than the old fixed budget allowed.
+        assert max(longest) > MOVEJ_STEP_BUDGET
 
 
 def test_bad_inputs_have_clear_errors(fast_env, assets_root):

@@ -8,11 +8,13 @@ import pytest
 from conftest import teleport
 
 from ravens_sim.__main__ import run_episode
-from ravens_sim.geometry import IDENTITY_QUAT, compose, yaw_of
+from ravens_sim.geometry import IDENTITY_QUAT, compose, quat_multiply, yaw_of, yaw_quat
 from ravens_sim.tasks import TASKS
-from ravens_sim.tasks.sweeping_piles import N_PARTICLES, SweepingPiles
+from ravens_sim.tasks.sweeping_piles import N_PARTICLES, PARTICLE_SIDE, SweepingPiles
 
 TASK = "sweeping-piles"
+#: The original's zone test point of a 1 cm cube: its (−x, −y, −z) corner (docs/benchmark.md §8.10).
+CORNER = np.full(3, -PARTICLE_SIDE / 2)
 
 
 def _particles(env):
@@ -23,10 +25,18 @@ def _zone(env):
     return env.task.goals[0].zones[0][0]
 
 
-def _put_local(env, body, x, y, z=0.005):
-    """Teleport a particle to (x, y) in the zone frame, at world height z."""
-    world = compose(_zone(env), (np.array([x, y, 0.0]), IDENTITY_QUAT))[0]
-    teleport(env, body, ((world[0], world[1], z), IDENTITY_QUAT))
+def _put_local(env, body, x, y, z=0.005, yaw=0.0):
+    """Teleport a particle's centre to (x, y) in the zone frame, at world height z, turned by
+    `yaw` from the zone's axes."""
+    zone = _zone(env)
+    world = compose(zone, (np.array([x, y, 0.0]), IDENTITY_QUAT))[0]
+    teleport(env, body, ((world[0], world[1], z), quat_multiply(zone[1], yaw_quat(yaw))))
+
+
+def _put_point_local(env, body, x, y, z):
+    """Teleport a particle, square to the zone, so that its zone test point is at zone-frame
+    (x, y) and world height z."""
+    _put_local(env, body, x - CORNER[0], y - CORNER[1], z - CORNER[2])
 
 
 def _is_particle_fraction(reward):
@@ -83,7 +93,7 @@ def test_scene_and_draw_order(fast_env):
     assert np.array_equal(goal.targets[0][0], goal.zones[0][0][0])
     cid = fast_env.client
     for body in particles:
-        assert np.array_equal(goal.points[body], np.zeros((1, 3)))
+        assert np.array_equal(goal.points[body], [CORNER])  # one point, a corner (§7.3, 8.10)
         assert p.getDynamicsInfo(body, -1, physicsClientId=cid)[:2] == pytest.approx((0.001, 0.5))
         assert fast_env.dimensions(body) == pytest.approx((0.01, 0.01, 0.01))
     zone_shapes = p.getVisualShapeData(4, physicsClientId=cid)
@@ -98,11 +108,12 @@ def test_zone_credit_boundaries_partial_credit_and_undo(fast_env):
     for body in particles:
         _put_local(fast_env, body, 0.1, 0.1)
     assert task.reward(fast_env) == 0.0
-    # Strict |x|, |y| < 0.06 in the (rotated) zone frame and z < 0.30 (docs/benchmark.md §7.3).
+    # Strict |x|, |y| < 0.06 in the (rotated) zone frame and z < 0.30 (docs/benchmark.md §7.3),
+    # tested on the cube's one point.
     for (x, y, z), inside in [((0.059, 0.0, 0.005), True), ((0.061, 0.0, 0.005), False),
                               ((-0.059, 0.059, 0.005), True), ((0.0, -0.0605, 0.005), False),
                               ((0.0, 0.0, 0.29), True), ((0.0, 0.0, 0.31), False)]:
-        _put_local(fast_env, particles[0], x, y, z)
+        _put_point_local(fast_env, particles[0], x, y, z)
         assert task.stage_credit(fast_env, goal) == pytest.approx(0.02 if inside else 0.0), (x, y, z)
     _put_local(fast_env, particles[0], 0.1, 0.1)
     assert task.reward(fast_env) == 0.0
@@ -117,6 +128,22 @@ def test_zone_credit_boundaries_partial_credit_and_undo(fast_env):
     _put_local(fast_env, particles[-1], 0.0, -0.02)
     assert task.reward(fast_env) == pytest.approx(0.02)
     assert task.total_reward == pytest.approx(1.0) and task.done() and not task.goals
+
+
+def test_zone_tests_the_cube_corner_not_its_centre(fast_env):
+    fast_env.reset(TASK, 3)
+    task, goal = fast_env.task, fast_env.task.goals[0]
+    particles = _particles(fast_env)
+    for body in particles:
+        _put_local(fast_env, body, 0.1, 0.1)
+    cube = particles[0]
+    # Centre 3 mm inside the −x edge: square to the zone the corner is 2 mm outside; turned by
+    # π the same corner points inward and counts. The point turns with the cube (§8.10).
+    for x, yaw, inside in [(-0.057, 0.0, False), (-0.057, np.pi, True),
+                           (0.063, 0.0, True), (0.063, np.pi, False),  # centre outside the +x edge
+                           (0.0, 0.0, True), (0.0, 0.7, True)]:
+        _put_local(fast_env, cube, x, 0.0, yaw=yaw)
+        assert task.stage_credit(fast_env, goal) == pytest.approx(0.02 if inside else 0.0), (x, yaw)
 
 
 def _one_push(env, seed, record=None):

@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from conftest import teleport
 
 from ravens_sim.__main__ import run_episode
-from ravens_sim.geometry import IDENTITY_QUAT
+from ravens_sim.assets import BOWL_INERTIAL_OFFSET, BOWL_MESH_OFFSET
+from ravens_sim.constants import PIXEL_SIZE, TASK_BOUNDS
+from ravens_sim.geometry import IDENTITY_QUAT, compose, invert, rotate
 from ravens_sim.tasks import TASKS, make_task, seeds
+from ravens_sim.tasks.base import grid_points
 
 IMPLEMENTED = ["block-insertion", "place-red-in-green", "align-box-corner", "assembling-kits",
                "packing-boxes", "towers-of-hanoi", "stack-block-pyramid", "palletizing-boxes",
@@ -19,6 +24,12 @@ LONG_EPISODES = {"towers-of-hanoi", "stack-block-pyramid", "palletizing-boxes",
                  "manipulating-rope", "sweeping-piles", "assembling-kits", "packing-boxes"}
 FULL_EPISODE_PARAMS = [pytest.param(t, marks=pytest.mark.slow) if t in LONG_EPISODES else t
                        for t in IMPLEMENTED]
+#: The tasks scored by the zone metric (docs/benchmark.md §7.3), and the point count each of
+#: their objects has: 1 for sweeping-piles' 1 cm cubes (a corner, §8.10), 45 for the
+#: palletizing boxes, and per axis ceil(d / 0.02) for packing-boxes' random boxes.
+ZONE_TASKS = ["packing-boxes", "palletizing-boxes", "sweeping-piles"]
+EXPECTED_POINTS = {"sweeping-piles": lambda dims: 1, "palletizing-boxes": lambda dims: 45,
+                   "packing-boxes": lambda dims: int(np.prod(np.ceil(np.asarray(dims) / 0.02)))}
 
 
 def test_registry_and_unknown_name():
@@ -91,6 +102,36 @@ def test_untouched_scene_scores_zero(fast_env, task):
     fast_env.reset(task, 5)
     assert fast_env.task.reward(fast_env) == 0.0
     assert not fast_env.task.done()
+    # Point sets belong to zone stages only.
+    assert all((g.points is None) == (g.metric == "pose") for g in fast_env.task.goals)
+    assert any(g.metric == "zone" for g in fast_env.task.goals) == (task in ZONE_TASKS)
+
+
+def test_grid_points_follow_the_originals_arange_rule():
+    # Per axis arange(-d/2, d/2, 0.02): a 1 cm cube has one point, its (-x, -y, -z) corner.
+    assert np.array_equal(grid_points((0.01, 0.01, 0.01)), [[-0.005, -0.005, -0.005]])
+    block = grid_points((0.04, 0.04, 0.04))  # [-0.02, 0.0] per axis: 8 points, not centred
+    assert block.shape == (8, 3)
+    assert {tuple(np.round(pt, 12) + 0.0) for pt in block} == set(itertools.product((-0.02, 0.0),
+                                                                                   repeat=3))
+    box = grid_points((0.05, 0.03, 0.02))  # 3 x 2 x 1
+    assert box.shape == (6, 3) and np.allclose(box[0], (-0.025, -0.015, -0.01))
+    assert np.allclose(box[-1], (0.015, 0.005, -0.01))
+    with pytest.raises(ValueError, match="three positive extents"):
+        grid_points((0.04, 0.0, 0.04))
+
+
+@pytest.mark.parametrize("task", ZONE_TASKS)
+def test_point_set_sizes_per_zone_task(fast_env, task):
+    fast_env.reset(task, 5)
+    goal = next(g for g in fast_env.task.goals if g.metric == "zone")
+    assert set(goal.points) == {body for body, _ in goal.objects}
+    for body, _ in goal.objects:
+        dims = fast_env.dimensions(body)
+        pts = goal.points[body]
+        assert pts.shape == (EXPECTED_POINTS[task](dims), 3), (task, body, dims)
+        assert np.allclose(pts[0], -dims / 2)  # anchored at a corner (docs/benchmark.md §7.3)
+        assert np.all(pts < dims / 2)
 
 
 def _place(env, body, target):
@@ -164,6 +205,42 @@ def test_place_red_in_green_tolerance_and_symmetry(fast_env):
     assert fast_env.task.stage_credit(fast_env, goal) == 1.0  # within 5 cm, any yaw
     teleport(fast_env, block, ((bowl[0][0] + 0.055, bowl[0][1], 0.02), IDENTITY_QUAT))
     assert fast_env.task.stage_credit(fast_env, goal) == 0.0
+
+
+def _bowl_centre(env, body):
+    """Centre of a body's pixels in the oracle view: the visible bowl's axis (cell centres)."""
+    _, _, mask = env.oracle_view()
+    rows, cols = np.nonzero(mask == body % 256)
+    assert rows.size > 500  # a whole bowl, not occluded
+    return np.array([TASK_BOUNDS[0, 0] + (cols.mean() + 0.5) * PIXEL_SIZE,
+                     TASK_BOUNDS[1, 0] + (rows.mean() + 0.5) * PIXEL_SIZE])
+
+
+def test_bowl_goal_point_is_off_its_visible_centre_as_in_the_original(fast_env):
+    seed = _seed_with_blocks(1)
+    fast_env.reset("place-red-in-green", seed)
+    task = fast_env.task
+    goal = task.goals[0]
+    bowls = fast_env.objects["fixed"]
+    assert len(bowls) == len(goal.targets)
+    for bowl, target in zip(bowls, goal.targets, strict=True):
+        # The goal point is the body origin (the sampled pose); the visible bowl is centred
+        # (-0.0254, +0.0089) from it in the bowl's frame, 2.7 cm away (docs/benchmark.md §9.2).
+        seen = _bowl_centre(fast_env, bowl)
+        expected = target[0][:2] + rotate(target[1], BOWL_MESH_OFFSET)[:2]
+        assert np.linalg.norm(seen - expected) < 0.003
+        assert 0.024 < np.linalg.norm(seen - target[0][:2]) < 0.030
+        # PyBullet's base pose is the inertial frame, (-0.01, 0, 0.02) from the origin.
+        assert np.allclose(fast_env.pose(bowl)[0], target[0] + rotate(target[1], BOWL_INERTIAL_OFFSET),
+                           atol=1e-6)
+    # The oracle drops the block's centre on the goal point, not on the visible centre, and
+    # that still scores (5 cm tolerance).
+    block = goal.objects[0][0]
+    action = task.oracle(fast_env)
+    landing = compose(compose(action["pose1"], invert(action["pose0"])), fast_env.pose(block))[0]
+    assert min(np.linalg.norm(landing[:2] - t[0][:2]) for t in goal.targets) < 1e-6
+    result = fast_env.step(action)
+    assert result["reward"] == pytest.approx(1.0) and result["done"] and not result["timed_out"]
 
 
 def test_zone_metric_counts_points_inside(fast_env):

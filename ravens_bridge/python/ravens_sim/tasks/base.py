@@ -31,6 +31,8 @@ if TYPE_CHECKING:
 
 #: The zone metric's height limit (docs/benchmark.md §1, 7.3).
 ZONE_Z_MAX = 0.30
+#: Spacing of the zone metric's object point grid (docs/benchmark.md §7.3).
+ZONE_POINT_SPACING = 0.02
 
 
 @dataclass
@@ -79,6 +81,34 @@ def seeds(split: str, n: int, start: int = 0) -> list[int]:
     if split not in offsets:
         raise ValueError(f"unknown split {split!r}; valid: train, test")
     return [2 * (start + i) + offsets[split] for i in range(n)]
+
+
+def grid_points(dims, spacing: float = ZONE_POINT_SPACING) -> np.ndarray:
+    """The original's zone-metric point set of an object with extents `dims` (docs/benchmark.md §7.3).
+
+    Per axis `np.arange(-d/2, d/2, spacing)`: from −d/2 in steps of `spacing`
+    while strictly below d/2, so the grid is anchored at the −x, −y, −z
+    corner and is not centred. A 1 cm cube gets the single point
+    (−5, −5, −5) mm, its corner (docs/benchmark.md §8.10); a 4 cm cube gets
+    2 x 2 x 2 = 8 points at −2 and 0 cm per axis.
+
+    Args:
+        dims: (dx, dy, dz) extents in metres, as PyBullet reports them for the
+            body's first visual shape.
+        spacing: grid spacing.
+
+    Returns:
+        (N, 3) points in the object frame, x slowest and z fastest.
+
+    Raises:
+        ValueError: unless `dims` holds three positive extents.
+    """
+    dims = np.asarray(dims, np.float64)
+    if dims.shape != (3,) or not np.all(dims > 0):
+        raise ValueError(f"grid_points needs three positive extents, got {dims.tolist()}")
+    axes = [np.arange(-d / 2, d / 2, spacing) for d in dims]
+    grid = np.meshgrid(*axes, indexing="ij")
+    return np.stack([g.reshape(-1) for g in grid], axis=1)
 
 
 def erode(free: np.ndarray, k: int) -> np.ndarray:
@@ -322,8 +352,10 @@ class Task:
         return (156 * shade / 255, 117 * shade / 255, 95 * shade / 255, 1.0)
 
     @staticmethod
-    def object_points(env: Environment, body: int, spacing: float = 0.02) -> np.ndarray:
-        """Zone-metric point grid of a body from its first visual shape's extents (docs/benchmark.md §7.3).
+    def object_points(env: Environment, body: int, spacing: float = ZONE_POINT_SPACING) -> np.ndarray:
+        """Zone-metric point set of a body: `grid_points` of its first visual shape's extents.
+
+        Every zone task builds its objects' points here (docs/benchmark.md §7.3).
 
         Args:
             env: the environment.
@@ -333,10 +365,7 @@ class Task:
         Returns:
             (N, 3) points in the body frame.
         """
-        dims = env.dimensions(body)
-        axes = [np.arange(-d / 2, d / 2, spacing) for d in dims]
-        grid = np.meshgrid(*axes, indexing="ij")
-        return np.stack([g.reshape(-1) for g in grid], axis=1)
+        return grid_points(env.dimensions(body), spacing)
 
     # --- Oracle (7.6) -------------------------------------------------------
 

@@ -1,4 +1,15 @@
-"""place-red-in-green (docs/benchmark.md §8.2): put every red block into a green bowl, among distractors."""
+"""place-red-in-green (docs/benchmark.md §8.2): put every red block into a green bowl, among distractors.
+
+The bowls have the original's off-centre geometry (`assets.bowl`, docs/benchmark.md
+§9.2, 17.12): the bowl itself (visual and collision) is centred at
+(−0.0254, +0.0089, 0) in its body frame and its inertial frame is at
+(−0.01, 0, 0.02). The goal targets are the bowls' sampled poses, i.e. the body
+origins, so each goal point lies about 2.7 cm from the visible bowl centre, in
+a direction that turns with the bowl's (invisible) yaw; the oracle drops each
+block's centre on that goal point, as the original's does, and the 5 cm
+tolerance still counts it. A centred bowl would make the goal point visible and
+the task easier for a learned policy than the original.
+"""
 
 from __future__ import annotations
 

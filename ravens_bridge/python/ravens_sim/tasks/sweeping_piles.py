@@ -9,10 +9,14 @@ Scene, in load order (docs/benchmark.md §8.10):
    x ~ U[0.40, 0.60), y ~ U[−0.10, 0.10), yaw ~ U[0, 2π) in that order, at
    z = 0.01, with no collision avoidance (the first settle separates them).
 
-Goal: one zone stage over the 50 cubes (one point each, its centre), zone
-(zone pose, (0.12, 0.12, 0)), all-ones 50 x 1 matches, replace on, rotations
-off, max 1; each cube is worth 0.02 and completion needs all 50 inside
-(49/50 misses the 0.01 tolerance; docs/benchmark.md §17.11). The end effector is the
+Goal: one zone stage over the 50 cubes, zone (zone pose, (0.12, 0.12, 0)),
+all-ones 50 x 1 matches, replace on, rotations off, max 1; each cube is worth
+0.02 and completion needs all 50 inside (49/50 misses the 0.01 tolerance;
+docs/benchmark.md §17.11). Each cube's zone test point is the original's
+(`Task.object_points`, docs/benchmark.md §7.3, 8.10): the arange grid of a 1 cm
+cube is the single point (−5, −5, −5) mm of the cube's frame, a corner about
+8.7 mm from the centre that turns with the cube, so a cube whose centre is just
+inside the zone may still count as outside and vice versa. The end effector is the
 spatula and the primitive the push (docs/benchmark.md §5.2, 6.2). The generic oracle (7.6)
 pushes from the cube farthest from the zone centre toward the zone centre.
 """
@@ -98,7 +102,7 @@ class SweepingPiles(Task):
             theta = self.rng.rand() * 2 * np.pi
             bodies.append(env.add_object(cube, (np.array([x, y, PILE_Z]), yaw_quat(theta)),
                                          category="rigid"))
-        points = {body: np.zeros((1, 3)) for body in bodies}
+        points = {body: self.object_points(env, body) for body in bodies}
         self.add_goal(objects=[(body, 0.0) for body in bodies],
                       matches=np.ones((N_PARTICLES, 1)), targets=[zone_pose], replace=True,
                       rotations=False, metric="zone", max_reward=1.0,
