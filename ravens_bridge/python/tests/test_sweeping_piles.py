@@ -101,12 +101,17 @@ def test_scene_and_draw_order(fast_env):
     assert max(s[3][0] for s in zone_shapes) == pytest.approx(0.12)
 
 
-def test_zone_credit_boundaries_partial_credit_and_undo(fast_env):
-    fast_env.reset(TASK, 3)
-    task, goal = fast_env.task, fast_env.task.goals[0]
-    particles = _particles(fast_env)
+def _scene_with_every_cube_outside(env):
+    """Seed 3's scene with every cube moved out of the zone; returns (task, goal, cubes)."""
+    env.reset(TASK, 3)
+    particles = _particles(env)
     for body in particles:
-        _put_local(fast_env, body, 0.1, 0.1)
+        _put_local(env, body, 0.1, 0.1)
+    return env.task, env.task.goals[0], particles
+
+
+def test_zone_credit_boundaries_partial_credit_and_undo(fast_env):
+    task, goal, particles = _scene_with_every_cube_outside(fast_env)
     assert task.reward(fast_env) == 0.0
     # Strict |x|, |y| < 0.06 in the (rotated) zone frame and z < 0.30 (docs/benchmark.md §7.3),
     # tested on the cube's one point.
@@ -131,11 +136,7 @@ def test_zone_credit_boundaries_partial_credit_and_undo(fast_env):
 
 
 def test_zone_tests_the_cube_corner_not_its_centre(fast_env):
-    fast_env.reset(TASK, 3)
-    task, goal = fast_env.task, fast_env.task.goals[0]
-    particles = _particles(fast_env)
-    for body in particles:
-        _put_local(fast_env, body, 0.1, 0.1)
+    task, goal, particles = _scene_with_every_cube_outside(fast_env)
     cube = particles[0]
     # Centre 3 mm inside the −x edge: square to the zone the corner is 2 mm outside; turned by
     # π the same corner points inward and counts. The point turns with the cube (§8.10).
