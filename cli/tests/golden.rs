@@ -2,10 +2,11 @@
 //! per-iteration losses and every checkpoint file) and the action each model kind chooses on a
 //! recorded observation (block-insertion test seed 1, fused by the simulator).
 //!
-//! The golden file `cli/tests/fixtures/golden.json` records the CPU it was made on. On that CPU
-//! model every loss and checkpoint byte must match exactly; on another CPU libtorch may pick
-//! other kernels, so losses, tensor sums and logits are compared to a relative 1e-3 and the
-//! chosen pixels must match. Regenerate with `TPTF_BLESS=1 cargo test -p tptf-cli --test golden`
+//! The golden file `cli/tests/fixtures/golden.json` records the CPU it was made on (model name
+//! and a digest of its flags). On that CPU every loss, checkpoint byte and chosen action must
+//! match exactly; on another CPU libtorch may pick other kernels, so losses, tensor sums and logit
+//! sums are compared to a relative 1e-3 and the argmaxes are left out (a near-tie could flip
+//! them). Regenerate with `TPTF_BLESS=1 cargo test -p tptf-cli --test golden`
 //! only for a deliberate change of behaviour, and say so in the commit.
 
 mod common;
@@ -28,16 +29,28 @@ fn fixtures() -> PathBuf {
     PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures"))
 }
 
+/// The CPU's model name and a digest of its flags: libtorch picks its kernels by instruction set,
+/// and virtual machines of different generations can report the same model name.
 fn cpu_model() -> String {
-    std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("model name"))
-                .and_then(|l| l.split(':').nth(1))
-                .map(|m| m.trim().to_string())
-        })
-        .unwrap_or_else(|| "unknown".into())
+    let cpuinfo = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
+    let field = |key: &str| {
+        cpuinfo
+            .lines()
+            .find(|l| l.split(':').next().is_some_and(|k| k.trim() == key))
+            .and_then(|l| l.split_once(':'))
+            .map(|(_, v)| v.trim().to_string())
+            .unwrap_or_else(|| "unknown".into())
+    };
+    let mut flags: Vec<&str> = Vec::new();
+    let all = field("flags");
+    flags.extend(all.split_whitespace());
+    flags.sort_unstable();
+    let digest: String = Sha256::digest(flags.join(" ").as_bytes())
+        .iter()
+        .take(8)
+        .map(|b| format!("{b:02x}"))
+        .collect();
+    format!("{} (flags {digest})", field("model name"))
 }
 
 fn sha256(path: &Path) -> String {
@@ -177,7 +190,8 @@ fn diff(want: &Value, got: &Value, path: &str, exact: bool, out: &mut Vec<String
             let keys: std::collections::BTreeSet<_> = a.keys().chain(b.keys()).collect();
             for k in keys {
                 let (x, y) = (a.get(k).unwrap_or(&Value::Null), b.get(k).unwrap_or(&Value::Null));
-                if k == "sha256" && !exact {
+                // Bytes, and argmaxes that a near-tie could flip, only on the blessing CPU.
+                if !exact && matches!(k.as_str(), "sha256" | "action" | "pick_pixel") {
                     continue;
                 }
                 diff(x, y, &format!("{path}.{k}"), exact, out);
