@@ -35,26 +35,33 @@ fn output(cmd: &str, args: &[&str]) -> Option<String> {
     out.status.success().then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
 }
 
+/// The CPU's model name and its flags, sorted (`/proc/cpuinfo`'s first processor; `"unknown"`
+/// and none where it cannot be read).
+pub fn cpu() -> (String, Vec<String>) {
+    let cpuinfo = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
+    let field = |key: &str| {
+        cpuinfo
+            .lines()
+            .find(|l| l.split(':').next().is_some_and(|k| k.trim() == key))
+            .and_then(|l| l.split_once(':'))
+            .map(|(_, v)| v.trim().to_string())
+    };
+    let model = field("model name").unwrap_or_else(|| "unknown".into());
+    let mut flags: Vec<String> = field("flags")
+        .map(|f| f.split_whitespace().map(str::to_string).collect())
+        .unwrap_or_default();
+    flags.sort();
+    flags.dedup();
+    (model, flags)
+}
+
 impl Provenance {
     /// Collects provenance for a result computed on `device`.
     pub fn collect(device: tch::Device) -> Self {
         let commit = output("git", &["rev-parse", "HEAD"]).unwrap_or_else(|| "unknown".into());
         let dirty = output("git", &["status", "--porcelain", "--untracked-files=no"])
             .is_some_and(|s| !s.is_empty());
-        let cpuinfo = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
-        let field = |key: &str| {
-            cpuinfo
-                .lines()
-                .find(|l| l.split(':').next().is_some_and(|k| k.trim() == key))
-                .and_then(|l| l.split_once(':'))
-                .map(|(_, v)| v.trim().to_string())
-        };
-        let cpu = field("model name").unwrap_or_else(|| "unknown".into());
-        let mut cpu_flags: Vec<String> = field("flags")
-            .map(|f| f.split_whitespace().map(str::to_string).collect())
-            .unwrap_or_default();
-        cpu_flags.sort();
-        cpu_flags.dedup();
+        let (cpu, cpu_flags) = cpu();
         let device = match device {
             tch::Device::Cuda(i) => {
                 let name = output("nvidia-smi", &["--query-gpu=name", "--format=csv,noheader"])

@@ -32,25 +32,13 @@ fn fixtures() -> PathBuf {
 /// The CPU's model name and a digest of its flags: libtorch picks its kernels by instruction set,
 /// and virtual machines of different generations can report the same model name.
 fn cpu_model() -> String {
-    let cpuinfo = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
-    let field = |key: &str| {
-        cpuinfo
-            .lines()
-            .find(|l| l.split(':').next().is_some_and(|k| k.trim() == key))
-            .and_then(|l| l.split_once(':'))
-            .map(|(_, v)| v.trim().to_string())
-            .unwrap_or_else(|| "unknown".into())
-    };
-    let mut flags: Vec<&str> = Vec::new();
-    let all = field("flags");
-    flags.extend(all.split_whitespace());
-    flags.sort_unstable();
+    let (model, flags) = tptf_cli::provenance::cpu();
     let digest: String = Sha256::digest(flags.join(" ").as_bytes())
         .iter()
         .take(8)
         .map(|b| format!("{b:02x}"))
         .collect();
-    format!("{} (flags {digest})", field("model name"))
+    format!("{model} (flags {digest})")
 }
 
 fn sha256(path: &Path) -> String {

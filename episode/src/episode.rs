@@ -292,8 +292,9 @@ impl Episode {
         }
 
         let writer = zip.finish().map_err(zip_err)?;
-        let file = writer.into_inner().map_err(|e| io_error(tmp, e.into_error()))?;
-        file.sync_all().map_err(|e| io_error(tmp, e))
+        // flushed here; synced and renamed by `write_atomic_with`
+        writer.into_inner().map_err(|e| io_error(tmp, e.into_error()))?;
+        Ok(())
     }
 
     /// Reads an episode written by [`Episode::write_npz`]; errors name the file and the member

@@ -23,7 +23,7 @@ use tptf_episode::{ObjectState, PickPlace, Pose, AGENT};
 pub const PROTOCOL_VERSION: u64 = 2;
 
 /// The `hello` reply: protocol, process, and the benchmark constants of the Python side.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 pub struct Hello {
     /// Protocol version.
     pub protocol: u64,
@@ -38,7 +38,7 @@ pub struct Hello {
 }
 
 /// The workspace of a [`Hello`] reply.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 pub struct HelloWorkspace {
     /// `[[x0, x1], [y0, y1], [z0, z1]]` in metres.
     pub bounds: [[f64; 2]; 3],
@@ -245,17 +245,7 @@ impl Worker {
             output: BufReader::with_capacity(1 << 20, stdout),
             pid,
             episode: Episode::default(),
-            hello: Hello {
-                protocol: 0,
-                pid,
-                tasks: Vec::new(),
-                workspace: HelloWorkspace {
-                    bounds: [[0.0; 2]; 3],
-                    pixel_size: 0.0,
-                    heightmap_shape: [0; 2],
-                },
-                cameras: Vec::new(),
-            },
+            hello: Hello::default(), // replaced by the worker's reply below
         };
         let frame = worker.request(&json!({"op": "hello"}))?;
         let version = frame.header.get("protocol").and_then(Value::as_u64);

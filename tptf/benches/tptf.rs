@@ -12,17 +12,10 @@ use tptf_core::heads::place_from_maps;
 use tptf_core::model::PickPlaceModel;
 use tptf_core::{testing, train};
 
-/// TpTf or, named `tptf-xs`, TpTf-xs of `cfg`'s schema.
-fn build(name: &str, cfg: &TptfConfig) -> Result<Tptf, tptf_core::CoreError> {
-    match name {
-        "tptf-xs" => TptfXsConfig(*cfg).build(tch::Device::Cpu),
-        _ => cfg.build(tch::Device::Cpu),
-    }
-}
-
-fn model(name: &str, cfg: &TptfConfig) -> Tptf {
+/// A model built with libtorch's generator seeded by 0.
+fn seeded(build: impl FnOnce() -> Result<Tptf, tptf_core::CoreError>) -> Tptf {
     tch::manual_seed(0);
-    build(name, cfg).unwrap()
+    build().unwrap()
 }
 
 fn iteration(c: &mut Criterion) {
@@ -31,8 +24,12 @@ fn iteration(c: &mut Criterion) {
     g.sample_size(10)
         .warm_up_time(Duration::from_secs(1))
         .measurement_time(Duration::from_secs(20));
-    for (name, cfg) in [("tptf", TptfConfig::paper()), ("tptf-xs", TptfConfig::paper_xs())] {
-        let m = model(name, &cfg);
+    let cpu = tch::Device::Cpu;
+    let models = [
+        ("tptf", seeded(|| TptfConfig::paper().build(cpu))),
+        ("tptf-xs", seeded(|| TptfXsConfig::paper().build(cpu))),
+    ];
+    for (name, m) in models {
         let mut opt = train::adam(m.var_store(), 1e-4).unwrap();
         g.bench_function(name, |b| {
             b.iter(|| train::train_step(&m, &mut opt, &obs, &testing::paper_labels()).unwrap())
@@ -43,7 +40,7 @@ fn iteration(c: &mut Criterion) {
 
 fn parts(c: &mut Criterion) {
     let obs = testing::observation(320, 160, 0);
-    let m = model("tptf", &TptfConfig::paper());
+    let m = seeded(|| TptfConfig::paper().build(tch::Device::Cpu));
     let mut g = c.benchmark_group("tptf_parts");
     g.sample_size(10)
         .warm_up_time(Duration::from_secs(1))

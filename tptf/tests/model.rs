@@ -12,14 +12,6 @@ use tptf_core::testing;
 use tptf_episode::Pixel;
 use tptf_episode::Workspace;
 
-/// TpTf or, named `tptf-xs`, TpTf-xs of `cfg`'s schema.
-fn build(name: &str, cfg: &TptfConfig) -> Result<Tptf, tptf_core::CoreError> {
-    match name {
-        "tptf-xs" => TptfXsConfig(*cfg).build(tch::Device::Cpu),
-        _ => cfg.build(tch::Device::Cpu),
-    }
-}
-
 fn tiny(seed: i64) -> Tptf {
     tch::set_num_threads(1);
     testing::seeded(seed, || TptfConfig::tiny().build(tch::Device::Cpu).unwrap())
@@ -78,19 +70,22 @@ fn place_logits_use_the_shared_crop_and_correlation_conventions() {
     assert!((got - want).abs().max().double_value(&[]) < 1e-3);
 }
 
-/// TpTf's tiny config and a smaller-embedding (TpTf-xs-like) variant of it.
-fn tiny_variants() -> [(&'static str, TptfConfig); 2] {
+/// TpTf's tiny model and, built as TpTf-xs, a smaller-embedding variant of it (each seeded 4).
+fn tiny_variants() -> [(&'static str, Tptf); 2] {
     let mut xs = TptfConfig::tiny();
     xs.backbone.dim = 12;
     xs.attention.head_dim = 6;
-    [("tptf", TptfConfig::tiny()), ("tptf-xs", xs)]
+    let cpu = tch::Device::Cpu;
+    [
+        ("tptf", testing::seeded(4, || TptfConfig::tiny().build(cpu).unwrap())),
+        ("tptf-xs", testing::seeded(4, || TptfXsConfig(xs).build(cpu).unwrap())),
+    ]
 }
 
 #[test]
 fn one_sample_is_overfit_and_decoded_back_to_its_labels() {
-    for (name, cfg) in tiny_variants() {
-        tch::set_num_threads(1);
-        let m = testing::seeded(4, || build(name, &cfg).unwrap());
+    tch::set_num_threads(1);
+    for (name, m) in tiny_variants() {
         let obs = testing::observation(32, 16, 5);
         let labels = Labels { pick: Pixel::new(9, 4), place: Pixel::new(22, 11), rotation: 3 };
         let (first, last) = testing::overfit(&m, &obs, &labels, 60, 1e-2).unwrap();
