@@ -21,3 +21,4 @@ transport:
   interp: nearest
   crop_strategy: window
   correlation: fft
+  logit_scale: inv-sqrt-d  # place logits / sqrt(C c^2): a choice the thesis does not state (results/diagnosis)

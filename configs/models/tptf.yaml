@@ -21,3 +21,4 @@ transport:
   interp: nearest         # as the original agent's rotated crops
   crop_strategy: window   # sample only the crop (same values as rotating the whole map)
   correlation: fft        # same values as conv2d, much cheaper backward
+  logit_scale: inv-sqrt-d # place logits / sqrt(C c^2): a choice the thesis does not state (results/diagnosis)
