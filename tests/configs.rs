@@ -112,7 +112,7 @@ fn experiment_configs_reject_inconsistent_counts_naming_the_field() {
     let err = format!("{:#}", cfg.validate().unwrap_err());
     assert!(err.contains("train.n_demos"), "{err}");
     let mut cfg = ExperimentConfig::from_yaml_file(&path).unwrap();
-    cfg.task = "stack-blocks".into();
+    cfg.task = Some("stack-blocks".into());
     let err = format!("{:#}", cfg.validate().unwrap_err());
     assert!(err.contains("`task`") && err.contains("block-insertion"), "{err}");
     let text =
@@ -178,4 +178,34 @@ fn the_quickstart_resolves_to_the_config_of_its_committed_run() {
     )
     .unwrap();
     assert_eq!(cfg, committed);
+}
+
+#[test]
+fn a_multi_task_config_defaults_to_all_ten_tasks_and_names_bad_task_lists() {
+    let path = repo().join("configs/paper/multi-task-tptf.yaml");
+    let cfg = ExperimentConfig::from_yaml_file(&path).unwrap();
+    assert_eq!(cfg.tasks().len(), 10);
+    assert!(cfg.task.is_none());
+    assert_eq!(cfg.task_label(), "10 tasks, κ = 1");
+    let check = |edit: &dyn Fn(&mut ExperimentConfig), field: &str| {
+        let mut cfg = ExperimentConfig::from_yaml_file(&path).unwrap();
+        edit(&mut cfg);
+        let err = format!("{:#}", cfg.validate().unwrap_err());
+        assert!(err.contains(field), "expected `{field}` in: {err}");
+    };
+    check(&|c| c.multi_task.as_mut().unwrap().kappa = 0, "multi_task.kappa");
+    check(
+        &|c| c.multi_task.as_mut().unwrap().tasks[3] = "stack-cups".into(),
+        "multi_task.tasks[3]",
+    );
+    check(
+        &|c| {
+            c.multi_task.as_mut().unwrap().tasks[4] =
+                c.multi_task.as_ref().unwrap().tasks[0].clone()
+        },
+        "listed twice",
+    );
+    check(&|c| c.multi_task.as_mut().unwrap().tasks.clear(), "multi_task.tasks");
+    check(&|c| c.task = Some("block-insertion".into()), "not both");
+    check(&|c| c.multi_task = None, "`task`");
 }

@@ -1,5 +1,6 @@
-//! Experiment configs (`configs/{smoke,cpu,paper}/*.yaml`): one task, one model, how many
-//! demonstrations to generate and train on, the training schedule and the evaluation.
+//! Experiment configs (`configs/{smoke,cpu,paper}/*.yaml`): one task (or, for a multi-task
+//! run, a list of tasks and κ), one model, how many demonstrations to generate and train on, the
+//! training schedule and the evaluation.
 //!
 //! The protocol follows docs/benchmark.md §10–§11 (thesis §4.1): train seeds even and test
 //! seeds odd, only successful demonstrations kept, one sample per iteration drawn from
@@ -20,6 +21,20 @@
 //! directory (so `configs/cpu/x.yaml` finds `configs/models/`). The resolved config, with the
 //! whole model inline under `kind`, is what a run directory keeps as `config.yaml`; a file whose
 //! `model` has `kind` instead of `name` is read as such a resolved config.
+//!
+//! # Multi-task runs
+//!
+//! Instead of `task`, a multi-task experiment (thesis §3.5) has
+//!
+//! ```yaml
+//! multi_task:
+//!   tasks: [block-insertion, towers-of-hanoi]   # default: all ten
+//!   kappa: 1                                    # demonstrations per block of Algorithm 1
+//! ```
+//!
+//! and every `data` and `train.n_demos` count is per task: each task has its own datasets,
+//! demonstration subset and test seeds ([`tptf_core::sampler`] for how the iterations are
+//! spread over the tasks).
 
 use crate::config::ModelConfig;
 use anyhow::{bail, Context, Result};
@@ -47,8 +62,12 @@ pub enum Scale {
 pub struct ExperimentConfig {
     /// Run name: the run directory is `<runs_dir>/<name>`.
     pub name: String,
-    /// Ravens task.
-    pub task: String,
+    /// Ravens task of a single-task run (exactly one of `task` and `multi_task`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub task: Option<String>,
+    /// A multi-task run: its tasks and κ.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub multi_task: Option<MultiTaskConfig>,
     /// What the results may be compared with.
     pub scale: Scale,
     /// Directory holding the runs.
@@ -66,16 +85,31 @@ pub struct ExperimentConfig {
     pub eval: EvalConfig,
 }
 
+/// The tasks of a multi-task run and the sampler's block size (thesis §3.5, Algorithm 1).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MultiTaskConfig {
+    /// The tasks, in the order their demonstration subsets are drawn (default: all ten).
+    #[serde(default = "all_tasks")]
+    pub tasks: Vec<String>,
+    /// κ: demonstrations of one task trained on before switching (1, 10, 100 in the thesis).
+    pub kappa: u64,
+}
+
+fn all_tasks() -> Vec<String> {
+    TASKS.iter().map(|t| t.to_string()).collect()
+}
+
 /// Where the demonstrations live and how many to generate.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DataConfig {
     /// Dataset root: episodes go to `<root>/<task>-<split>/`.
     pub root: PathBuf,
-    /// Successful train-split episodes to generate (even seeds).
+    /// Successful train-split episodes to generate (even seeds), per task.
     pub train_episodes: usize,
-    /// Successful test-split episodes to generate (odd seeds); their seeds are the evaluation
-    /// scenes (docs/benchmark.md §11).
+    /// Successful test-split episodes to generate (odd seeds), per task; their seeds are the
+    /// evaluation scenes (docs/benchmark.md §11).
     pub test_episodes: usize,
     /// Also store the three raw camera images per step (about 6 MB per step before compression).
     #[serde(default)]
@@ -86,8 +120,8 @@ pub struct DataConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrainConfig {
-    /// Episodes the run samples from, drawn without replacement with `seed` (1, 10, 100, 1000
-    /// in the thesis).
+    /// Episodes the run samples from (per task), drawn without replacement with `seed` (1, 10,
+    /// 100, 1000 in the thesis).
     pub n_demos: usize,
     /// Training iterations (one sample each; 40 000 in the thesis).
     pub iterations: u64,
@@ -129,8 +163,36 @@ impl ExperimentConfig {
         if self.name.is_empty() || self.name.contains('/') || self.name.starts_with('.') {
             field("name", format!("must be a plain directory name, got {:?}", self.name))?;
         }
-        if !is_task(&self.task) {
-            field("task", format!("unknown task {:?}; valid: {}", self.task, TASKS.join(", ")))?;
+        let unknown = |task: &str| format!("unknown task {task:?}; valid: {}", TASKS.join(", "));
+        match (&self.task, &self.multi_task) {
+            (Some(task), None) if !is_task(task) => field("task", unknown(task))?,
+            (Some(_), None) => {}
+            (None, Some(m)) => {
+                if m.tasks.is_empty() {
+                    field("multi_task.tasks", "must name at least one task".into())?;
+                }
+                for (i, task) in m.tasks.iter().enumerate() {
+                    if !is_task(task) {
+                        field(&format!("multi_task.tasks[{i}]"), unknown(task))?;
+                    }
+                    if m.tasks[..i].contains(task) {
+                        field(
+                            &format!("multi_task.tasks[{i}]"),
+                            format!("{task:?} is listed twice"),
+                        )?;
+                    }
+                }
+                if m.kappa == 0 {
+                    field("multi_task.kappa", "must be >= 1".into())?;
+                }
+            }
+            (Some(_), Some(_)) => field(
+                "task",
+                "a config has either `task` (single-task) or `multi_task`, not both".into(),
+            )?,
+            (None, None) => {
+                field("task", "missing: name a task, or give `multi_task: {tasks, kappa}`".into())?
+            }
         }
         if self.workers == 0 {
             field("workers", "must be >= 1".into())?;
@@ -216,9 +278,27 @@ impl ExperimentConfig {
         self.runs_dir.join(&self.name)
     }
 
-    /// The dataset directory of a split.
-    pub fn dataset_dir(&self, split: Split) -> PathBuf {
-        tptf_episode::dataset::dataset_dir(&self.data.root, &self.task, split)
+    /// The run's tasks: the one task, or the multi-task list in its order.
+    pub fn tasks(&self) -> Vec<String> {
+        match (&self.task, &self.multi_task) {
+            (_, Some(m)) => m.tasks.clone(),
+            (Some(task), None) => vec![task.clone()],
+            (None, None) => Vec::new(),
+        }
+    }
+
+    /// What the run trains on, for titles and messages: the task, or "N tasks, κ = K".
+    pub fn task_label(&self) -> String {
+        match (&self.task, &self.multi_task) {
+            (_, Some(m)) => format!("{} tasks, κ = {}", m.tasks.len(), m.kappa),
+            (Some(task), None) => task.clone(),
+            (None, None) => String::new(),
+        }
+    }
+
+    /// The dataset directory of `task`'s `split`.
+    pub fn dataset_dir(&self, task: &str, split: Split) -> PathBuf {
+        tptf_episode::dataset::dataset_dir(&self.data.root, task, split)
     }
 }
 

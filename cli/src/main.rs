@@ -38,15 +38,17 @@ fn dispatch(command: Command) -> Result<()> {
     match command {
         Command::Run(args) => commands::run::run(&args).map(drop),
         Command::Demos(args) => {
-            let r = commands::demos::run(&args)?;
-            println!(
-                "{}: {} episodes kept; {} attempted in {:.1} s ({:.1} episodes/min)",
-                r.dir.display(),
-                r.kept,
-                r.attempted,
-                r.seconds,
-                r.episodes_per_minute
-            );
+            for job in args.jobs()? {
+                let r = commands::demos::run(&job)?;
+                println!(
+                    "{}: {} episodes kept; {} attempted in {:.1} s ({:.1} episodes/min)",
+                    r.dir.display(),
+                    r.kept,
+                    r.attempted,
+                    r.seconds,
+                    r.episodes_per_minute
+                );
+            }
             Ok(())
         }
         Command::Dataset(cmd) => commands::dataset::run(&cmd),

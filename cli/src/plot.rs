@@ -1,38 +1,56 @@
 //! Training curves as SVG: the loss log (moving average) and the score of every checkpoint.
 
-use anyhow::{anyhow, Context, Result};
+use anyhow::{anyhow, bail, Context, Result};
 use plotters::prelude::*;
 use std::path::Path;
 
 /// One row of `loss.csv`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct LossRow {
     /// Iteration.
     pub iteration: u64,
+    /// Task of the iteration (multi-task runs only).
+    pub task: Option<String>,
     /// Pick cross-entropy.
     pub pick: f64,
     /// Place cross-entropy.
     pub place: f64,
 }
 
-/// Parses `loss.csv` (`#` comment lines, then `iteration,pick_loss,place_loss,seconds`).
+/// Parses `loss.csv`: `#` comment lines, then a single-task run's
+/// `iteration,pick_loss,place_loss,seconds` or a multi-task run's
+/// `iteration,task,pick_loss,place_loss,seconds` (the header says which).
 pub fn read_losses(path: &Path) -> Result<Vec<LossRow>> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    text.lines()
-        .enumerate()
-        .filter(|(_, line)| !line.starts_with('#') && !line.starts_with("iteration"))
+    let mut lines = text.lines().enumerate().filter(|(_, line)| !line.starts_with('#'));
+    let multi_task = match lines.next() {
+        Some((_, h)) if h == crate::commands::train::LOSS_HEADER => false,
+        Some((_, h)) if h == crate::commands::train::MULTI_TASK_LOSS_HEADER => true,
+        Some((i, h)) => bail!("{} line {}: unknown loss-log header {h:?}", path.display(), i + 1),
+        None => return Ok(Vec::new()),
+    };
+    let columns = if multi_task { 5 } else { 4 };
+    lines
         .map(|(i, line)| {
             let f: Vec<&str> = line.split(',').collect();
-            let bad =
-                || anyhow!("{} line {}: expected 4 numbers, got {line:?}", path.display(), i + 1);
-            if f.len() != 4 {
+            let bad = || {
+                anyhow!(
+                    "{} line {}: expected {columns} fields, got {line:?}",
+                    path.display(),
+                    i + 1
+                )
+            };
+            if f.len() != columns {
                 return Err(bad());
             }
+            let (task, numbers) =
+                if multi_task { (Some(f[1].to_string()), &f[2..]) } else { (None, &f[1..]) };
             Ok(LossRow {
                 iteration: f[0].parse().map_err(|_| bad())?,
-                pick: f[1].parse().map_err(|_| bad())?,
-                place: f[2].parse().map_err(|_| bad())?,
+                task,
+                pick: numbers[0].parse().map_err(|_| bad())?,
+                place: numbers[1].parse().map_err(|_| bad())?,
             })
         })
         .collect()
@@ -129,15 +147,19 @@ pub fn training_curves(
     Ok(tptf_episode::write_atomic(path, svg.as_bytes())?)
 }
 
-/// `curves.svg` of a run titled `title`: its loss log and the `(iteration, mean %, SD %)`
-/// score of each evaluated checkpoint.
+/// `curves.svg` of a run titled `title`: its loss log (only the iterations of task `only`,
+/// when given) and the `(iteration, mean %, SD %)` score of each evaluated checkpoint.
 pub fn run_curves(
     run_dir: &Path,
+    only: Option<&str>,
     title: &str,
     scores: &[(u64, f64, f64)],
     out: &Path,
 ) -> Result<()> {
-    let losses = read_losses(&run_dir.join("loss.csv"))?;
+    let mut losses = read_losses(&run_dir.join("loss.csv"))?;
+    if let Some(task) = only {
+        losses.retain(|r| r.task.as_deref() == Some(task));
+    }
     let window = (losses.len() / 40).clamp(1, 100);
     training_curves(out, title, &losses, scores, window)
 }

@@ -3,7 +3,10 @@
 
 mod common;
 
-use common::{json, run_ok, scratch, synthetic_dataset, tiny_train_config, tptf, TINY_TRANSPORTER};
+use common::{
+    json, run_ok, scratch, synthetic_dataset, synthetic_task_dataset, tiny_multi_task_config,
+    tiny_train_config, tptf, TINY_TRANSPORTER,
+};
 use std::path::{Path, PathBuf};
 use std::process::Stdio;
 use std::time::{Duration, Instant};
@@ -11,9 +14,9 @@ use tptf_episode::Episode;
 
 /// The smoke config with its data and runs moved under `dir`, beside a copy of the model
 /// configs so that its `model.name` resolves.
-fn smoke_config(dir: &Path) -> PathBuf {
+fn smoke_config(dir: &Path, file: &str) -> PathBuf {
     let configs = common::repo().join("configs");
-    let text = std::fs::read_to_string(configs.join("smoke/block-insertion.yaml")).unwrap();
+    let text = std::fs::read_to_string(configs.join("smoke").join(file)).unwrap();
     let text = text
         .replace("runs_dir: runs", &format!("runs_dir: {}", dir.join("runs").display()))
         .replace("root: data", &format!("root: {}", dir.join("data").display()));
@@ -24,7 +27,7 @@ fn smoke_config(dir: &Path) -> PathBuf {
         std::fs::copy(entry.path(), models.join(entry.file_name())).unwrap();
     }
     std::fs::create_dir_all(dir.join("configs/smoke")).unwrap();
-    let path = dir.join("configs/smoke/block-insertion.yaml");
+    let path = dir.join("configs/smoke").join(file);
     std::fs::write(&path, text).unwrap();
     path
 }
@@ -32,7 +35,7 @@ fn smoke_config(dir: &Path) -> PathBuf {
 #[test]
 fn smoke_config_runs_demos_train_and_eval_end_to_end() {
     let dir = scratch("smoke");
-    let config = smoke_config(&dir);
+    let config = smoke_config(&dir, "block-insertion.yaml");
     let results = dir.join("results");
     let stdout = run_ok(
         tptf().args(["run", "--quiet", "--config"]).arg(&config).arg("--results").arg(&results),
@@ -101,10 +104,87 @@ fn smoke_config_runs_demos_train_and_eval_end_to_end() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+#[test]
+fn the_multi_task_smoke_config_runs_end_to_end_with_per_task_scores() {
+    let dir = scratch("smoke-multi");
+    let config = smoke_config(&dir, "multi-task.yaml");
+    let tasks = ["block-insertion", "place-red-in-green"];
+    // `tptf demos --config` fills both splits of every task of the config.
+    let out = run_ok(tptf().args(["demos", "--quiet", "--config"]).arg(&config));
+    assert_eq!(out.matches("1 episodes kept").count(), 4, "{out}");
+    let results = dir.join("results");
+    let stdout = run_ok(
+        tptf().args(["run", "--quiet", "--config"]).arg(&config).arg("--results").arg(&results),
+    );
+    assert!(stdout.contains("on 2 tasks (κ = 2)"), "{stdout}");
+    let run = dir.join("runs/smoke-multi-task");
+    let log = std::fs::read_to_string(run.join("loss.csv")).unwrap();
+    let rows: Vec<&str> = log.lines().filter(|l| !l.starts_with('#')).skip(1).collect();
+    assert_eq!(rows.len(), 4, "{log}");
+    // κ = 2: iterations 1-2 are one task, 3-4 the other.
+    let task_of = |row: &str| row.split(',').nth(1).unwrap().to_string();
+    assert_eq!(task_of(rows[0]), task_of(rows[1]));
+    assert_eq!(task_of(rows[2]), task_of(rows[3]));
+    assert_ne!(task_of(rows[0]), task_of(rows[2]));
+    let summary = json(&run.join("eval/summary.json"));
+    assert_eq!(summary["kappa"], 2);
+    assert_eq!(summary["tasks"].as_array().unwrap().len(), 2);
+    assert_eq!(summary["last"]["tasks"], 2);
+    let mut mean = 0.0;
+    for (k, task) in tasks.iter().enumerate() {
+        let per_task = json(&run.join(format!("eval/{task}/summary.json")));
+        assert_eq!(per_task["task"], *task);
+        assert_eq!(summary["tasks"][k]["task"], *task);
+        assert_eq!(per_task["last_iterations"], serde_json::json!([2, 4]));
+        let eval = json(&run.join(format!("eval/{task}/iter-000004.json")));
+        assert_eq!(eval["episodes"][0]["seed"], 1);
+        assert!(results.join(format!("eval/{task}/iter-000002.json")).exists());
+        assert!(results.join(format!("eval/{task}/curves.svg")).exists());
+        mean += per_task["last"]["mean_percent"].as_f64().unwrap() / 2.0;
+    }
+    let got = summary["last"]["mean_percent"].as_f64().unwrap();
+    assert!((got - mean).abs() < 1e-9, "cross-task mean {got}, task means give {mean}");
+    assert!(results.join("curves.svg").exists() && results.join("eval/summary.json").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 fn loss_rows(run: &Path) -> usize {
     std::fs::read_to_string(run.join("loss.csv"))
         .map(|t| t.lines().filter(|l| !l.starts_with('#')).count().saturating_sub(1))
         .unwrap_or(0)
+}
+
+/// Starts `tptf train --config config`, SIGKILLs it once the loss log of `run` has
+/// `kill_after` rows, and returns the rows it had.
+fn train_and_kill(config: &Path, run: &Path, kill_after: usize, total: usize) -> usize {
+    let mut child = tptf()
+        .args(["train", "--quiet", "--config"])
+        .arg(config)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while loss_rows(run) < kill_after {
+        assert!(Instant::now() < deadline, "training never reached iteration {kill_after}");
+        assert!(child.try_wait().unwrap().is_none(), "finished before the kill");
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let at_kill = loss_rows(run);
+    assert!(at_kill < total, "killed at {at_kill} rows, after the run had finished");
+    at_kill
+}
+
+/// The sorted file names of a checkpoint directory.
+fn checkpoint_files(dir: &Path) -> Vec<String> {
+    let mut files: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    files.sort();
+    files
 }
 
 #[test]
@@ -114,34 +194,14 @@ fn sigkill_at_three_points_and_resume_gives_identical_checkpoints() {
     let reference = tiny_train_config(&dir, "reference", TINY_TRANSPORTER, 60, 5);
     run_ok(tptf().args(["train", "--quiet", "--config"]).arg(&reference));
     let ref_ckpt = dir.join("runs/reference/checkpoints");
-    let mut files: Vec<String> = std::fs::read_dir(&ref_ckpt)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    files.sort();
+    let files = checkpoint_files(&ref_ckpt);
     assert_eq!(files.len(), 12 * 3, "{files:?}");
 
     for (k, kill_after) in [4usize, 23, 41].into_iter().enumerate() {
         let name = format!("killed-{k}");
         let config = tiny_train_config(&dir, &name, TINY_TRANSPORTER, 60, 5);
         let run = dir.join("runs").join(&name);
-        let mut child = tptf()
-            .args(["train", "--quiet", "--config"])
-            .arg(&config)
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap();
-        let deadline = Instant::now() + Duration::from_secs(60);
-        while loss_rows(&run) < kill_after {
-            assert!(Instant::now() < deadline, "training never reached iteration {kill_after}");
-            assert!(child.try_wait().unwrap().is_none(), "finished before the kill");
-            std::thread::sleep(Duration::from_millis(1));
-        }
-        child.kill().unwrap(); // SIGKILL
-        child.wait().unwrap();
-        let at_kill = loss_rows(&run);
-        assert!(at_kill < 60, "{name}: killed at {at_kill} rows, after the run had finished");
+        let at_kill = train_and_kill(&config, &run, kill_after, 60);
         let out = run_ok(tptf().args(["train", "--quiet", "--config"]).arg(&config));
         assert!(!out.contains("resumed from 0") || at_kill < 5, "{name}: {out}");
         for f in &files {
@@ -159,6 +219,59 @@ fn sigkill_at_three_points_and_resume_gives_identical_checkpoints() {
     let out = tptf().args(["train", "--quiet", "--config"]).arg(&reference).output().unwrap();
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("different config"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_multi_task_run_killed_twice_resumes_to_identical_checkpoints_and_sampler_state() {
+    let dir = scratch("multi-resume");
+    let tasks = ["block-insertion", "place-red-in-green", "towers-of-hanoi"];
+    for task in tasks {
+        synthetic_task_dataset(&dir.join("data"), task, 3);
+    }
+    // κ = 4 with 2 demos per task: blocks cycle through the demos and cross checkpoints.
+    let reference = tiny_multi_task_config(&dir, "reference", &tasks, 4, 45, 5);
+    run_ok(tptf().args(["train", "--quiet", "--config"]).arg(&reference));
+    let ref_ckpt = dir.join("runs/reference/checkpoints");
+    let files = checkpoint_files(&ref_ckpt);
+    assert_eq!(files.len(), 9 * 3, "{files:?}");
+    let state = json(&ref_ckpt.join("iter-000045.json"));
+    assert_eq!(state["multi_task"]["kappa"], 4);
+    assert_eq!(state["multi_task"]["demos"].as_array().unwrap().len(), 3);
+    // 45 = 11 blocks of 4 and one draw: the 12th block (round 4, position 2) has begun.
+    assert_eq!(state["multi_task"]["position"], 2);
+    assert_eq!(state["multi_task"]["block"].as_array().unwrap().len(), 1);
+    let log = std::fs::read_to_string(dir.join("runs/reference/loss.csv")).unwrap();
+    assert!(log.contains("\niteration,task,pick_loss,place_loss,seconds\n"), "{log}");
+    for task in tasks {
+        let rows = log.lines().filter(|l| l.split(',').nth(1) == Some(task)).count();
+        assert!((12..=20).contains(&rows), "{task}: {rows} of 45 iterations");
+    }
+
+    for (k, kill_after) in [7usize, 33].into_iter().enumerate() {
+        let name = format!("killed-{k}");
+        let config = tiny_multi_task_config(&dir, &name, &tasks, 4, 45, 5);
+        let run = dir.join("runs").join(&name);
+        let at_kill = train_and_kill(&config, &run, kill_after, 45);
+        run_ok(tptf().args(["train", "--quiet", "--config"]).arg(&config));
+        for f in &files {
+            let a = std::fs::read(ref_ckpt.join(f)).unwrap();
+            let b = std::fs::read(run.join("checkpoints").join(f))
+                .unwrap_or_else(|e| panic!("{name}: {f}: {e}"));
+            assert!(a == b, "{name} (killed after {at_kill} iterations): {f} differs");
+        }
+        let cut = |t: String| {
+            t.lines()
+                .filter(|l| !l.starts_with('#'))
+                .map(|l| {
+                    l.rsplit_once(',').map_or(l.to_string(), |(head, _seconds)| head.to_string())
+                })
+                .collect::<Vec<_>>()
+        };
+        let (a, b) =
+            (cut(log.clone()), cut(std::fs::read_to_string(run.join("loss.csv")).unwrap()));
+        assert_eq!(a, b, "{name}: the loss log (but its timings) differs");
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

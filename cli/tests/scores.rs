@@ -1,8 +1,9 @@
 //! Checkpoint scores and the thesis's aggregates (mean and population SD of total reward, in
-//! percent; "L4" pools the episodes of the last four checkpoints).
+//! percent; "L4" pools the episodes of the last four checkpoints; the thesis's SD convention;
+//! the cross-task means).
 
 use ravens_bridge::EpisodeResult;
-use tptf_cli::commands::eval::Score;
+use tptf_cli::commands::eval::{Aggregate, CheckpointEval, CrossTask, Score};
 
 fn episode(seed: u64, total_reward: f64) -> EpisodeResult {
     EpisodeResult {
@@ -32,4 +33,46 @@ fn partial_credit_counts_as_its_fraction_and_a_solved_set_has_zero_spread() {
     assert_eq!((s.mean_percent, s.sd_percent), (100.0, 0.0));
     let s = Score::of(&[episode(1, 1.0 / 6.0)]);
     assert!((s.mean_percent - 100.0 / 6.0).abs() < 1e-12);
+}
+
+fn checkpoint(iteration: u64, rewards: &[f64]) -> CheckpointEval {
+    let episodes: Vec<EpisodeResult> =
+        rewards.iter().enumerate().map(|(i, &r)| episode(2 * i as u64 + 1, r)).collect();
+    CheckpointEval {
+        iteration,
+        score: Score::of(&episodes),
+        seconds: 0.0,
+        episodes,
+        provenance: None,
+    }
+}
+
+#[test]
+fn the_thesis_sd_is_the_mean_of_per_checkpoint_sds_beside_the_pooled_sd() {
+    // Two checkpoints with no spread of their own, one solved and one failed: the pooled SD is
+    // 50, the thesis's convention 0 (how "99.5 (3.5)" arises from near-perfect checkpoints).
+    let evals = [checkpoint(1000, &[1.0, 1.0]), checkpoint(2000, &[0.0, 0.0])];
+    let a = Aggregate::of(&evals);
+    assert_eq!((a.episodes, a.checkpoints), (4, 2));
+    assert!((a.mean_percent - 50.0).abs() < 1e-12, "{a:?}");
+    assert!((a.sd_percent - 50.0).abs() < 1e-12, "{a:?}");
+    assert!(a.sd_thesis_percent.abs() < 1e-12, "{a:?}");
+    let evals = [checkpoint(1000, &[1.0, 0.0]), checkpoint(2000, &[1.0, 0.5])];
+    let a = Aggregate::of(&evals);
+    assert!((a.sd_thesis_percent - (50.0 + 25.0) / 2.0).abs() < 1e-12, "{a:?}");
+}
+
+#[test]
+fn cross_task_aggregates_average_the_task_means_and_the_task_sds() {
+    let task_a = Aggregate::of(&[checkpoint(10, &[1.0, 0.0]), checkpoint(20, &[1.0, 1.0])]);
+    let task_b = Aggregate::of(&[checkpoint(10, &[0.0, 0.0, 0.0, 0.0]), checkpoint(20, &[0.5; 4])]);
+    let x = CrossTask::of([&task_a, &task_b]);
+    assert_eq!(x.tasks, 2);
+    // Task means 75 and 25, whatever the episode counts.
+    assert!((x.mean_percent - 50.0).abs() < 1e-12, "{x:?}");
+    assert!(
+        (x.sd_thesis_percent - (task_a.sd_thesis_percent + task_b.sd_thesis_percent) / 2.0).abs()
+            < 1e-12
+    );
+    assert!((x.sd_pooled_percent - (task_a.sd_percent + task_b.sd_percent) / 2.0).abs() < 1e-12);
 }

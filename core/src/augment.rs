@@ -1,5 +1,6 @@
-//! The original agent's training sampler (docs/benchmark.md §10.3) and SE(2) data augmentation
-//! (docs/benchmark.md §12.2), deterministic given an [`Rng`].
+//! The original agent's training sample of an episode (docs/benchmark.md §10.3: a step and its
+//! labels) and SE(2) data augmentation (docs/benchmark.md §12.2), deterministic given an
+//! [`Rng`]. Which episode each iteration uses is [`crate::sampler`]'s.
 //!
 //! Images are row-major: colour `(rows, cols, 3)` uint8 and height `(rows, cols)` in metres.
 //! The transform works in `(x = column, y = row)` coordinates.
@@ -26,21 +27,6 @@ impl Sample {
     fn check(&self) -> Result<(), CoreError> {
         self.map.check().map_err(|m| CoreError::Sampling { reason: format!("sample map: {m}") })
     }
-}
-
-/// Draws the episode subset of a training run (docs/benchmark.md §10.3): `n_demos` seeds without replacement
-/// from `seeds` (sorted ascending first, so the listing order does not matter). The result is in
-/// draw order.
-pub fn demo_subset(seeds: &[u64], n_demos: usize, rng: &mut Rng) -> Result<Vec<u64>, CoreError> {
-    if n_demos == 0 || n_demos > seeds.len() {
-        return Err(CoreError::Sampling {
-            reason: format!("cannot draw {n_demos} demonstrations from {} episodes", seeds.len()),
-        });
-    }
-    let mut sorted = seeds.to_vec();
-    sorted.sort_unstable();
-    let picks = rng.sample_without_replacement(sorted.len(), n_demos);
-    Ok(picks.into_iter().map(|i| sorted[i]).collect())
 }
 
 /// One training sample of `episode` (docs/benchmark.md §10.3): a step drawn uniformly from `0..T` (the final

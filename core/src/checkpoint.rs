@@ -27,8 +27,11 @@ pub struct CheckpointState {
     pub iteration: u64,
     /// The sampler's generator after `iteration` iterations.
     pub rng: Rng,
-    /// The run's episode subset (seeds), in draw order.
+    /// The run's episode subset (seeds), in draw order (empty in a multi-task run).
     pub demos: Vec<u64>,
+    /// The multi-task sampler's whole state (absent in a single-task run).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub multi_task: Option<crate::sampler::MultiTaskSampler>,
     /// Mean pick loss since the previous checkpoint.
     pub mean_pick_loss: f64,
     /// Mean place loss since the previous checkpoint.

@@ -13,7 +13,8 @@
 //! * [`loss`]: softmax cross-entropy over all pixels and rotations;
 //! * [`decode`]: argmax → pixel → world pose and yaw, and the rotation labels;
 //! * [`rng`]: a deterministic generator with a serialisable state, for sampling and augmentation;
-//! * [`augment`]: the original agent's training sampler and SE(2) augmentation;
+//! * [`sampler`]: which demonstration each iteration trains on: single-task and S(Φ, κ);
+//! * [`augment`]: the training sample of an episode and the SE(2) augmentation;
 //! * [`optim`]: Adam with a checkpointable state;
 //! * [`train`]: the losses and one optimisation step;
 //! * [`checkpoint`]: a run's checkpoints: paths, JSON state, completion marker, saving, loading;
@@ -40,6 +41,7 @@ pub mod model;
 pub mod optim;
 pub mod preprocess;
 pub mod rng;
+pub mod sampler;
 pub mod testing;
 pub mod thesis;
 pub mod train;

@@ -1,7 +1,7 @@
-//! The training sampler and the SE(2) augmentation.
+//! The training sample of an episode and the SE(2) augmentation.
 
 use std::f64::consts::FRAC_PI_2;
-use tptf_core::augment::{apply_transform, augment, demo_subset, sample_step, warp, Sample, Se2};
+use tptf_core::augment::{apply_transform, augment, sample_step, warp, Sample, Se2};
 use tptf_core::decode::Labels;
 use tptf_core::rng::Rng;
 use tptf_episode::pose::yaw_quaternion;
@@ -181,24 +181,4 @@ fn steps_are_drawn_from_the_actions_with_their_labels() {
     }
     assert_eq!(seen, [true; 3]);
     assert!(sample_step(&episode(0), &AGENT, 36, &mut rng).is_err());
-}
-
-#[test]
-fn demo_subsets_are_distinct_seeds_independent_of_listing_order() {
-    let seeds: Vec<u64> = (0..50).map(|i| 2 * i).collect();
-    let mut reversed = seeds.clone();
-    reversed.reverse();
-    let a = demo_subset(&seeds, 10, &mut Rng::seed_from_u64(1)).unwrap();
-    let b = demo_subset(&reversed, 10, &mut Rng::seed_from_u64(1)).unwrap();
-    assert_eq!(a, b);
-    let mut sorted = a.clone();
-    sorted.sort_unstable();
-    sorted.dedup();
-    assert_eq!(sorted.len(), 10);
-    assert!(a.iter().all(|s| seeds.contains(s)));
-    let mut all = demo_subset(&seeds, 50, &mut Rng::seed_from_u64(2)).unwrap();
-    all.sort_unstable();
-    assert_eq!(all, seeds);
-    assert!(demo_subset(&seeds, 51, &mut Rng::seed_from_u64(1)).is_err());
-    assert!(demo_subset(&seeds, 0, &mut Rng::seed_from_u64(1)).is_err());
 }

@@ -10,3 +10,4 @@ mod geometry;
 mod layers;
 mod loss;
 mod rng;
+mod sampler;

@@ -23,6 +23,10 @@
 //! add 7.8M, of which 4.1M sit in the key and query heads' padded 96×56 grids (10.30M → 15.30M;
 //! Table 4.3: 15.12M). FFTs and complex products are not counted by that convention; the true
 //! per-step count includes them.
+//!
+//! Like TpTf's presets, the place logits are divided by `√(C · c²)`, a choice the thesis does
+//! not state (the `tptf` crate docs give the reason; `results/diagnosis/summary.md` the runs
+//! with and without it).
 #![deny(missing_docs)]
 
 pub mod config;

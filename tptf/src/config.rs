@@ -2,7 +2,7 @@
 //! none, see the crate docs for how these were chosen).
 
 use serde::{Deserialize, Serialize};
-use tptf_core::heads::TransportConfig;
+use tptf_core::heads::{LogitScale, TransportConfig};
 use tptf_core::CoreError;
 
 /// The architecture shared by TpTf, TpTf-xs and SpTpTf: patch stem, encoder, three heads of
@@ -126,7 +126,8 @@ pub struct TptfConfig {
 impl TptfConfig {
     /// TpTf at the Ravens input (320×160): patch 8, width 576, 4 encoder blocks (MLP ratio 5),
     /// heads of one patch expansion and one block (MLP ratio 2), attention heads of width 48;
-    /// crop 64, 36 rotations. 22.99M parameters, 23.24 GMACs (thesis: 23.05M, 23.33G).
+    /// crop 64, 36 rotations, place logits scaled by `1/√(C c²)` (see the crate docs). 22.99M
+    /// parameters, 23.24 GMACs (thesis: 23.05M, 23.33G).
     pub fn paper() -> Self {
         Self {
             backbone: BackboneConfig {
@@ -142,7 +143,10 @@ impl TptfConfig {
                 feature_channels: 3,
             },
             attention: AttentionConfig { head_dim: 48 },
-            transport: TransportConfig::paper(),
+            transport: TransportConfig {
+                logit_scale: LogitScale::InvSqrtD,
+                ..TransportConfig::paper()
+            },
         }
     }
 

@@ -53,6 +53,20 @@
 //!   map is cropped, instead of running a network on 36 crops; the correlation uses the shared
 //!   FFT path, and every map reaching it is contiguous.
 //! * Attention heads of width 48 divide every stage width (576, 288, 384, 192).
+//!
+//! # A choice the thesis does not state: the scale of the place logits
+//!
+//! Each place logit is a correlation, a sum of `d = C · c²` products of key and query features
+//! (3 channels, a 64 × 64 crop: `d` = 12 288). The Transporter's ResNets start with small,
+//! rough features; the heads here end in a LayerNorm and a linear layer, so their maps start at
+//! unit scale and smooth, and the raw sums reach the thousands: the softmax over the place
+//! logits is all but one-hot from the first step, and the place loss swings by hundreds from one
+//! iteration to the next (SpTpTf at the paper size: 3 506 at the first iteration). The presets of
+//! all three models (TpTf, TpTf-xs, SpTpTf) therefore divide the correlation by `√d`, as
+//! attention divides `q · kᵀ` by `√d_k` (`transport.logit_scale: inv-sqrt-d`,
+//! [`tptf_core::heads::LogitScale`]); the Transporter keeps the original's raw correlation.
+//! The choice was made on held-out train-split episodes (`tptf probe`), never on test seeds:
+//! `results/diagnosis/summary.md` has the runs with and without it.
 #![deny(missing_docs)]
 
 pub mod blocks;

@@ -21,30 +21,103 @@ use tptf_episode::tasks::{is_task, TASKS};
 use tptf_episode::write_atomic;
 use tptf_episode::{Dataset, Split};
 
-/// Arguments of `tptf demos`.
+/// Arguments of `tptf demos`: one task and split (`--task`, `--split`, `--n`), or both splits
+/// of every task of an experiment config (`--config`).
 #[derive(Debug, Clone, clap::Args)]
 pub struct Args {
     /// Ravens task.
-    #[arg(long)]
-    pub task: String,
+    #[arg(long, required_unless_present = "config", conflicts_with = "config")]
+    pub task: Option<String>,
     /// Seed split: train (even seeds) or test (odd seeds).
-    #[arg(long)]
-    pub split: Split,
+    #[arg(long, required_unless_present = "config", conflicts_with = "config")]
+    pub split: Option<Split>,
     /// Successful episodes wanted.
+    #[arg(long, required_unless_present = "config", conflicts_with = "config")]
+    pub n: Option<usize>,
+    /// Experiment config: the train and test episodes of each of its tasks, with its `data`
+    /// counts, root and `workers`.
     #[arg(long)]
-    pub n: usize,
-    /// Simulator worker processes.
-    #[arg(long, default_value_t = 1)]
-    pub workers: usize,
+    pub config: Option<PathBuf>,
+    /// Simulator worker processes (default: 1, or the config's `workers`).
+    #[arg(long)]
+    pub workers: Option<usize>,
     /// Dataset root: episodes go to `<root>/<task>-<split>/`.
-    #[arg(long, default_value = "data")]
+    #[arg(long, default_value = "data", conflicts_with = "config")]
     pub root: PathBuf,
     /// Also store the raw camera images.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "config")]
     pub raw_images: bool,
     /// Hide the progress bar.
     #[arg(long)]
     pub quiet: bool,
+}
+
+/// One dataset to fill: `n` successful episodes of `task`'s `split`.
+#[derive(Debug, Clone)]
+pub struct Job {
+    /// Ravens task.
+    pub task: String,
+    /// Seed split.
+    pub split: Split,
+    /// Successful episodes wanted.
+    pub n: usize,
+    /// Simulator worker processes.
+    pub workers: usize,
+    /// Dataset root.
+    pub root: PathBuf,
+    /// Also store the raw camera images.
+    pub raw_images: bool,
+    /// Hide the progress bar.
+    pub quiet: bool,
+}
+
+impl Args {
+    /// The datasets these arguments ask for, in order.
+    pub fn jobs(&self) -> Result<Vec<Job>> {
+        match (&self.config, &self.task, self.split, self.n) {
+            (Some(path), ..) => {
+                let cfg = crate::experiment::ExperimentConfig::from_yaml_file(path)?;
+                let mut jobs = for_config(&cfg, self.quiet);
+                if let Some(w) = self.workers {
+                    jobs.iter_mut().for_each(|j| j.workers = w);
+                }
+                Ok(jobs)
+            }
+            (None, Some(task), Some(split), Some(n)) => Ok(vec![Job {
+                task: task.clone(),
+                split,
+                n,
+                workers: self.workers.unwrap_or(1),
+                root: self.root.clone(),
+                raw_images: self.raw_images,
+                quiet: self.quiet,
+            }]),
+            _ => bail!("give --task, --split and --n, or --config"),
+        }
+    }
+}
+
+/// The datasets an experiment needs: for each of its tasks, the train split and then the test
+/// split, with the config's counts.
+pub fn for_config(cfg: &crate::experiment::ExperimentConfig, quiet: bool) -> Vec<Job> {
+    let job = |task: &String, split, n| Job {
+        task: task.clone(),
+        split,
+        n,
+        workers: cfg.workers,
+        root: cfg.data.root.clone(),
+        raw_images: cfg.data.raw_images,
+        quiet,
+    };
+    cfg.tasks()
+        .iter()
+        .flat_map(|t| {
+            [
+                job(t, Split::Train, cfg.data.train_episodes),
+                job(t, Split::Test, cfg.data.test_episodes),
+            ]
+        })
+        .collect()
 }
 
 /// One attempted seed.
@@ -72,7 +145,7 @@ pub struct Manifest {
     pub attempts: BTreeMap<u64, Attempt>,
 }
 
-/// What a `demos` call did.
+/// What filling one dataset did.
 #[derive(Debug, Clone, Serialize)]
 pub struct Report {
     /// Dataset directory.
@@ -107,7 +180,7 @@ fn load_manifest(dir: &Path, task: &str, split: Split) -> Result<Manifest> {
 }
 
 /// Generates demonstrations until `args.n` successful episodes exist.
-pub fn run(args: &Args) -> Result<Report> {
+pub fn run(args: &Job) -> Result<Report> {
     if !is_task(&args.task) {
         bail!("unknown task {:?}; valid: {}", args.task, TASKS.join(", "));
     }
@@ -224,7 +297,7 @@ fn save_manifest(dir: &Path, manifest: &Manifest) -> Result<()> {
     Ok(write_atomic(&manifest_path(dir), json.as_bytes())?)
 }
 
-fn progress_bar(args: &Args, kept: usize) -> ProgressBar {
+fn progress_bar(args: &Job, kept: usize) -> ProgressBar {
     let bar = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new(args.n as u64) };
     bar.set_style(
         ProgressStyle::with_template(

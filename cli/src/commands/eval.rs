@@ -6,11 +6,19 @@
 //! the thesis's tables, partial credit included) with its standard deviation (population SD,
 //! as the original's plotting script). Two aggregates pool the episodes of several
 //! checkpoints: "L4" over the last `eval.last` checkpoints (the final 10% of the thesis's
-//! 40 000 iterations) and "all" over every checkpoint.
+//! 40 000 iterations) and "all" over every checkpoint. Each aggregate also carries the
+//! thesis's SD convention, the mean of the per-checkpoint SDs (block-insertion's
+//! "99.5 (3.5)" cannot be a pooled SD), labelled as such beside the pooled SD.
 //!
 //! `eval/summary.json` holds the scores and aggregates, `eval/curves.svg` the loss and score
-//! curves. Per checkpoint, `eval/iter-NNNNNN.json` holds every episode's rewards and steps; checkpoints
-//! already evaluated on the same seeds are skipped, so an interrupted evaluation resumes.
+//! curves. Per checkpoint, `eval/iter-NNNNNN.json` holds every episode's rewards and steps;
+//! checkpoints already evaluated on the same seeds are skipped, so an interrupted evaluation
+//! resumes.
+//!
+//! A multi-task run is evaluated on every task's own test seeds: `eval/<task>/` holds that
+//! task's files as above, and `eval/summary.json` the per-task summaries with the cross-task
+//! aggregates the thesis reports (Tables 4.2, A.4, A.5): the mean over tasks of the task means,
+//! and as SD the mean over tasks of the task SDs (thesis convention).
 
 use crate::experiment::ExperimentConfig;
 use crate::provenance::Provenance;
@@ -66,6 +74,65 @@ impl Score {
     }
 }
 
+/// Episodes of several checkpoints pooled, with the thesis's SD convention beside the pooled SD.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Aggregate {
+    /// Episodes pooled.
+    pub episodes: usize,
+    /// Checkpoints pooled.
+    pub checkpoints: usize,
+    /// Mean total reward × 100 over the pooled episodes.
+    pub mean_percent: f64,
+    /// Population SD of the pooled episodes' total reward × 100.
+    pub sd_percent: f64,
+    /// The thesis's convention: the mean of the per-checkpoint SDs.
+    pub sd_thesis_percent: f64,
+}
+
+impl Aggregate {
+    /// The aggregate of `evals`.
+    pub fn of(evals: &[CheckpointEval]) -> Self {
+        let pooled = Score::of(evals.iter().flat_map(|e| &e.episodes));
+        let n = evals.len().max(1) as f64;
+        Self {
+            episodes: pooled.episodes,
+            checkpoints: evals.len(),
+            mean_percent: pooled.mean_percent,
+            sd_percent: pooled.sd_percent,
+            sd_thesis_percent: evals.iter().map(|e| e.score.sd_percent).sum::<f64>() / n,
+        }
+    }
+}
+
+/// An aggregate over tasks, as the thesis's cross-task tables report it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CrossTask {
+    /// Tasks averaged.
+    pub tasks: usize,
+    /// Mean over tasks of the task means.
+    pub mean_percent: f64,
+    /// The thesis's convention: the mean over tasks of the task SDs (each the mean of its
+    /// per-checkpoint SDs).
+    pub sd_thesis_percent: f64,
+    /// The mean over tasks of the pooled task SDs.
+    pub sd_pooled_percent: f64,
+}
+
+impl CrossTask {
+    /// The cross-task aggregate of one aggregate per task.
+    pub fn of<'a>(per_task: impl IntoIterator<Item = &'a Aggregate>) -> Self {
+        let all: Vec<&Aggregate> = per_task.into_iter().collect();
+        let n = all.len().max(1) as f64;
+        let mean = |f: fn(&Aggregate) -> f64| all.iter().map(|a| f(a)).sum::<f64>() / n;
+        Self {
+            tasks: all.len(),
+            mean_percent: mean(|a| a.mean_percent),
+            sd_thesis_percent: mean(|a| a.sd_thesis_percent),
+            sd_pooled_percent: mean(|a| a.sd_percent),
+        }
+    }
+}
+
 /// One checkpoint's evaluation (`eval/iter-NNNNNN.json`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CheckpointEval {
@@ -82,7 +149,8 @@ pub struct CheckpointEval {
     pub provenance: Option<Provenance>,
 }
 
-/// `eval/summary.json`.
+/// One task's evaluation of a run: `eval/summary.json` of a single-task run, and
+/// `eval/<task>/summary.json` of a multi-task run.
 #[derive(Debug, Clone, Serialize)]
 pub struct Summary {
     /// Task.
@@ -98,9 +166,9 @@ pub struct Summary {
     /// Iterations pooled in [`Summary::last`].
     pub last_iterations: Vec<u64>,
     /// The last `eval.last` checkpoints pooled ("L4").
-    pub last: Score,
+    pub last: Aggregate,
     /// All checkpoints pooled.
-    pub all: Score,
+    pub all: Aggregate,
     /// Evaluation throughput of this call, episodes per minute (None when nothing was run).
     pub episodes_per_minute: Option<f64>,
     /// Simulator workers.
@@ -119,50 +187,124 @@ impl Summary {
             );
         }
         println!(
-            "{} on {}: last {} checkpoints {:.1}% (SD {:.1}); all checkpoints {:.1}% (SD {:.1})",
+            "{} on {}: last {} checkpoints {:.1}% (SD {:.1} pooled, {:.1} thesis); all \
+             checkpoints {:.1}% (SD {:.1} pooled, {:.1} thesis)",
             self.model,
             self.task,
             self.last_iterations.len(),
             self.last.mean_percent,
             self.last.sd_percent,
+            self.last.sd_thesis_percent,
             self.all.mean_percent,
-            self.all.sd_percent
+            self.all.sd_percent,
+            self.all.sd_thesis_percent
         );
     }
 }
 
-fn eval_path(run_dir: &Path, iteration: u64) -> PathBuf {
-    run_dir.join("eval").join(format!("iter-{iteration:06}.json"))
+/// `eval/summary.json` of a multi-task run.
+#[derive(Debug, Clone, Serialize)]
+pub struct MultiTaskSummary {
+    /// Model kind.
+    pub model: String,
+    /// Scale label of the config.
+    pub scale: crate::experiment::Scale,
+    /// κ of the sampler.
+    pub kappa: u64,
+    /// Every task's evaluation, in the config's task order.
+    pub tasks: Vec<Summary>,
+    /// Per checkpoint: iteration and the mean over tasks of the task scores.
+    pub checkpoints: Vec<(u64, f64)>,
+    /// Cross-task aggregate of the tasks' L4 aggregates.
+    pub last: CrossTask,
+    /// Cross-task aggregate of the tasks' all-checkpoint aggregates.
+    pub all: CrossTask,
+    /// Evaluation throughput of this call, episodes per minute (None when nothing was run).
+    pub episodes_per_minute: Option<f64>,
+    /// Where and how this was computed.
+    pub provenance: Provenance,
+}
+
+/// What evaluating a run gives: one task's summary, or the multi-task summary.
+#[derive(Debug, Clone, Serialize)]
+#[serde(untagged)]
+pub enum RunSummary {
+    /// A single-task run.
+    SingleTask(Summary),
+    /// A multi-task run.
+    MultiTask(MultiTaskSummary),
+}
+
+impl RunSummary {
+    /// Prints every task's lines and, for a multi-task run, the cross-task aggregates.
+    pub fn print(&self) {
+        match self {
+            RunSummary::SingleTask(s) => s.print(),
+            RunSummary::MultiTask(m) => {
+                m.tasks.iter().for_each(Summary::print);
+                println!(
+                    "{} on {} tasks (κ = {}): last checkpoints {:.1}% (SD {:.1} thesis); all \
+                     checkpoints {:.1}% (SD {:.1} thesis), means over tasks",
+                    m.model,
+                    m.last.tasks,
+                    m.kappa,
+                    m.last.mean_percent,
+                    m.last.sd_thesis_percent,
+                    m.all.mean_percent,
+                    m.all.sd_thesis_percent
+                );
+            }
+        }
+    }
+}
+
+/// Where a task's evaluation files live: `eval/` of a single-task run, `eval/<task>/` of a
+/// multi-task run.
+pub fn task_eval_dir(cfg: &ExperimentConfig, task: &str) -> PathBuf {
+    let eval = cfg.run_dir().join("eval");
+    if cfg.multi_task.is_some() {
+        eval.join(task)
+    } else {
+        eval
+    }
+}
+
+fn eval_path(dir: &Path, iteration: u64) -> PathBuf {
+    dir.join(format!("iter-{iteration:06}.json"))
 }
 
 /// Evaluates the run's checkpoints and writes the summary.
-pub fn run(args: &Args) -> Result<Summary> {
+pub fn run(args: &Args) -> Result<RunSummary> {
     let cfg = ExperimentConfig::from_run_dir(&args.run)?;
     let workers = args.workers.unwrap_or(cfg.workers);
     let episodes = args.episodes.unwrap_or(cfg.eval.episodes);
     evaluate(&cfg, workers, episodes, args.quiet)
 }
 
-/// Evaluates every complete checkpoint of `cfg`'s run on the first `episodes` test seeds.
+/// Evaluates every complete checkpoint of `cfg`'s run on the first `episodes` test seeds of
+/// each of its tasks, and writes the summaries and curves.
 pub fn evaluate(
     cfg: &ExperimentConfig,
     workers: usize,
     episodes: usize,
     quiet: bool,
-) -> Result<Summary> {
+) -> Result<RunSummary> {
     let run_dir = cfg.run_dir();
-    let test_dir = cfg.dataset_dir(Split::Test);
-    let test = Dataset::open(&test_dir)?;
-    if test.seeds.len() < episodes {
-        bail!(
-            "{} holds {} test episodes, {episodes} needed; run `tptf demos --task {} --split test \
-             --n {episodes}` first",
-            test_dir.display(),
-            test.seeds.len(),
-            cfg.task
-        );
+    let tasks = cfg.tasks();
+    let mut test_seeds = Vec::with_capacity(tasks.len());
+    for task in &tasks {
+        let test_dir = cfg.dataset_dir(task, Split::Test);
+        let test = Dataset::open(&test_dir)?;
+        if test.seeds.len() < episodes {
+            bail!(
+                "{} holds {} test episodes, {episodes} needed; run `tptf demos --task {task} \
+                 --split test --n {episodes}` first",
+                test_dir.display(),
+                test.seeds.len(),
+            );
+        }
+        test_seeds.push(test.seeds[..episodes].to_vec());
     }
-    let seeds = test.seeds[..episodes].to_vec();
     let iterations = checkpoint::complete(&run_dir)?;
     if iterations.is_empty() {
         bail!("{} has no complete checkpoint; run `tptf train` first", run_dir.display());
@@ -170,12 +312,11 @@ pub fn evaluate(
     let mut agent = Agent::new(cfg.build_model()?, AGENT);
     let fusion = Fusion::agent();
     let pool = Pool::new(WorkerConfig::from_env(), workers);
-    let mut results = Vec::new();
     let (mut ran, mut ran_seconds) = (0usize, 0.0f64);
     let bar = if quiet {
         ProgressBar::hidden()
     } else {
-        ProgressBar::new((iterations.len() * seeds.len()) as u64)
+        ProgressBar::new((tasks.len() * iterations.len() * episodes) as u64)
     };
     bar.set_style(
         ProgressStyle::with_template(
@@ -183,86 +324,126 @@ pub fn evaluate(
         )
         .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    for &it in &iterations {
-        let out = eval_path(&run_dir, it);
-        if let Some(done) = read_eval(&out)?
-            .filter(|e| e.episodes.iter().map(|r| r.seed).collect::<Vec<_>>() == seeds)
-        {
-            bar.inc(seeds.len() as u64);
-            results.push(done);
-            continue;
+    let mut summaries = Vec::with_capacity(tasks.len());
+    for (task, seeds) in tasks.iter().zip(test_seeds) {
+        let dir = task_eval_dir(cfg, task);
+        let mut results = Vec::new();
+        for &it in &iterations {
+            let out = eval_path(&dir, it);
+            if let Some(done) = read_eval(&out)?
+                .filter(|e| e.episodes.iter().map(|r| r.seed).collect::<Vec<_>>() == seeds)
+            {
+                bar.inc(seeds.len() as u64);
+                results.push(done);
+                continue;
+            }
+            agent.load_weights(&CheckpointPaths::new(&run_dir, it))?;
+            let started = Instant::now();
+            let shared = Mutex::new(agent);
+            let mut episodes: Vec<EpisodeResult> = Vec::new();
+            let mut failure: Option<BridgeError> = None;
+            let jobs = seeds.iter().map(|&seed| EpisodeJob { task: task.clone(), seed });
+            pool.run(
+                jobs,
+                |worker, job| {
+                    run_policy_episode(worker, &fusion, job, |map| {
+                        let agent = shared.lock().unwrap_or_else(|p| p.into_inner());
+                        agent.act(map).map_err(|e| BridgeError::Job(e.to_string()))
+                    })
+                },
+                |job, result| match result {
+                    Ok(r) => {
+                        bar.inc(1);
+                        bar.set_message(format!(
+                            "{task} iter {it} seed {} reward {:.2}",
+                            job.seed, r.total_reward
+                        ));
+                        episodes.push(r);
+                        Flow::Continue
+                    }
+                    Err(e) => {
+                        failure.get_or_insert(e);
+                        Flow::Stop
+                    }
+                },
+            );
+            agent = shared.into_inner().unwrap_or_else(|p| p.into_inner());
+            if let Some(e) = failure {
+                return Err(
+                    anyhow::Error::new(e).context(format!("evaluating checkpoint {it} on {task}"))
+                );
+            }
+            episodes.sort_by_key(|e| e.seed);
+            let seconds = started.elapsed().as_secs_f64();
+            ran += episodes.len();
+            ran_seconds += seconds;
+            let eval = CheckpointEval {
+                iteration: it,
+                score: Score::of(&episodes),
+                seconds,
+                episodes,
+                provenance: Some(Provenance::collect(tch::Device::Cpu)),
+            };
+            write_atomic(&out, (serde_json::to_string_pretty(&eval)? + "\n").as_bytes())?;
+            results.push(eval);
         }
-        agent.load_weights(&CheckpointPaths::new(&run_dir, it))?;
-        let started = Instant::now();
-        let shared = Mutex::new(agent);
-        let mut episodes: Vec<EpisodeResult> = Vec::new();
-        let mut failure: Option<BridgeError> = None;
-        let jobs = seeds.iter().map(|&seed| EpisodeJob { task: cfg.task.clone(), seed });
-        pool.run(
-            jobs,
-            |worker, job| {
-                run_policy_episode(worker, &fusion, job, |map| {
-                    let agent = shared.lock().unwrap_or_else(|p| p.into_inner());
-                    agent.act(map).map_err(|e| BridgeError::Job(e.to_string()))
-                })
-            },
-            |job, result| match result {
-                Ok(r) => {
-                    bar.inc(1);
-                    bar.set_message(format!(
-                        "iter {it} seed {} reward {:.2}",
-                        job.seed, r.total_reward
-                    ));
-                    episodes.push(r);
-                    Flow::Continue
-                }
-                Err(e) => {
-                    failure.get_or_insert(e);
-                    Flow::Stop
-                }
-            },
-        );
-        agent = shared.into_inner().unwrap_or_else(|p| p.into_inner());
-        if let Some(e) = failure {
-            return Err(anyhow::Error::new(e).context(format!("evaluating checkpoint {it}")));
-        }
-        episodes.sort_by_key(|e| e.seed);
-        let seconds = started.elapsed().as_secs_f64();
-        ran += episodes.len();
-        ran_seconds += seconds;
-        let eval = CheckpointEval {
-            iteration: it,
-            score: Score::of(&episodes),
-            seconds,
-            episodes,
-            provenance: Some(Provenance::collect(tch::Device::Cpu)),
+        let last_n = cfg.eval.last.min(results.len());
+        let last = &results[results.len() - last_n..];
+        let summary = Summary {
+            task: task.clone(),
+            model: cfg.model.name().to_string(),
+            scale: cfg.scale,
+            seeds,
+            checkpoints: results.iter().map(|e| (e.iteration, e.score.clone())).collect(),
+            last_iterations: last.iter().map(|e| e.iteration).collect(),
+            last: Aggregate::of(last),
+            all: Aggregate::of(&results),
+            episodes_per_minute: (ran > 0).then(|| ran as f64 * 60.0 / ran_seconds),
+            workers,
+            provenance: Provenance::collect(tch::Device::Cpu),
         };
-        write_atomic(&out, (serde_json::to_string_pretty(&eval)? + "\n").as_bytes())?;
-        results.push(eval);
+        let scores: Vec<(u64, f64, f64)> =
+            summary.checkpoints.iter().map(|(it, s)| (*it, s.mean_percent, s.sd_percent)).collect();
+        let title = format!("{} on {}", summary.model, summary.task);
+        let only = cfg.multi_task.as_ref().map(|_| task.as_str());
+        crate::plot::run_curves(&run_dir, only, &title, &scores, &dir.join("curves.svg"))?;
+        write_json(&dir.join("summary.json"), &summary)?;
+        summaries.push(summary);
     }
     bar.finish_and_clear();
-    let last_n = cfg.eval.last.min(results.len());
-    let last = &results[results.len() - last_n..];
-    let summary = Summary {
-        task: cfg.task.clone(),
+    let Some(m) = &cfg.multi_task else {
+        return Ok(RunSummary::SingleTask(summaries.remove(0)));
+    };
+    let checkpoints: Vec<(u64, f64)> = iterations
+        .iter()
+        .enumerate()
+        .map(|(i, &it)| {
+            let mean = summaries.iter().map(|s| s.checkpoints[i].1.mean_percent).sum::<f64>();
+            (it, mean / summaries.len() as f64)
+        })
+        .collect();
+    let summary = MultiTaskSummary {
         model: cfg.model.name().to_string(),
         scale: cfg.scale,
-        seeds,
-        checkpoints: results.iter().map(|e| (e.iteration, e.score.clone())).collect(),
-        last_iterations: last.iter().map(|e| e.iteration).collect(),
-        last: Score::of(last.iter().flat_map(|e| &e.episodes)),
-        all: Score::of(results.iter().flat_map(|e| &e.episodes)),
+        kappa: m.kappa,
+        last: CrossTask::of(summaries.iter().map(|s| &s.last)),
+        all: CrossTask::of(summaries.iter().map(|s| &s.all)),
+        tasks: summaries,
+        checkpoints,
         episodes_per_minute: (ran > 0).then(|| ran as f64 * 60.0 / ran_seconds),
-        workers,
         provenance: Provenance::collect(tch::Device::Cpu),
     };
-    let path = run_dir.join("eval").join("summary.json");
-    write_atomic(&path, (serde_json::to_string_pretty(&summary)? + "\n").as_bytes())?;
+    let eval_dir = run_dir.join("eval");
     let scores: Vec<(u64, f64, f64)> =
-        summary.checkpoints.iter().map(|(it, s)| (*it, s.mean_percent, s.sd_percent)).collect();
-    let title = format!("{} on {}", summary.model, summary.task);
-    crate::plot::run_curves(&run_dir, &title, &scores, &run_dir.join("eval").join("curves.svg"))?;
-    Ok(summary)
+        summary.checkpoints.iter().map(|&(it, mean)| (it, mean, 0.0)).collect();
+    let title = format!("{} on {}, mean over tasks", summary.model, cfg.task_label());
+    crate::plot::run_curves(&run_dir, None, &title, &scores, &eval_dir.join("curves.svg"))?;
+    write_json(&eval_dir.join("summary.json"), &summary)?;
+    Ok(RunSummary::MultiTask(summary))
+}
+
+fn write_json(path: &Path, value: &impl Serialize) -> Result<()> {
+    Ok(write_atomic(path, (serde_json::to_string_pretty(value)? + "\n").as_bytes())?)
 }
 
 fn read_eval(path: &Path) -> Result<Option<CheckpointEval>> {

@@ -141,17 +141,19 @@ pub fn probe(cfg: &ExperimentConfig, validation: usize, quiet: bool) -> Result<P
         bail!("--validation must be >= 1");
     }
     let run_dir = cfg.run_dir();
-    let data_dir = cfg.dataset_dir(Split::Train);
+    let Some(task) = cfg.task.clone() else {
+        bail!("{}: probe measures single-task runs, this one is multi-task", run_dir.display());
+    };
+    let data_dir = cfg.dataset_dir(&task, Split::Train);
     let dataset = Dataset::open(&data_dir)?;
     let pool = cfg.data.train_episodes;
     if dataset.seeds.len() < pool + validation {
         bail!(
             "{} holds {} episodes; {validation} validation episodes after the {pool} of the \
-             demonstration pool need {}: run `tptf demos --task {} --split train --n {}`",
+             demonstration pool need {}: run `tptf demos --task {task} --split train --n {}`",
             data_dir.display(),
             dataset.seeds.len(),
             pool + validation,
-            cfg.task,
             pool + validation
         );
     }
@@ -219,7 +221,7 @@ pub fn probe(cfg: &ExperimentConfig, validation: usize, quiet: bool) -> Result<P
     }
     bar.finish_and_clear();
     let summary = ProbeSummary {
-        task: cfg.task.clone(),
+        task,
         model: cfg.model.name().to_string(),
         scale: cfg.scale,
         seeds,

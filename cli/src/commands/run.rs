@@ -1,5 +1,5 @@
 //! `tptf run --config FILE`: the whole pipeline of one experiment, resumable at every stage:
-//! oracle demonstrations for the train and test splits, training, evaluation of every
+//! oracle demonstrations for the train and test splits of every task, training, evaluation of every
 //! checkpoint, and (with `--results DIR`) a copy of the small outputs with their provenance:
 //! resolved config, loss log, per-checkpoint scores, summary, wall time per stage, and
 //! `curves.svg` (loss and score curves).
@@ -12,7 +12,6 @@ use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use tptf_episode::write_atomic;
-use tptf_episode::Split;
 
 /// Arguments of `tptf run`.
 #[derive(Debug, Clone, clap::Args)]
@@ -31,10 +30,8 @@ pub struct Args {
 /// Wall time of each stage of this call, seconds.
 #[derive(Debug, Clone, Serialize)]
 pub struct Stages {
-    /// Train-split demonstrations.
-    pub demos_train: demos::Report,
-    /// Test-split demonstrations.
-    pub demos_test: demos::Report,
+    /// Demonstrations: per task, the train split and then the test split.
+    pub demos: Vec<demos::Report>,
     /// Training.
     pub train: train::Report,
     /// Evaluation wall time.
@@ -51,7 +48,7 @@ pub struct RunReport {
     /// Stage timings of the call that wrote this file (a resumed call times only what it did).
     pub stages: Stages,
     /// The evaluation summary.
-    pub summary: eval::Summary,
+    pub summary: eval::RunSummary,
     /// Where and how this was computed.
     pub provenance: Provenance,
 }
@@ -60,24 +57,18 @@ pub struct RunReport {
 pub fn run(args: &Args) -> Result<RunReport> {
     let cfg = ExperimentConfig::from_yaml_file(&args.config)?;
     let start = Instant::now();
-    let demos_for = |split, n| demos::Args {
-        task: cfg.task.clone(),
-        split,
-        n,
-        workers: cfg.workers,
-        root: cfg.data.root.clone(),
-        raw_images: cfg.data.raw_images,
-        quiet: args.quiet,
-    };
-    let demos_train = demos::run(&demos_for(Split::Train, cfg.data.train_episodes))?;
-    eprintln!(
-        "demos: {} train episodes in {} ({:.1} attempted episodes/min)",
-        demos_train.kept,
-        demos_train.dir.display(),
-        demos_train.episodes_per_minute
-    );
-    let demos_test = demos::run(&demos_for(Split::Test, cfg.data.test_episodes))?;
-    eprintln!("demos: {} test episodes in {}", demos_test.kept, demos_test.dir.display());
+    let mut demos = Vec::new();
+    for job in demos::for_config(&cfg, args.quiet) {
+        let report = demos::run(&job)?;
+        eprintln!(
+            "demos: {} {} episodes in {} ({:.1} attempted episodes/min)",
+            report.kept,
+            job.split,
+            report.dir.display(),
+            report.episodes_per_minute
+        );
+        demos.push(report);
+    }
     let trained = train::train(&cfg, args.quiet)?;
     eprintln!(
         "train: {} iterations in {:.0} s (resumed from {})",
@@ -90,8 +81,7 @@ pub fn run(args: &Args) -> Result<RunReport> {
     let report = RunReport {
         name: cfg.name.clone(),
         stages: Stages {
-            demos_train,
-            demos_test,
+            demos,
             train: trained,
             eval_seconds,
             total_seconds: start.elapsed().as_secs_f64(),
@@ -120,8 +110,8 @@ pub struct ExportArgs {
 }
 
 /// Copies the small outputs of a run directory into `dir`: `run.json` (stages, summary and
-/// provenance of the `tptf run` call), `config.yaml`, `loss.csv`, `eval/*.json` and
-/// `curves.svg`. A loss log without provenance comments (written before training recorded
+/// provenance of the `tptf run` call), `config.yaml`, `loss.csv`, `eval/*.json` (and a
+/// multi-task run's `eval/<task>/*.json` and `curves.svg`) and `curves.svg`. A loss log without provenance comments (written before training recorded
 /// them) gets one naming `run.json` and its commit.
 pub fn export(run_dir: &Path, dir: &Path) -> Result<()> {
     let read =
@@ -144,15 +134,30 @@ pub fn export(run_dir: &Path, dir: &Path) -> Result<()> {
     }
     write_atomic(&dir.join("loss.csv"), &losses)?;
     let eval_dir = run_dir.join("eval");
-    for entry in
-        std::fs::read_dir(&eval_dir).with_context(|| format!("listing {}", eval_dir.display()))?
-    {
-        let path = entry?.path();
-        if path.extension().is_some_and(|e| e == "json") {
-            if let Some(name) = path.file_name() {
-                write_atomic(&dir.join("eval").join(name), &read(&path)?)?;
+    copy_eval_files(&eval_dir, &dir.join("eval"))?;
+    Ok(write_atomic(&dir.join("curves.svg"), &read(&eval_dir.join("curves.svg"))?)?)
+}
+
+/// Copies the JSON files of `from` into `to`, and those of each subdirectory (a multi-task
+/// run's tasks) with its `curves.svg`.
+fn copy_eval_files(from: &Path, to: &Path) -> Result<()> {
+    let listing = std::fs::read_dir(from).with_context(|| format!("listing {}", from.display()))?;
+    for entry in listing {
+        let path = entry.with_context(|| format!("listing {}", from.display()))?.path();
+        let Some(name) = path.file_name() else { continue };
+        if path.is_dir() {
+            copy_eval_files(&path, &to.join(name))?;
+            let curves = path.join("curves.svg");
+            if curves.exists() {
+                let bytes = std::fs::read(&curves)
+                    .with_context(|| format!("reading {}", curves.display()))?;
+                write_atomic(&to.join(name).join("curves.svg"), &bytes)?;
             }
+        } else if path.extension().is_some_and(|e| e == "json") {
+            let bytes =
+                std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
+            write_atomic(&to.join(name), &bytes)?;
         }
     }
-    Ok(write_atomic(&dir.join("curves.svg"), &read(&eval_dir.join("curves.svg"))?)?)
+    Ok(())
 }

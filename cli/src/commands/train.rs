@@ -1,15 +1,20 @@
 //! `tptf train --config FILE`: single-task training (docs/benchmark.md §10.3, §12.7; thesis
-//! §4.1).
+//! §4.1) and multi-task training with S(Φ, κ) (thesis §3.5, Algorithm 1).
 //!
-//! Each iteration draws one episode uniformly from the run's `n_demos` episodes; the agent
-//! ([`tptf_core::agent`]) takes a sample of it (a uniform step, the SE(2) augmentation) and
-//! makes one Adam step on the pick and place cross-entropies. Every `interval` iterations a
-//! checkpoint ([`tptf_core::checkpoint`]) is written.
+//! Each iteration draws one episode ([`tptf_core::sampler`]): single-task, uniformly from the
+//! run's `n_demos` episodes; multi-task, the next draw of Algorithm 1 over the tasks' subsets.
+//! The agent ([`tptf_core::agent`]) takes a sample of it (a uniform step, the SE(2)
+//! augmentation) and makes one Adam step on the pick and place cross-entropies. Every
+//! `interval` iterations a checkpoint ([`tptf_core::checkpoint`]) is written, the multi-task
+//! sampler's whole state with it.
 //!
 //! A run that is killed and started again resumes from its newest complete checkpoint (the loss
 //! log is cut back to it) and, on CPU, produces bit-identical later checkpoints: all sampling
 //! randomness comes from the checkpointed [`Rng`], libtorch's generator is used only for the
 //! initial weights.
+//!
+//! The loss log `loss.csv` has the columns `iteration,pick_loss,place_loss,seconds`; a
+//! multi-task run's has `iteration,task,pick_loss,place_loss,seconds`.
 
 use crate::experiment::ExperimentConfig;
 use crate::provenance::Provenance;
@@ -20,9 +25,9 @@ use std::collections::HashMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-use tptf_core::augment::demo_subset;
 use tptf_core::checkpoint::{self, CheckpointPaths, CheckpointState};
 use tptf_core::rng::Rng;
+use tptf_core::sampler::{demo_subset, single_task_draw, MultiTaskSampler};
 use tptf_core::Agent;
 use tptf_episode::{write_atomic, Dataset, Episode, Split, AGENT};
 
@@ -89,7 +94,18 @@ pub struct Report {
     pub seconds: f64,
 }
 
-const LOSS_HEADER: &str = "iteration,pick_loss,place_loss,seconds";
+/// The loss log's header of a single-task run.
+pub const LOSS_HEADER: &str = "iteration,pick_loss,place_loss,seconds";
+/// The loss log's header of a multi-task run.
+pub const MULTI_TASK_LOSS_HEADER: &str = "iteration,task,pick_loss,place_loss,seconds";
+
+/// The episode sampler of a run and its checkpointed state.
+enum Sampler {
+    /// The run's demonstrations (draw order).
+    Single(Vec<u64>),
+    /// S(Φ, κ).
+    Multi(MultiTaskSampler),
+}
 
 /// Runs (or resumes) training.
 pub fn run(args: &Args) -> Result<Report> {
@@ -103,36 +119,57 @@ pub fn train(cfg: &ExperimentConfig, quiet: bool) -> Result<Report> {
     std::fs::create_dir_all(checkpoint::checkpoint_dir(&run_dir))
         .with_context(|| format!("creating {}", run_dir.display()))?;
     claim_run_dir(cfg, &run_dir)?;
-    let data_dir = cfg.dataset_dir(Split::Train);
-    let dataset = Dataset::open(&data_dir)?;
-    if dataset.seeds.len() < cfg.data.train_episodes {
-        bail!(
-            "{} holds {} episodes, the config needs data.train_episodes = {}; run `tptf demos \
-             --task {} --split train --n {}` first",
-            data_dir.display(),
-            dataset.seeds.len(),
-            cfg.data.train_episodes,
-            cfg.task,
-            cfg.data.train_episodes
-        );
+    let tasks = cfg.tasks();
+    let mut datasets = Vec::with_capacity(tasks.len());
+    for task in &tasks {
+        let data_dir = cfg.dataset_dir(task, Split::Train);
+        let dataset = Dataset::open(&data_dir)?;
+        if dataset.seeds.len() < cfg.data.train_episodes {
+            bail!(
+                "{} holds {} episodes, the config needs data.train_episodes = {}; run `tptf demos \
+                 --task {task} --split train --n {}` first",
+                data_dir.display(),
+                dataset.seeds.len(),
+                cfg.data.train_episodes,
+                cfg.data.train_episodes
+            );
+        }
+        datasets.push(dataset);
     }
-    let pool_seeds = &dataset.seeds[..cfg.data.train_episodes];
     let mut agent = Agent::new(cfg.build_model()?, AGENT).with_optimizer(cfg.train.learning_rate);
 
     let done = checkpoint::complete(&run_dir)?;
-    let (start, mut rng, demos) = match done.last() {
+    let (start, mut rng, mut sampler) = match done.last() {
         Some(&it) => {
-            let state = agent.load_checkpoint(&CheckpointPaths::new(&run_dir, it))?;
-            (it, state.rng, state.demos)
+            let paths = CheckpointPaths::new(&run_dir, it);
+            let state = agent.load_checkpoint(&paths)?;
+            let sampler = match (state.multi_task, &cfg.multi_task) {
+                (None, None) => Sampler::Single(state.demos),
+                (Some(s), Some(_)) if s.demos.len() == tasks.len() => Sampler::Multi(s),
+                _ => bail!(
+                    "{}: its sampler state does not match the config's tasks",
+                    paths.state.display()
+                ),
+            };
+            (it, state.rng, sampler)
         }
         None => {
             let mut rng = Rng::seed_from_u64(cfg.train.seed);
-            let demos = demo_subset(pool_seeds, cfg.train.n_demos, &mut rng)?;
-            (0, rng, demos)
+            let mut subsets = Vec::with_capacity(tasks.len());
+            for dataset in &datasets {
+                let pool_seeds = &dataset.seeds[..cfg.data.train_episodes];
+                subsets.push(demo_subset(pool_seeds, cfg.train.n_demos, &mut rng)?);
+            }
+            let sampler = match &cfg.multi_task {
+                None => Sampler::Single(subsets.remove(0)),
+                Some(m) => Sampler::Multi(MultiTaskSampler::new(subsets, m.kappa)?),
+            };
+            (0, rng, sampler)
         }
     };
-    let mut log = open_loss_log(&run_dir.join("loss.csv"), start)?;
-    let mut cache: HashMap<u64, Episode> = HashMap::new();
+    let header = if cfg.multi_task.is_some() { MULTI_TASK_LOSS_HEADER } else { LOSS_HEADER };
+    let mut log = open_loss_log(&run_dir.join("loss.csv"), header, start)?;
+    let mut cache: HashMap<(usize, u64), Episode> = HashMap::new();
     let total = cfg.train.iterations;
     let schedule = checkpoint::schedule(total, cfg.train.interval);
     let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(total) };
@@ -148,26 +185,47 @@ pub fn train(cfg: &ExperimentConfig, quiet: bool) -> Result<Report> {
     let (mut pick_sum, mut place_sum, mut since) = (0.0, 0.0, 0u64);
     for it in start + 1..=total {
         let t = Instant::now();
-        let seed = demos[rng.below(demos.len() as u64) as usize];
-        let episode = match cache.entry(seed) {
+        let (task, seed) = match &mut sampler {
+            Sampler::Single(demos) => (0, single_task_draw(demos, &mut rng)),
+            Sampler::Multi(s) => {
+                let draw = s.next(&mut rng);
+                (draw.task, draw.seed)
+            }
+        };
+        let episode = match cache.entry((task, seed)) {
             std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
-            std::collections::hash_map::Entry::Vacant(e) => e.insert(dataset.load(seed)?),
+            std::collections::hash_map::Entry::Vacant(e) => e.insert(datasets[task].load(seed)?),
         };
         let sample = agent.get_sample(episode, cfg.train.augment, &mut rng)?;
         let losses = agent.train_step(&sample).with_context(|| format!("iteration {it}"))?;
-        writeln!(log, "{it},{},{},{:.4}", losses.pick, losses.place, t.elapsed().as_secs_f64())
-            .context("appending to loss.csv")?;
+        let seconds = t.elapsed().as_secs_f64();
+        match &sampler {
+            Sampler::Single(_) => {
+                writeln!(log, "{it},{},{},{seconds:.4}", losses.pick, losses.place)
+            }
+            Sampler::Multi(_) => {
+                let name = &tasks[task];
+                writeln!(log, "{it},{name},{},{},{seconds:.4}", losses.pick, losses.place)
+            }
+        }
+        .context("appending to loss.csv")?;
         log.flush().context("flushing loss.csv")?;
         pick_sum += losses.pick;
         place_sum += losses.place;
         since += 1;
         bar.set_position(it);
-        bar.set_message(format!("pick {:.3} place {:.3}", losses.pick, losses.place));
+        let on = if tasks.len() > 1 { format!("{} ", tasks[task]) } else { String::new() };
+        bar.set_message(format!("{on}pick {:.3} place {:.3}", losses.pick, losses.place));
         if schedule.binary_search(&it).is_ok() {
+            let (demos, multi_task) = match &sampler {
+                Sampler::Single(demos) => (demos.clone(), None),
+                Sampler::Multi(s) => (Vec::new(), Some(s.clone())),
+            };
             let state = CheckpointState {
                 iteration: it,
                 rng: rng.clone(),
-                demos: demos.clone(),
+                demos,
+                multi_task,
                 mean_pick_loss: pick_sum / since as f64,
                 mean_place_loss: place_sum / since as f64,
             };
@@ -188,10 +246,10 @@ pub fn train(cfg: &ExperimentConfig, quiet: bool) -> Result<Report> {
 /// (rows written after the checkpoint a resumed run starts from). The file starts with one
 /// `#` comment line per training call that wrote it (commit, machine, first iteration), then
 /// the CSV header and rows (`numpy.loadtxt` and `pandas.read_csv(comment="#")` skip them).
-fn open_loss_log(path: &Path, keep: u64) -> Result<std::fs::File> {
+fn open_loss_log(path: &Path, header: &str, keep: u64) -> Result<std::fs::File> {
     let p = Provenance::collect(tch::Device::Cpu);
     let mut comments = Vec::new();
-    let mut rows = vec![LOSS_HEADER.to_string()];
+    let mut rows = vec![header.to_string()];
     if path.exists() {
         let text =
             std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;

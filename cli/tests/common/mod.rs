@@ -50,7 +50,12 @@ pub fn run_ok(cmd: &mut Command) -> String {
 
 /// Writes `n` synthetic 32×16 episodes (two actions each) under `<root>/block-insertion-train`.
 pub fn synthetic_dataset(root: &Path, n: u64) {
-    let dir = root.join("block-insertion-train");
+    synthetic_task_dataset(root, "block-insertion", n);
+}
+
+/// Writes `n` synthetic 32×16 episodes (two actions each) of `task` under `<root>/<task>-train`.
+pub fn synthetic_task_dataset(root: &Path, task: &str, n: u64) {
+    let dir = root.join(format!("{task}-train"));
     std::fs::create_dir_all(&dir).unwrap();
     let (rows, cols) = (32, 16);
     let mut rng = Rng::seed_from_u64(42);
@@ -75,14 +80,7 @@ pub fn synthetic_dataset(root: &Path, n: u64) {
                 raw: None,
             });
         }
-        let ep = Episode {
-            task: "block-insertion".into(),
-            split: Split::Train,
-            seed: 2 * k,
-            rows,
-            cols,
-            steps,
-        };
+        let ep = Episode { task: task.into(), split: Split::Train, seed: 2 * k, rows, cols, steps };
         ep.write_npz(&dir.join(format!("{:06}.npz", 2 * k))).unwrap();
     }
 }
@@ -107,6 +105,24 @@ pub fn tiny_train_config(
         data = dir.join("data").display(),
     );
     let path = dir.join(format!("{name}.yaml"));
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// [`tiny_train_config`] as a multi-task run over `tasks` (each needs a synthetic dataset).
+pub fn tiny_multi_task_config(
+    dir: &Path,
+    name: &str,
+    tasks: &[&str],
+    kappa: u64,
+    iterations: u64,
+    interval: u64,
+) -> PathBuf {
+    let path = tiny_train_config(dir, name, TINY_TRANSPORTER, iterations, interval);
+    let text = std::fs::read_to_string(&path).unwrap().replace(
+        "task: block-insertion\n",
+        &format!("multi_task: {{tasks: [{}], kappa: {kappa}}}\n", tasks.join(", ")),
+    );
     std::fs::write(&path, text).unwrap();
     path
 }
