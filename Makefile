@@ -8,7 +8,7 @@ PYTEST := $(VENV)/bin/python -m pytest
 TPTF := target/release/tptf
 
 .PHONY: setup build test check fmt-check clippy doc cargo-test pytest pytest-all ruff quickstart smoke \
-	throughput complexity bench clean-venv
+	throughput complexity bench clean-venv reproduce grid-reproduce paper reproduce-smoke
 
 ## Create .venv with the pinned torch/numpy/pybullet and install ravens_sim (idempotent, fast).
 setup:
@@ -19,7 +19,7 @@ build: setup
 	$(CARGO) build --release -p tptf-cli
 
 ## Everything CI runs, cheapest first.
-test: setup fmt-check ruff clippy doc cargo-test pytest
+test: setup fmt-check ruff clippy doc cargo-test pytest reproduce-smoke
 
 check: test
 
@@ -75,6 +75,46 @@ bench: setup
 	$(CARGO) bench -p sptptf --bench sptptf
 	$(VENV)/bin/python scripts/collect_bench.py transporter_iteration transporter_parts \
 	  tptf_iteration tptf_parts sptptf_iteration --command "make bench"
+
+## The thesis's tables at a scale: `make reproduce SCALE=smoke|cpu|paper [TABLES=4.1,4.2,...]
+## [JOBS=n]`. Plans the runs the tables need (configs/tables/, configs/grid/$(SCALE).yaml), runs
+## the unfinished ones on this machine (finished runs are skipped, interrupted ones resume),
+## collects them into results/grid/$(SCALE)/ and regenerates paper/.
+SCALE ?= smoke
+TABLES ?= all
+JOBS ?= 1
+GRID_RUNS ?= runs/grid-$(SCALE)
+GRID_RESULTS ?= results/grid/$(SCALE)
+GRID_DATA ?= data
+PAPER_RESULTS ?= results
+PAPER_OUT ?= paper
+GRID = --scale $(SCALE) --tables $(TABLES) --runs $(GRID_RUNS) --results $(GRID_RESULTS) \
+	--data $(GRID_DATA)
+reproduce: build grid-reproduce
+
+grid-reproduce:
+	$(TPTF) grid plan $(GRID)
+	$(TPTF) grid run $(GRID) --executor local --jobs $(JOBS)
+	$(TPTF) grid collect $(GRID)
+	$(TPTF) paper --results $(PAPER_RESULTS) --out $(PAPER_OUT)
+
+## One table: `make table-4.1 SCALE=cpu` (the same as `make reproduce TABLES=4.1`).
+table-%:
+	$(MAKE) reproduce TABLES=$*
+
+## paper/ regenerated from results/ (runs nothing).
+paper: build
+	$(TPTF) paper --results $(PAPER_RESULTS) --out $(PAPER_OUT)
+
+## CI: the smoke grid of a single-task (4.1) and a multi-task (4.2) table through the local
+## executor, in a scratch directory under target/, with the debug binary of `cargo-test`.
+CI_SMOKE := target/ci-smoke
+reproduce-smoke: cargo-test
+	rm -rf $(CI_SMOKE)
+	$(MAKE) grid-reproduce TPTF=target/debug/tptf SCALE=smoke TABLES=4.1,4.2 \
+	  GRID_RUNS=$(CI_SMOKE)/runs GRID_RESULTS=$(CI_SMOKE)/results/grid/smoke \
+	  GRID_DATA=$(CI_SMOKE)/data PAPER_RESULTS=$(CI_SMOKE)/results PAPER_OUT=$(CI_SMOKE)/paper
+	grep -q "smoke" $(CI_SMOKE)/paper/table-4.2.md
 
 clean-venv:
 	rm -rf $(VENV)

@@ -1,5 +1,6 @@
 //! Every YAML file under `configs/` parses into its schema and validates; experiments refer to
-//! their model by name; the model configs equal the presets the crates document.
+//! their model by name; the model configs equal the presets the crates document; the grids the
+//! tables and scales plan.
 
 use sptptf::SptptfConfig;
 use std::path::{Path, PathBuf};
@@ -7,6 +8,7 @@ use tptf::{TptfConfig, TptfXsConfig};
 use tptf_baselines::TransporterConfig;
 use tptf_cli::config::{ModelConfig, MODEL_NAMES};
 use tptf_cli::experiment::ExperimentConfig;
+use tptf_cli::grid::{self, Family, RunKey, ScaleSpec, ScaledTable, TableSpec};
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
@@ -45,6 +47,14 @@ fn every_yaml_in_configs_parses_and_validates() {
                     "{}: experiments name their model (`model: {{name: ...}}`), not inline it",
                     f.display()
                 );
+            }
+            Some("tables") => {
+                TableSpec::from_yaml_file(&f).unwrap_or_else(|e| panic!("{e:#}"));
+            }
+            Some("grid") => {
+                let s = ScaleSpec::from_yaml_file(&f).unwrap_or_else(|e| panic!("{e:#}"));
+                let stem = f.file_stem().and_then(|s| s.to_str()).unwrap();
+                assert_eq!(serde_yaml::to_value(s.scale).unwrap(), stem, "{}", f.display());
             }
             other => panic!("{}: no schema known for configs/{other:?}", f.display()),
         }
@@ -208,4 +218,72 @@ fn a_multi_task_config_defaults_to_all_ten_tasks_and_names_bad_task_lists() {
     check(&|c| c.multi_task.as_mut().unwrap().tasks.clear(), "multi_task.tasks");
     check(&|c| c.task = Some("block-insertion".into()), "not both");
     check(&|c| c.multi_task = None, "`task`");
+}
+
+fn grid_of(scale: &str, tables: &str) -> Vec<(RunKey, ExperimentConfig)> {
+    let configs = repo().join("configs");
+    let scale = ScaleSpec::from_yaml_file(&configs.join(format!("grid/{scale}.yaml"))).unwrap();
+    let tables: Vec<ScaledTable> = grid::load_tables(&configs.join("tables"), tables)
+        .unwrap()
+        .into_iter()
+        .map(|t| ScaledTable::new(t, &scale))
+        .collect();
+    let multi = grid::multi_task_tasks(&tables, &scale);
+    grid::plan(&tables)
+        .into_iter()
+        .map(|k| {
+            let cfg = grid::experiment(
+                &k,
+                &scale,
+                &multi,
+                &configs,
+                Path::new("runs"),
+                Path::new("data"),
+            )
+            .unwrap();
+            (k, cfg)
+        })
+        .collect()
+}
+
+#[test]
+fn the_paper_grid_is_the_thesis_protocol_with_shared_runs_counted_once() {
+    let all = grid_of("paper", "all");
+    // Single-task: 3 models x 10 tasks x 4 demo counts, plus TpTf-xs's 10 tasks at 1 000
+    // demos (Table 4.4); multi-task: 3 models x 3 kappa x 4 demo counts, plus TpTf-xs's 3.
+    assert_eq!(all.len(), 120 + 10 + 36 + 3);
+    assert!(all.iter().all(|(_, c)| c.train.iterations == 40_000 && c.train.interval == 1000));
+    assert!(all.iter().all(|(_, c)| c.eval.episodes == 100 && c.eval.last == 4));
+    let multi = all.iter().filter(|(_, c)| c.multi_task.is_some()).count();
+    assert_eq!(multi, 39);
+    assert!(all.iter().filter(|(_, c)| c.multi_task.is_some()).all(|(_, c)| c.tasks().len() == 10));
+    // Tables 4.1 and A.2 read the same runs; 4.4 adds only TpTf-xs's.
+    let a = grid_of("paper", "4.1");
+    let b = grid_of("paper", "A.2");
+    assert_eq!(
+        a.iter().map(|r| &r.0).collect::<Vec<_>>(),
+        b.iter().map(|r| &r.0).collect::<Vec<_>>()
+    );
+    assert_eq!(grid_of("paper", "4.1,A.2,4.2,A.3").len(), 156);
+    let names: std::collections::BTreeSet<&str> =
+        all.iter().map(|(_, c)| c.name.as_str()).collect();
+    assert_eq!(names.len(), all.len(), "run names collide");
+}
+
+#[test]
+fn the_cpu_grid_trains_block_insertion_exactly_as_the_committed_cpu_protocol() {
+    for model in ["transporter", "tptf", "sptptf"] {
+        let (_, grid_cfg) = grid_of("cpu", "4.1")
+            .into_iter()
+            .find(|(k, _)| {
+                k.model == model
+                    && k.family == Family::SingleTask { task: "block-insertion".into() }
+                    && k.demos == 10
+            })
+            .unwrap();
+        let path = repo().join(format!("configs/cpu/protocol/block-insertion-{model}.yaml"));
+        let mut protocol = ExperimentConfig::from_yaml_file(&path).unwrap();
+        protocol.name = grid_cfg.name.clone();
+        assert_eq!(protocol, grid_cfg, "{model}");
+    }
 }

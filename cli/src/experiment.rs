@@ -45,7 +45,7 @@ use tptf_episode::tasks::{is_task, TASKS};
 use tptf_episode::Split;
 
 /// What a run's numbers may be compared with: a label stored with every result.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Scale {
     /// A few iterations and episodes: checks that the pipeline runs (CI).
@@ -243,15 +243,21 @@ impl ExperimentConfig {
     pub fn from_yaml_file(path: &Path) -> Result<Self> {
         let text =
             std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        let mut value: serde_yaml::Value =
+        let value: serde_yaml::Value =
             serde_yaml::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        Self::from_value(value, dir, &path.display().to_string())
+    }
+
+    /// [`ExperimentConfig::from_yaml_file`] for a config built in memory: `models/<name>.yaml`
+    /// is looked up from `dir` upwards; errors name `origin`.
+    pub fn from_value(mut value: serde_yaml::Value, dir: &Path, origin: &str) -> Result<Self> {
         if let Some(model) = value.get_mut("model") {
-            resolve_model(path, model)
-                .with_context(|| format!("{}: field `model`", path.display()))?;
+            resolve_model(dir, model).with_context(|| format!("{origin}: field `model`"))?;
         }
         let cfg: Self =
-            serde_yaml::from_value(value).with_context(|| format!("parsing {}", path.display()))?;
-        cfg.validate().with_context(|| format!("validating {}", path.display()))?;
+            serde_yaml::from_value(value).with_context(|| format!("parsing {origin}"))?;
+        cfg.validate().with_context(|| format!("validating {origin}"))?;
         Ok(cfg)
     }
 
@@ -302,10 +308,9 @@ impl ExperimentConfig {
     }
 }
 
-/// Replaces a `model: {name: N, ...overrides}` mapping by `models/N.yaml` (found from
-/// `experiment`'s directory upwards) with the overrides merged in; leaves a resolved model
-/// (one with `kind`) as it is.
-fn resolve_model(experiment: &Path, model: &mut serde_yaml::Value) -> Result<()> {
+/// Replaces a `model: {name: N, ...overrides}` mapping by `models/N.yaml` (found from `dir`
+/// upwards) with the overrides merged in; leaves a resolved model (one with `kind`) as it is.
+fn resolve_model(dir: &Path, model: &mut serde_yaml::Value) -> Result<()> {
     let serde_yaml::Value::Mapping(fields) = model else {
         bail!("expected a mapping `{{name: <model config>, ...overrides}}`");
     };
@@ -320,7 +325,6 @@ fn resolve_model(experiment: &Path, model: &mut serde_yaml::Value) -> Result<()>
     if fields.contains_key("kind") {
         bail!("`model` has both `name` and `kind`: the kind comes from models/{name}.yaml");
     }
-    let dir = experiment.parent().unwrap_or(Path::new("."));
     let file = dir
         .ancestors()
         .map(|d| d.join("models").join(format!("{name}.yaml")))
@@ -338,7 +342,7 @@ fn resolve_model(experiment: &Path, model: &mut serde_yaml::Value) -> Result<()>
 }
 
 /// Merges `over` into `base`: mappings field by field (recursively), anything else replaced.
-fn merge(base: &mut serde_yaml::Value, over: serde_yaml::Value) {
+pub fn merge(base: &mut serde_yaml::Value, over: serde_yaml::Value) {
     match (base, over) {
         (serde_yaml::Value::Mapping(b), serde_yaml::Value::Mapping(o)) => {
             for (k, v) in o {

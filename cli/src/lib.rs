@@ -4,5 +4,7 @@
 pub mod commands;
 pub mod config;
 pub mod experiment;
+pub mod grid;
+pub mod paper;
 pub mod plot;
 pub mod provenance;

@@ -32,6 +32,11 @@ enum Command {
     Export(commands::run::ExportArgs),
     /// Thesis Table 4.3: FLOPs, MACs, params, peak memory and size of every model.
     Complexity(commands::complexity::Args),
+    /// Thesis tables as grids of runs: plan, run, status, collect.
+    #[command(subcommand)]
+    Grid(commands::grid::Command),
+    /// Render every thesis table from results/ into paper/ (runs nothing).
+    Paper(commands::paper::Args),
 }
 
 fn dispatch(command: Command) -> Result<()> {
@@ -77,6 +82,8 @@ fn dispatch(command: Command) -> Result<()> {
             Ok(())
         }
         Command::Complexity(args) => commands::complexity::run(&args),
+        Command::Grid(cmd) => commands::grid::run(&cmd),
+        Command::Paper(args) => commands::paper::run(&args),
     }
 }
 

@@ -4,6 +4,8 @@ pub mod complexity;
 pub mod dataset;
 pub mod demos;
 pub mod eval;
+pub mod grid;
+pub mod paper;
 pub mod probe;
 pub mod run;
 pub mod train;

@@ -1,0 +1,621 @@
+//! `tptf grid plan|run|status|collect`: the runs a set of thesis tables needs at one scale
+//! ([`crate::grid`]), run where the compute is, tracked, and collected into `results/`.
+//!
+//! Every subcommand is safe to repeat: `run` skips runs whose results are complete and resumes
+//! interrupted ones from their last checkpoint (each run is an ordinary `tptf run`), `collect`
+//! re-exports what finished.
+//!
+//! Layout: run directories under `--runs` (default `runs/grid-<scale>`, outside version
+//! control), with `configs/<run>.yaml` (the resolved config of each run), `logs/<run>.log`
+//! and `state/<run>.json` (the executor's record: running with its PID, finished, failed with
+//! the exit status); the small outputs of each finished run in `--results` (default
+//! `results/grid/<scale>/<run>/`, as `tptf export` writes them).
+
+use crate::experiment::ExperimentConfig;
+use crate::grid::{self, RunKey, ScaleSpec, ScaledTable};
+use anyhow::{bail, Context, Result};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use tptf_core::checkpoint;
+use tptf_episode::write_atomic;
+
+/// Arguments shared by every `tptf grid` subcommand.
+#[derive(Debug, Clone, clap::Args)]
+pub struct GridArgs {
+    /// Scale: `configs/grid/<scale>.yaml` (smoke, cpu, paper).
+    #[arg(long)]
+    pub scale: String,
+    /// Tables: `all` or a comma-separated list of ids (`4.1,4.2,A.5`).
+    #[arg(long, default_value = "all")]
+    pub tables: String,
+    /// The configs directory (holding `tables/`, `grid/` and `models/`).
+    #[arg(long, default_value = "configs")]
+    pub configs: PathBuf,
+    /// Where the run directories go (default: `runs/grid-<scale>`).
+    #[arg(long)]
+    pub runs: Option<PathBuf>,
+    /// Dataset root shared by every run.
+    #[arg(long, default_value = "data")]
+    pub data: PathBuf,
+    /// Where finished runs' small outputs go (default: `results/grid/<scale>`).
+    #[arg(long)]
+    pub results: Option<PathBuf>,
+}
+
+/// `tptf grid` subcommands.
+#[derive(Debug, Clone, clap::Subcommand)]
+pub enum Command {
+    /// The runs the tables need at the scale, with their estimated cost.
+    Plan {
+        /// Which tables and scale.
+        #[command(flatten)]
+        grid: GridArgs,
+        /// Print the plan as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Run every run that has not finished.
+    Run {
+        /// Which tables and scale.
+        #[command(flatten)]
+        grid: GridArgs,
+        /// Where: `local` (this machine) or `slurm` (one `sbatch --array`).
+        #[arg(long, default_value = "local")]
+        executor: Executor,
+        /// Local executor: runs at a time (each gets `cores / jobs` torch threads).
+        #[arg(long, default_value_t = 1)]
+        jobs: usize,
+    },
+    /// Done, running, failed, partial or missing, per run and per table.
+    Status {
+        /// Which tables and scale.
+        #[command(flatten)]
+        grid: GridArgs,
+    },
+    /// Export every finished run's small outputs to the results directory.
+    Collect {
+        /// Which tables and scale.
+        #[command(flatten)]
+        grid: GridArgs,
+    },
+}
+
+/// Where runs execute.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Executor {
+    /// Child processes on this machine.
+    Local,
+    /// A SLURM array job.
+    Slurm,
+}
+
+/// A grid resolved: its tables at the scale, its runs and their configs.
+pub struct Grid {
+    /// The scale file.
+    pub scale: ScaleSpec,
+    /// The tables at this scale.
+    pub tables: Vec<ScaledTable>,
+    /// Every run with its experiment config.
+    pub runs: Vec<(RunKey, ExperimentConfig)>,
+    /// Run directories.
+    pub runs_dir: PathBuf,
+    /// Results directory.
+    pub results_dir: PathBuf,
+}
+
+impl Grid {
+    /// Reads the scale and tables and builds every run's config.
+    pub fn load(args: &GridArgs) -> Result<Self> {
+        let scale_path = args.configs.join("grid").join(format!("{}.yaml", args.scale));
+        let scale = ScaleSpec::from_yaml_file(&scale_path)?;
+        let specs = grid::load_tables(&args.configs.join("tables"), &args.tables)?;
+        let tables: Vec<ScaledTable> =
+            specs.into_iter().map(|t| ScaledTable::new(t, &scale)).collect();
+        let runs_dir =
+            args.runs.clone().unwrap_or_else(|| PathBuf::from(format!("runs/grid-{}", args.scale)));
+        let results_dir =
+            args.results.clone().unwrap_or_else(|| PathBuf::from("results/grid").join(&args.scale));
+        let multi = grid::multi_task_tasks(&tables, &scale);
+        let mut runs = Vec::new();
+        for key in grid::plan(&tables) {
+            let cfg = grid::experiment(&key, &scale, &multi, &args.configs, &runs_dir, &args.data)?;
+            runs.push((key, cfg));
+        }
+        Ok(Self { scale, tables, runs, runs_dir, results_dir })
+    }
+
+    /// Where a run's exported outputs go.
+    pub fn results_of(&self, cfg: &ExperimentConfig) -> PathBuf {
+        self.results_dir.join(&cfg.name)
+    }
+
+    fn config_path(&self, cfg: &ExperimentConfig) -> PathBuf {
+        self.runs_dir.join("configs").join(format!("{}.yaml", cfg.name))
+    }
+
+    fn state_path(&self, cfg: &ExperimentConfig) -> PathBuf {
+        self.runs_dir.join("state").join(format!("{}.json", cfg.name))
+    }
+
+    fn log_path(&self, cfg: &ExperimentConfig) -> PathBuf {
+        self.runs_dir.join("logs").join(format!("{}.log", cfg.name))
+    }
+
+    /// Writes every run's resolved config (unchanged files are left alone).
+    pub fn write_configs(&self) -> Result<()> {
+        for (_, cfg) in &self.runs {
+            let path = self.config_path(cfg);
+            let text = serde_yaml::to_string(cfg)?;
+            if std::fs::read_to_string(&path).ok().as_deref() != Some(text.as_str()) {
+                write_atomic(&path, text.as_bytes())?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The state of one run.
+    pub fn status(&self, cfg: &ExperimentConfig) -> Result<RunStatus> {
+        let results = self.results_of(cfg);
+        if results.join("run.json").exists() && results_complete(cfg, &results)? {
+            return Ok(RunStatus::Done);
+        }
+        if let Some(state) = read_state(&self.state_path(cfg))? {
+            match state {
+                ExecState::Running { pid } if pid_alive(pid) => return Ok(RunStatus::Running),
+                ExecState::Failed { code } => return Ok(RunStatus::Failed(code)),
+                _ => {}
+            }
+        }
+        let done = checkpoint::complete(&cfg.run_dir())?;
+        Ok(match done.last() {
+            Some(&it) => RunStatus::Partial(it),
+            None => RunStatus::Missing,
+        })
+    }
+}
+
+/// Whether an exported run has scores for every checkpoint its schedule makes.
+fn results_complete(cfg: &ExperimentConfig, results: &Path) -> Result<bool> {
+    let schedule = checkpoint::schedule(cfg.train.iterations, cfg.train.interval);
+    let text = std::fs::read_to_string(results.join("run.json"))
+        .with_context(|| format!("reading {}", results.join("run.json").display()))?;
+    let report: serde_json::Value = serde_json::from_str(&text)
+        .with_context(|| format!("parsing {}", results.join("run.json").display()))?;
+    let summary = &report["summary"];
+    let per_task: Vec<&serde_json::Value> = match summary["tasks"].as_array() {
+        Some(tasks) => tasks.iter().collect(),
+        None => vec![summary],
+    };
+    Ok(per_task.len() == cfg.tasks().len()
+        && per_task.iter().all(|s| {
+            let its: Vec<u64> = s["checkpoints"]
+                .as_array()
+                .map(|c| c.iter().filter_map(|p| p[0].as_u64()).collect())
+                .unwrap_or_default();
+            its == schedule
+        }))
+}
+
+/// A run's state, as `status` reports it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RunStatus {
+    /// Results exported for every checkpoint.
+    Done,
+    /// An executor process is working on it.
+    Running,
+    /// The last attempt exited with this status.
+    Failed(i32),
+    /// Checkpoints up to this iteration exist; it resumes from there.
+    Partial(u64),
+    /// Nothing yet.
+    Missing,
+}
+
+impl std::fmt::Display for RunStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RunStatus::Done => write!(f, "done"),
+            RunStatus::Running => write!(f, "running"),
+            RunStatus::Failed(code) => write!(f, "failed (exit {code})"),
+            RunStatus::Partial(it) => write!(f, "partial (checkpoint {it})"),
+            RunStatus::Missing => write!(f, "missing"),
+        }
+    }
+}
+
+/// The executor's record of a run (`state/<run>.json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "state", rename_all = "kebab-case")]
+pub enum ExecState {
+    /// A process is running it.
+    Running {
+        /// Its PID.
+        pid: u32,
+    },
+    /// The last attempt succeeded.
+    Finished,
+    /// The last attempt failed.
+    Failed {
+        /// Its exit status (-1: killed by a signal).
+        code: i32,
+    },
+}
+
+fn read_state(path: &Path) -> Result<Option<ExecState>> {
+    if !path.exists() {
+        return Ok(None);
+    }
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    Ok(Some(serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?))
+}
+
+fn write_state(path: &Path, state: &ExecState) -> Result<()> {
+    Ok(write_atomic(path, (serde_json::to_string(state)? + "\n").as_bytes())?)
+}
+
+/// Whether `pid` is a live process (a zombie counts as gone).
+fn pid_alive(pid: u32) -> bool {
+    std::fs::read_to_string(format!("/proc/{pid}/stat"))
+        .ok()
+        .and_then(|s| s.rsplit_once(')').map(|(_, rest)| rest.trim_start().starts_with('Z')))
+        .is_some_and(|zombie| !zombie)
+}
+
+/// Runs a `tptf grid` subcommand.
+pub fn run(command: &Command) -> Result<()> {
+    match command {
+        Command::Plan { grid, json } => plan(&Grid::load(grid)?, *json),
+        Command::Run { grid, executor, jobs } => {
+            let g = Grid::load(grid)?;
+            g.write_configs()?;
+            match executor {
+                Executor::Local => run_local(&g, *jobs),
+                Executor::Slurm => {
+                    bail!("the SLURM executor is not built yet; use --executor local")
+                }
+            }
+        }
+        Command::Status { grid } => status(&Grid::load(grid)?),
+        Command::Collect { grid } => collect(&Grid::load(grid)?),
+    }
+}
+
+/// One run of the plan with its estimated cost.
+#[derive(Debug, Clone, Serialize)]
+pub struct PlannedRun {
+    /// Run name.
+    pub name: String,
+    /// Model.
+    pub model: String,
+    /// Task, or `multi-task (κ = K)`.
+    pub trains_on: String,
+    /// Demonstrations per task.
+    pub demos: usize,
+    /// Training iterations.
+    pub iterations: u64,
+    /// Checkpoints evaluated.
+    pub checkpoints: usize,
+    /// Evaluation episodes over all checkpoints and tasks.
+    pub eval_episodes: usize,
+    /// Estimated training seconds (None: no measured step time).
+    pub train_seconds: Option<f64>,
+    /// Estimated evaluation seconds (None: no measured episode time).
+    pub eval_seconds: Option<f64>,
+}
+
+/// The whole plan.
+#[derive(Debug, Clone, Serialize)]
+pub struct Plan {
+    /// Scale.
+    pub scale: crate::experiment::Scale,
+    /// The tables planned.
+    pub tables: Vec<String>,
+    /// Every run.
+    pub runs: Vec<PlannedRun>,
+    /// Training iterations in all.
+    pub iterations: u64,
+    /// Evaluation episodes in all.
+    pub eval_episodes: usize,
+    /// Estimated hours (training + evaluation) on the machine the times were measured on.
+    pub hours: Option<f64>,
+    /// Where the estimate's times come from.
+    pub cost_basis: Vec<String>,
+}
+
+/// Median seconds per training iteration of an exported run's `loss.csv`, and where it came
+/// from.
+fn measured_step(template: &str, model: &str) -> Option<(f64, String)> {
+    let dir = PathBuf::from(template.replace("{model}", model));
+    let text = std::fs::read_to_string(dir.join("loss.csv")).ok()?;
+    let mut secs: Vec<f64> = text
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.starts_with("iteration"))
+        .filter_map(|l| l.rsplit(',').next()?.parse().ok())
+        .collect();
+    if secs.is_empty() {
+        return None;
+    }
+    secs.sort_by(f64::total_cmp);
+    let cpu = provenance_cpu(&dir.join("run.json"));
+    let median = secs[secs.len() / 2];
+    Some((
+        median,
+        format!("{model}: {median:.2} s/iteration, median of {}/loss.csv ({cpu})", dir.display()),
+    ))
+}
+
+/// Seconds per training iteration from a criterion summary (`results/bench/*/summary.json`).
+fn bench_step(path: &Path, name: &str, model: &str) -> Option<(f64, String)> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+    let (group, bench) = name.split_once('/')?;
+    let row =
+        v["benches"].as_array()?.iter().find(|b| b["group"] == group && b["bench"] == bench)?;
+    let s = row["median_s"].as_f64()?;
+    let cpu = v["provenance"]["cpu"].as_str().unwrap_or("unknown CPU");
+    Some((
+        s,
+        format!("{model}: {s:.2} s/iteration, criterion {name} in {} ({cpu})", path.display()),
+    ))
+}
+
+/// Seconds per evaluation episode of an exported run (its `eval/iter-*.json` wall times).
+fn measured_episode(template: &str, model: &str) -> Option<(f64, String)> {
+    let dir = PathBuf::from(template.replace("{model}", model)).join("eval");
+    let (mut seconds, mut episodes) = (0.0, 0usize);
+    for entry in std::fs::read_dir(&dir).ok()? {
+        let path = entry.ok()?.path();
+        let name = path.file_name()?.to_string_lossy().into_owned();
+        if !(name.starts_with("iter-") && name.ends_with(".json")) {
+            continue;
+        }
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&path).ok()?).ok()?;
+        seconds += v["seconds"].as_f64()?;
+        episodes += v["episodes"].as_array()?.len();
+    }
+    (episodes > 0).then(|| {
+        let s = seconds / episodes as f64;
+        (
+            s,
+            format!(
+                "{model}: {s:.2} s/evaluation episode, {} ({episodes} episodes)",
+                dir.display()
+            ),
+        )
+    })
+}
+
+fn provenance_cpu(run_json: &Path) -> String {
+    std::fs::read_to_string(run_json)
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|v| {
+            let p = &v["provenance"];
+            Some(format!("{}, {} torch threads", p["cpu"].as_str()?, p["torch_threads"]))
+        })
+        .unwrap_or_else(|| "machine not recorded".into())
+}
+
+/// The plan of `g` with its cost estimate.
+pub fn make_plan(g: &Grid) -> Plan {
+    let mut basis = Vec::new();
+    let mut runs = Vec::new();
+    let cost = g.scale.cost.as_ref();
+    let mut step_of = std::collections::BTreeMap::new();
+    let mut episode_of = std::collections::BTreeMap::new();
+    for (key, cfg) in &g.runs {
+        let step = step_of
+            .entry(key.model.clone())
+            .or_insert_with(|| {
+                let c = cost?;
+                let found = match (&c.step_bench, &c.step_runs) {
+                    (Some(path), _) => bench_step(path, c.bench_names.get(&key.model)?, &key.model),
+                    (None, Some(t)) => measured_step(t, &key.model),
+                    (None, None) => None,
+                };
+                found.map(|(s, why)| {
+                    basis.push(why);
+                    s
+                })
+            })
+            .to_owned();
+        let episode = episode_of
+            .entry(key.model.clone())
+            .or_insert_with(|| {
+                measured_episode(&cost?.episode_runs, &key.model).map(|(s, why)| {
+                    basis.push(why);
+                    s
+                })
+            })
+            .to_owned();
+        let checkpoints = checkpoint::schedule(cfg.train.iterations, cfg.train.interval).len();
+        let eval_episodes = checkpoints * cfg.eval.episodes * cfg.tasks().len();
+        runs.push(PlannedRun {
+            name: cfg.name.clone(),
+            model: key.model.clone(),
+            trains_on: match &key.family {
+                grid::Family::SingleTask { task } => task.clone(),
+                grid::Family::MultiTask { kappa } => {
+                    format!("multi-task ({} tasks, κ = {kappa})", cfg.tasks().len())
+                }
+            },
+            demos: key.demos,
+            iterations: cfg.train.iterations,
+            checkpoints,
+            eval_episodes,
+            train_seconds: step.map(|s| s * cfg.train.iterations as f64),
+            eval_seconds: episode.map(|s| s * eval_episodes as f64),
+        });
+    }
+    let hours = runs
+        .iter()
+        .map(|r| Some(r.train_seconds? + r.eval_seconds?))
+        .sum::<Option<f64>>()
+        .map(|s| s / 3600.0);
+    Plan {
+        scale: g.scale.scale,
+        tables: g.tables.iter().map(|t| t.spec.table.clone()).collect(),
+        iterations: runs.iter().map(|r| r.iterations).sum(),
+        eval_episodes: runs.iter().map(|r| r.eval_episodes).sum(),
+        runs,
+        hours,
+        cost_basis: basis,
+    }
+}
+
+fn plan(g: &Grid, json: bool) -> Result<()> {
+    let p = make_plan(g);
+    if json {
+        println!("{}", serde_json::to_string_pretty(&p)?);
+        return Ok(());
+    }
+    let hours = |s: Option<f64>| s.map_or("?".to_string(), |s| format!("{:.2}", s / 3600.0));
+    println!("{:<48} {:>9} {:>6} {:>8} {:>8}", "run", "iters", "ckpts", "episodes", "hours");
+    for r in &p.runs {
+        let total = r.train_seconds.zip(r.eval_seconds).map(|(a, b)| a + b);
+        println!(
+            "{:<48} {:>9} {:>6} {:>8} {:>8}",
+            r.name,
+            r.iterations,
+            r.checkpoints,
+            r.eval_episodes,
+            hours(total)
+        );
+    }
+    println!(
+        "tables {} at scale {:?}: {} runs, {} iterations, {} evaluation episodes, {} hours",
+        p.tables.join(", "),
+        p.scale,
+        p.runs.len(),
+        p.iterations,
+        p.eval_episodes,
+        p.hours.map_or("unknown".into(), |h| format!("{h:.1}"))
+    );
+    println!("cost basis ({}):", g.scale.description.lines().next().unwrap_or_default());
+    for b in &p.cost_basis {
+        println!("  {b}");
+    }
+    if p.cost_basis.is_empty() {
+        println!("  no measured times named in configs/grid/ for this scale");
+    }
+    Ok(())
+}
+
+fn status(g: &Grid) -> Result<()> {
+    let mut counts = std::collections::BTreeMap::<String, usize>::new();
+    for (_, cfg) in &g.runs {
+        let s = g.status(cfg)?;
+        let kind = s.to_string().split(' ').next().unwrap_or_default().to_string();
+        *counts.entry(kind).or_default() += 1;
+        println!("{:<48} {s}", cfg.name);
+    }
+    for t in &g.tables {
+        let runs = t.runs();
+        let mut done = 0;
+        for key in &runs {
+            let cfg =
+                &g.runs.iter().find(|(k, _)| k == key).context("internal: run not planned")?.1;
+            if g.status(cfg)? == RunStatus::Done {
+                done += 1;
+            }
+        }
+        println!("table {}: {done} of {} runs done", t.spec.table, runs.len());
+    }
+    let summary: Vec<String> = counts.iter().map(|(k, n)| format!("{n} {k}")).collect();
+    println!("{} runs: {}", g.runs.len(), summary.join(", "));
+    Ok(())
+}
+
+fn collect(g: &Grid) -> Result<()> {
+    let mut exported = 0;
+    for (_, cfg) in &g.runs {
+        if cfg.run_dir().join("run.json").exists() {
+            crate::commands::run::export(&cfg.run_dir(), &g.results_of(cfg))?;
+            exported += 1;
+        }
+    }
+    println!("{exported} of {} runs exported to {}", g.runs.len(), g.results_dir.display());
+    Ok(())
+}
+
+/// The local executor: each unfinished run as a `tptf run` child process, `jobs` at a time,
+/// each with `cores / jobs` torch threads; a failed run is recorded and the others go on.
+fn run_local(g: &Grid, jobs: usize) -> Result<()> {
+    let exe = std::env::current_exe().context("locating the tptf executable")?;
+    let cores = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+    let threads = (cores / jobs.max(1)).max(1);
+    let mut todo = Vec::new();
+    for (_, cfg) in &g.runs {
+        match g.status(cfg)? {
+            RunStatus::Done => println!("{}: done, skipped", cfg.name),
+            RunStatus::Running => println!("{}: running elsewhere, skipped", cfg.name),
+            _ => todo.push(cfg),
+        }
+    }
+    let bar = indicatif::ProgressBar::new(todo.len() as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "grid [{elapsed_precise}] {bar:30} {pos}/{len} runs (ETA {eta}) {msg}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let mut failed = Vec::new();
+    let mut running: Vec<(&ExperimentConfig, std::process::Child)> = Vec::new();
+    let mut queue = todo.into_iter();
+    loop {
+        while running.len() < jobs.max(1) {
+            let Some(cfg) = queue.next() else { break };
+            let log = g.log_path(cfg);
+            if let Some(dir) = log.parent() {
+                std::fs::create_dir_all(dir)
+                    .with_context(|| format!("creating {}", dir.display()))?;
+            }
+            let out = std::fs::OpenOptions::new()
+                .create(true)
+                .append(true)
+                .open(&log)
+                .with_context(|| format!("opening {}", log.display()))?;
+            let child = std::process::Command::new(&exe)
+                .args(["run", "--quiet", "--config"])
+                .arg(g.config_path(cfg))
+                .arg("--results")
+                .arg(g.results_of(cfg))
+                .env("OMP_NUM_THREADS", threads.to_string())
+                .stdout(out.try_clone()?)
+                .stderr(out)
+                .spawn()
+                .with_context(|| format!("starting {}", cfg.name))?;
+            write_state(&g.state_path(cfg), &ExecState::Running { pid: child.id() })?;
+            bar.set_message(cfg.name.clone());
+            running.push((cfg, child));
+        }
+        if running.is_empty() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(200));
+        let mut k = 0;
+        while k < running.len() {
+            if let Some(exit) = running[k].1.try_wait()? {
+                let (cfg, _) = running.remove(k);
+                let state = if exit.success() {
+                    ExecState::Finished
+                } else {
+                    failed.push(format!("{} (log: {})", cfg.name, g.log_path(cfg).display()));
+                    ExecState::Failed { code: exit.code().unwrap_or(-1) }
+                };
+                write_state(&g.state_path(cfg), &state)?;
+                bar.inc(1);
+            } else {
+                k += 1;
+            }
+        }
+    }
+    bar.finish_and_clear();
+    if !failed.is_empty() {
+        bail!("{} runs failed: {}", failed.len(), failed.join("; "));
+    }
+    println!("{} runs finished; results in {}", g.runs.len(), g.results_dir.display());
+    Ok(())
+}

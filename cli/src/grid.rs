@@ -1,0 +1,430 @@
+//! Thesis tables as grids of runs (`configs/tables/`, `configs/grid/`; thesis §4, appendix A).
+//!
+//! A **table** file names the cells of one thesis table: models × (single-task and/or each κ of
+//! multi-task training) × tasks × demonstration counts × aggregates (L4 or all checkpoints),
+//! per task or averaged across tasks, and the CSV of the thesis's own numbers. A **scale** file
+//! says how a cell is run at that scale: which tasks, demo counts and κ of the tables it keeps,
+//! the model sizes, the schedule and the evaluation, and where its cost estimate comes from.
+//!
+//! [`plan`] turns tables × a scale into the runs they need. Tables that share runs share them:
+//! a run is one model trained once (single-task: one task and demo count; multi-task: the
+//! scale's tasks at one demo count and κ), whatever tables read it (4.1 and A.2 read the same
+//! runs with another aggregate; 4.4 reads the 1 000-demo runs of both families). Each run is an
+//! ordinary experiment config, so `tptf run` trains, evaluates and resumes it.
+
+use crate::experiment::{ExperimentConfig, Scale};
+use anyhow::{bail, Context, Result};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use tptf_episode::tasks::{is_task, TASKS};
+
+/// Which checkpoints a number pools.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Over {
+    /// The last `eval.last` checkpoints ("-L4": the final 10% of the thesis's training).
+    L4,
+    /// Every checkpoint.
+    All,
+}
+
+impl Over {
+    /// The label used in files (`l4`, `all`).
+    pub fn label(self) -> &'static str {
+        match self {
+            Over::L4 => "l4",
+            Over::All => "all",
+        }
+    }
+}
+
+/// One thesis table (`configs/tables/<id>.yaml`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TableSpec {
+    /// The thesis's number: "4.1", "A.5".
+    pub table: String,
+    /// What the table shows, in a few words.
+    pub title: String,
+    /// Table 4.3: the complexity report (`results/complexity/`), no training runs.
+    #[serde(default)]
+    pub complexity: bool,
+    /// Cells of single-task runs.
+    #[serde(default)]
+    pub single_task: bool,
+    /// Cells of multi-task runs, one per κ.
+    #[serde(default)]
+    pub kappa: Vec<u64>,
+    /// Models (configs/models/ names).
+    #[serde(default)]
+    pub models: Vec<String>,
+    /// Tasks (default: all ten).
+    #[serde(default = "all_tasks")]
+    pub tasks: Vec<String>,
+    /// Demonstration counts.
+    #[serde(default)]
+    pub demos: Vec<usize>,
+    /// Aggregates over checkpoints.
+    #[serde(default)]
+    pub aggregates: Vec<Over>,
+    /// One number per task (true) or the mean over the tasks (false).
+    #[serde(default)]
+    pub per_task: bool,
+    /// The thesis's numbers: a CSV beside this file.
+    #[serde(default)]
+    pub thesis: Option<PathBuf>,
+}
+
+fn all_tasks() -> Vec<String> {
+    TASKS.iter().map(|t| t.to_string()).collect()
+}
+
+impl TableSpec {
+    /// Reads and checks a table file; errors name the file and field.
+    pub fn from_yaml_file(path: &Path) -> Result<Self> {
+        crate::config::read_yaml(path, Self::validate)
+    }
+
+    /// Checks every field.
+    pub fn validate(&self) -> Result<()> {
+        if self.complexity {
+            return Ok(());
+        }
+        if !self.single_task && self.kappa.is_empty() {
+            bail!("invalid field `single_task`/`kappa`: a table needs single-task or multi-task cells");
+        }
+        if self.kappa.contains(&0) {
+            bail!("invalid field `kappa`: every κ must be >= 1");
+        }
+        for (i, m) in self.models.iter().enumerate() {
+            if !crate::config::MODEL_NAMES.contains(&m.as_str()) {
+                bail!("invalid field `models[{i}]`: unknown model {m:?}");
+            }
+        }
+        if self.models.is_empty() {
+            bail!("invalid field `models`: name at least one model");
+        }
+        for (i, t) in self.tasks.iter().enumerate() {
+            if !is_task(t) {
+                bail!("invalid field `tasks[{i}]`: unknown task {t:?}");
+            }
+        }
+        if self.demos.is_empty() || self.demos.contains(&0) {
+            bail!("invalid field `demos`: give demonstration counts >= 1");
+        }
+        if self.aggregates.is_empty() {
+            bail!("invalid field `aggregates`: give l4 and/or all");
+        }
+        Ok(())
+    }
+}
+
+/// Per-run settings of a scale (`configs/grid/<scale>.yaml`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScaleSpec {
+    /// The scale label every run and result carries.
+    pub scale: Scale,
+    /// What this scale is for and where it leaves the thesis's protocol.
+    pub description: String,
+    /// Tasks kept from the tables (default: the tables' own).
+    #[serde(default)]
+    pub tasks: Option<Vec<String>>,
+    /// Demonstration counts kept from the tables (default: the tables' own).
+    #[serde(default)]
+    pub demos: Option<Vec<usize>>,
+    /// κ kept from the tables (default: the tables' own).
+    #[serde(default)]
+    pub kappa: Option<Vec<u64>>,
+    /// Overrides merged into each model's `configs/models/<name>.yaml` at this scale.
+    #[serde(default)]
+    pub models: BTreeMap<String, serde_yaml::Value>,
+    /// Training iterations per run.
+    pub iterations: u64,
+    /// A checkpoint every `interval` iterations.
+    pub interval: u64,
+    /// Test episodes per checkpoint and task.
+    pub eval_episodes: usize,
+    /// Checkpoints in the L4 aggregate.
+    pub last: usize,
+    /// Train-split episodes generated per task (at least the largest demo count).
+    pub train_episodes: usize,
+    /// Adam learning rate.
+    pub learning_rate: f64,
+    /// Run seed (the same for every run: same demo subsets and augmentation draws).
+    pub seed: u64,
+    /// Simulator workers per run.
+    pub workers: usize,
+    /// Where the plan's cost estimate comes from.
+    #[serde(default)]
+    pub cost: Option<CostSource>,
+}
+
+/// Measured times the plan's cost estimate is built from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CostSource {
+    /// Seconds per training iteration: an exported run per model (`{model}` is replaced), whose
+    /// `loss.csv` median iteration time is used.
+    #[serde(default)]
+    pub step_runs: Option<String>,
+    /// Seconds per training iteration: a `results/bench/*/summary.json`, with the
+    /// `group/bench` of each model.
+    #[serde(default)]
+    pub step_bench: Option<PathBuf>,
+    /// The `group/bench` name of each model in `step_bench`.
+    #[serde(default)]
+    pub bench_names: BTreeMap<String, String>,
+    /// Seconds per evaluation episode: an exported run per model (`{model}` replaced), from its
+    /// `eval/iter-*.json` wall times.
+    pub episode_runs: String,
+}
+
+impl ScaleSpec {
+    /// Reads and checks a scale file; errors name the file and field.
+    pub fn from_yaml_file(path: &Path) -> Result<Self> {
+        crate::config::read_yaml(path, Self::validate)
+    }
+
+    /// Checks every field.
+    pub fn validate(&self) -> Result<()> {
+        if self.iterations == 0 || self.interval == 0 || self.interval > self.iterations {
+            bail!("invalid field `interval`: must be in 1..=iterations ({})", self.iterations);
+        }
+        if self.eval_episodes == 0 || self.last == 0 || self.workers == 0 {
+            bail!("invalid field `eval_episodes`/`last`/`workers`: must be >= 1");
+        }
+        if let Some(tasks) = &self.tasks {
+            for (i, t) in tasks.iter().enumerate() {
+                if !is_task(t) {
+                    bail!("invalid field `tasks[{i}]`: unknown task {t:?}");
+                }
+            }
+        }
+        if let Some(d) = &self.demos {
+            if let Some(&max) = d.iter().max() {
+                if max > self.train_episodes {
+                    bail!(
+                        "invalid field `train_episodes`: {} is below the largest demo count {max}",
+                        self.train_episodes
+                    );
+                }
+            }
+        }
+        for m in self.models.keys() {
+            if !crate::config::MODEL_NAMES.contains(&m.as_str()) {
+                bail!("invalid field `models`: unknown model {m:?}");
+            }
+        }
+        Ok(())
+    }
+}
+
+/// What one run trains on.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Family {
+    /// One task.
+    SingleTask {
+        /// The task.
+        task: String,
+    },
+    /// The scale's tasks with S(Φ, κ).
+    MultiTask {
+        /// κ.
+        kappa: u64,
+    },
+}
+
+/// One run of a grid.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub struct RunKey {
+    /// Model name.
+    pub model: String,
+    /// Single-task (which task) or multi-task (which κ).
+    pub family: Family,
+    /// Demonstrations per task.
+    pub demos: usize,
+}
+
+impl RunKey {
+    /// The run's name (its run and results directory): `<scale>-<model>-<task>-<demos>` or
+    /// `<scale>-<model>-multi-k<κ>-<demos>`.
+    pub fn name(&self, scale: Scale) -> String {
+        let scale = serde_yaml::to_value(scale)
+            .ok()
+            .and_then(|v| v.as_str().map(str::to_string))
+            .unwrap_or_default();
+        match &self.family {
+            Family::SingleTask { task } => format!("{scale}-{}-{task}-{}", self.model, self.demos),
+            Family::MultiTask { kappa } => {
+                format!("{scale}-{}-multi-k{kappa}-{}", self.model, self.demos)
+            }
+        }
+    }
+}
+
+/// A table restricted to what a scale keeps.
+#[derive(Debug, Clone)]
+pub struct ScaledTable {
+    /// The table file's contents.
+    pub spec: TableSpec,
+    /// Its tasks at this scale.
+    pub tasks: Vec<String>,
+    /// Its demo counts at this scale.
+    pub demos: Vec<usize>,
+    /// Its κ at this scale.
+    pub kappa: Vec<u64>,
+}
+
+impl ScaledTable {
+    /// `spec` restricted to `scale`'s tasks, demo counts and κ.
+    pub fn new(spec: TableSpec, scale: &ScaleSpec) -> Self {
+        let keep = |all: &[String], only: &Option<Vec<String>>| -> Vec<String> {
+            all.iter().filter(|x| only.as_ref().is_none_or(|o| o.contains(x))).cloned().collect()
+        };
+        let tasks = keep(&spec.tasks, &scale.tasks);
+        let demos = spec
+            .demos
+            .iter()
+            .copied()
+            .filter(|d| scale.demos.as_ref().is_none_or(|o| o.contains(d)))
+            .collect();
+        let kappa = spec
+            .kappa
+            .iter()
+            .copied()
+            .filter(|k| scale.kappa.as_ref().is_none_or(|o| o.contains(k)))
+            .collect();
+        Self { spec, tasks, demos, kappa }
+    }
+
+    /// The runs this table reads at this scale.
+    pub fn runs(&self) -> Vec<RunKey> {
+        let mut runs = Vec::new();
+        if self.spec.complexity {
+            return runs;
+        }
+        for model in &self.spec.models {
+            for &demos in &self.demos {
+                if self.spec.single_task {
+                    for task in &self.tasks {
+                        let family = Family::SingleTask { task: task.clone() };
+                        runs.push(RunKey { model: model.clone(), family, demos });
+                    }
+                }
+                for &kappa in &self.kappa {
+                    let family = Family::MultiTask { kappa };
+                    runs.push(RunKey { model: model.clone(), family, demos });
+                }
+            }
+        }
+        runs
+    }
+}
+
+/// The tables of `configs/tables/` named by `which` ("all" or a comma-separated list of ids
+/// such as `4.1,A.5`), in the order given (all: file order).
+pub fn load_tables(dir: &Path, which: &str) -> Result<Vec<TableSpec>> {
+    let mut all = Vec::new();
+    let listing = std::fs::read_dir(dir).with_context(|| format!("listing {}", dir.display()))?;
+    let mut files: Vec<PathBuf> = listing
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "yaml"))
+        .collect();
+    files.sort();
+    for f in files {
+        all.push(TableSpec::from_yaml_file(&f)?);
+    }
+    if which == "all" {
+        return Ok(all);
+    }
+    which
+        .split(',')
+        .map(|id| {
+            let id = id.trim();
+            all.iter().find(|t| t.table.eq_ignore_ascii_case(id)).cloned().with_context(|| {
+                let known: Vec<&str> = all.iter().map(|t| t.table.as_str()).collect();
+                format!("no table {id:?} in {}; known: {}", dir.display(), known.join(", "))
+            })
+        })
+        .collect()
+}
+
+/// The distinct runs of `tables` at `scale`, each with the tasks its multi-task runs use.
+pub fn plan(tables: &[ScaledTable]) -> Vec<RunKey> {
+    let mut runs: Vec<RunKey> = tables.iter().flat_map(ScaledTable::runs).collect();
+    runs.sort();
+    runs.dedup();
+    runs
+}
+
+/// The tasks a grid's multi-task runs train on: the scale's task list, else the union of the
+/// tables' tasks in benchmark order.
+pub fn multi_task_tasks(tables: &[ScaledTable], scale: &ScaleSpec) -> Vec<String> {
+    if let Some(t) = &scale.tasks {
+        return t.clone();
+    }
+    all_tasks().into_iter().filter(|t| tables.iter().any(|x| x.tasks.contains(t))).collect()
+}
+
+/// The experiment config of `run` at `scale`: runs under `runs_dir`, data under `data_root`,
+/// models resolved from `configs/models/` (with the scale's overrides).
+pub fn experiment(
+    run: &RunKey,
+    scale: &ScaleSpec,
+    multi_tasks: &[String],
+    configs: &Path,
+    runs_dir: &Path,
+    data_root: &Path,
+) -> Result<ExperimentConfig> {
+    let mut model = serde_yaml::Mapping::new();
+    model.insert("name".into(), run.model.clone().into());
+    if let Some(serde_yaml::Value::Mapping(over)) = scale.models.get(&run.model) {
+        for (k, v) in over {
+            model.insert(k.clone(), v.clone());
+        }
+    }
+    let mut cfg = serde_yaml::Mapping::new();
+    cfg.insert("name".into(), run.name(scale.scale).into());
+    match &run.family {
+        Family::SingleTask { task } => {
+            cfg.insert("task".into(), task.clone().into());
+        }
+        Family::MultiTask { kappa } => {
+            let tasks: Vec<serde_yaml::Value> =
+                multi_tasks.iter().map(|t| t.clone().into()).collect();
+            let mut m = serde_yaml::Mapping::new();
+            m.insert("tasks".into(), tasks.into());
+            m.insert("kappa".into(), (*kappa).into());
+            cfg.insert("multi_task".into(), m.into());
+        }
+    }
+    let text = format!(
+        "scale: {scale}\nruns_dir: {runs}\nworkers: {workers}\n\
+         data: {{root: {data}, train_episodes: {train}, test_episodes: {test}}}\n\
+         train: {{n_demos: {demos}, iterations: {its}, interval: {interval}, \
+         learning_rate: {lr:e}, seed: {seed}, augment: true}}\n\
+         eval: {{episodes: {test}, last: {last}}}\n",
+        scale = serde_yaml::to_value(scale.scale)?.as_str().unwrap_or_default(),
+        runs = runs_dir.display(),
+        workers = scale.workers,
+        data = data_root.display(),
+        train = scale.train_episodes.max(run.demos),
+        test = scale.eval_episodes,
+        demos = run.demos,
+        its = scale.iterations,
+        interval = scale.interval,
+        lr = scale.learning_rate,
+        seed = scale.seed,
+        last = scale.last,
+    );
+    let serde_yaml::Value::Mapping(rest) = serde_yaml::from_str(&text)? else {
+        bail!("internal: the generated config is not a mapping");
+    };
+    cfg.extend(rest);
+    cfg.insert("model".into(), model.into());
+    let origin = format!("grid run {}", run.name(scale.scale));
+    ExperimentConfig::from_value(cfg.into(), configs, &origin)
+}

@@ -1,0 +1,509 @@
+//! The thesis's tables rendered from `results/` (`tptf paper`, `make paper`): nothing is run.
+//!
+//! Each table of `configs/tables/` becomes `paper/table-<id>.{md,csv,tex}`, one row per cell
+//! of the thesis's table (model × training × task × demos [× κ] × aggregate), with our number
+//! beside the thesis's. Our number comes from the grid's exported runs
+//! (`results/grid/<scale>/<run>/`), at the largest scale that has the run (paper, then cpu,
+//! then smoke), and carries that scale; a cell no run covers is shown as missing.
+//!
+//! Our numbers are recomputed from the per-checkpoint episode files of each run, so every
+//! export renders the same way:
+//!
+//! * per task: mean total reward over the pooled episodes of the aggregate's checkpoints (L4:
+//!   the last `eval.last`; all: every one), as SD the thesis's convention (the mean of the
+//!   per-checkpoint SDs), and a 95% interval for the mean from the pooled episodes (normal
+//!   approximation, `± 1.96 · SD_pooled / √n`; the episodes of one seed at several checkpoints
+//!   are not independent, so it is optimistic when checkpoints agree);
+//! * across tasks: the mean over tasks of the task means, the mean over tasks of the task SDs
+//!   (the thesis's convention; it reproduces Table A.5's "50.9 (20.3)" from Table 4.1's cells),
+//!   and the interval `± 1.96 · √(Σ SD_i² / n_i) / m` over the `m` tasks the scale has (fewer
+//!   than ten below the paper scale: the row says how many).
+//!
+//! Table 4.3 comes from `results/complexity/*.json` (`tptf complexity --out`), with the thesis's
+//! row that each report carries.
+
+use crate::commands::eval::{Aggregate, CheckpointEval, CrossTask};
+use crate::experiment::{ExperimentConfig, Scale};
+use crate::grid::{Family, Over, RunKey, TableSpec};
+use anyhow::{Context, Result};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// Scales in the order a cell prefers them.
+pub const SCALES: [Scale; 3] = [Scale::Paper, Scale::Cpu, Scale::Smoke];
+
+/// The label of a scale in files ("paper", "cpu", "smoke").
+pub fn scale_label(s: Scale) -> &'static str {
+    match s {
+        Scale::Paper => "paper",
+        Scale::Cpu => "cpu",
+        Scale::Smoke => "smoke",
+    }
+}
+
+/// One of the thesis's numbers (`configs/tables/thesis/*.csv`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ThesisValue {
+    /// Mean, percent.
+    pub mean: f64,
+    /// SD, percent (None: the thesis prints only a mean).
+    pub sd: Option<f64>,
+}
+
+/// Key of a cell: model, task (`all` across tasks), demos, κ (None: single-task), aggregate.
+pub type CellKey = (String, String, usize, Option<u64>, Over);
+
+/// Reads a thesis CSV (`model,task,demos,kappa,aggregate,mean,sd`, `#` comments); errors name
+/// the file and line.
+pub fn read_thesis_csv(path: &Path) -> Result<BTreeMap<CellKey, ThesisValue>> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut out = BTreeMap::new();
+    let mut lines = text.lines().enumerate().filter(|(_, l)| !l.starts_with('#') && !l.is_empty());
+    let header = lines.next().map(|(_, h)| h);
+    if header != Some("model,task,demos,kappa,aggregate,mean,sd") {
+        anyhow::bail!(
+            "{}: expected the header model,task,demos,kappa,aggregate,mean,sd",
+            path.display()
+        );
+    }
+    for (i, line) in lines {
+        let bad =
+            |what: &str| anyhow::anyhow!("{} line {}: {what}: {line:?}", path.display(), i + 1);
+        let f: Vec<&str> = line.split(',').collect();
+        if f.len() != 7 {
+            return Err(bad("expected 7 fields"));
+        }
+        let over = match f[4] {
+            "l4" => Over::L4,
+            "all" => Over::All,
+            _ => return Err(bad("field `aggregate` must be l4 or all")),
+        };
+        let kappa = if f[3].is_empty() {
+            None
+        } else {
+            Some(f[3].parse().map_err(|_| bad("field `kappa`"))?)
+        };
+        let sd =
+            if f[6].is_empty() { None } else { Some(f[6].parse().map_err(|_| bad("field `sd`"))?) };
+        let value = ThesisValue { mean: f[5].parse().map_err(|_| bad("field `mean`"))?, sd };
+        let key = (
+            f[0].to_string(),
+            f[1].to_string(),
+            f[2].parse().map_err(|_| bad("field `demos`"))?,
+            kappa,
+            over,
+        );
+        out.insert(key, value);
+    }
+    Ok(out)
+}
+
+/// Our number for a cell.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Ours {
+    /// Mean, percent.
+    pub mean: f64,
+    /// SD in the thesis's convention, percent.
+    pub sd_thesis: f64,
+    /// 95% interval for the mean.
+    pub interval: (f64, f64),
+    /// Episodes behind the number.
+    pub episodes: usize,
+    /// Tasks averaged (1 for a per-task cell).
+    pub tasks: usize,
+    /// The scale of the run.
+    pub scale: Scale,
+}
+
+impl Ours {
+    /// A per-task cell from its aggregate.
+    pub fn task(a: &Aggregate, scale: Scale) -> Self {
+        let half = 1.96 * a.sd_percent / (a.episodes.max(1) as f64).sqrt();
+        Self {
+            mean: a.mean_percent,
+            sd_thesis: a.sd_thesis_percent,
+            interval: ((a.mean_percent - half).max(0.0), (a.mean_percent + half).min(100.0)),
+            episodes: a.episodes,
+            tasks: 1,
+            scale,
+        }
+    }
+
+    /// A cross-task cell from one aggregate per task.
+    pub fn across(per_task: &[Aggregate], scale: Scale) -> Self {
+        let x = CrossTask::of(per_task);
+        let m = per_task.len().max(1) as f64;
+        let var: f64 =
+            per_task.iter().map(|a| a.sd_percent.powi(2) / a.episodes.max(1) as f64).sum();
+        let half = 1.96 * var.sqrt() / m;
+        Self {
+            mean: x.mean_percent,
+            sd_thesis: x.sd_thesis_percent,
+            interval: ((x.mean_percent - half).max(0.0), (x.mean_percent + half).min(100.0)),
+            episodes: per_task.iter().map(|a| a.episodes).sum(),
+            tasks: per_task.len(),
+            scale,
+        }
+    }
+}
+
+/// The per-checkpoint evaluations of one task of an exported run, by iteration.
+fn task_evals(results: &Path, cfg: &ExperimentConfig, task: &str) -> Result<Vec<CheckpointEval>> {
+    let dir = if cfg.multi_task.is_some() {
+        results.join("eval").join(task)
+    } else {
+        results.join("eval")
+    };
+    let mut evals = Vec::new();
+    let Ok(listing) = std::fs::read_dir(&dir) else { return Ok(evals) };
+    for entry in listing {
+        let path = entry.with_context(|| format!("listing {}", dir.display()))?.path();
+        let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        if name.starts_with("iter-") && name.ends_with(".json") {
+            let text = std::fs::read_to_string(&path)
+                .with_context(|| format!("reading {}", path.display()))?;
+            let e: CheckpointEval = serde_json::from_str(&text)
+                .with_context(|| format!("parsing {}", path.display()))?;
+            evals.push(e);
+        }
+    }
+    evals.sort_by_key(|e| e.iteration);
+    Ok(evals)
+}
+
+/// The exported runs found under `results/grid/<scale>/`, read once.
+pub struct Results {
+    root: PathBuf,
+    cache: BTreeMap<(Scale, String), Option<(ExperimentConfig, PathBuf)>>,
+}
+
+impl Results {
+    /// Runs under `root` (`results/grid`).
+    pub fn new(root: &Path) -> Self {
+        Self { root: root.to_path_buf(), cache: BTreeMap::new() }
+    }
+
+    fn run(&mut self, scale: Scale, name: &str) -> Result<Option<(ExperimentConfig, PathBuf)>> {
+        let key = (scale, name.to_string());
+        if let Some(hit) = self.cache.get(&key) {
+            return Ok(hit.clone());
+        }
+        let dir = self.root.join(scale_label(scale)).join(name);
+        let found = if dir.join("config.yaml").exists() {
+            Some((ExperimentConfig::from_yaml_file(&dir.join("config.yaml"))?, dir))
+        } else {
+            None
+        };
+        self.cache.insert(key, found.clone());
+        Ok(found)
+    }
+
+    /// The aggregate of `task` in `run` at `scale`, if that run exported its scores.
+    fn aggregate(
+        &mut self,
+        scale: Scale,
+        run: &RunKey,
+        task: &str,
+        over: Over,
+    ) -> Result<Option<Aggregate>> {
+        let Some((cfg, dir)) = self.run(scale, &run.name(scale))? else { return Ok(None) };
+        if !cfg.tasks().iter().any(|t| t == task) {
+            return Ok(None);
+        }
+        let evals = task_evals(&dir, &cfg, task)?;
+        if evals.is_empty() {
+            return Ok(None);
+        }
+        let pooled = match over {
+            Over::L4 => &evals[evals.len() - cfg.eval.last.min(evals.len())..],
+            Over::All => &evals[..],
+        };
+        Ok(Some(Aggregate::of(pooled)))
+    }
+
+    /// Our number for a cell, at the largest scale that has it.
+    pub fn cell(&mut self, run: &RunKey, task: Option<&str>, over: Over) -> Result<Option<Ours>> {
+        for scale in SCALES {
+            match task {
+                Some(t) => {
+                    if let Some(a) = self.aggregate(scale, run, t, over)? {
+                        return Ok(Some(Ours::task(&a, scale)));
+                    }
+                }
+                None => {
+                    // Across tasks: single-task runs of every task the scale ran, or the
+                    // multi-task run's tasks.
+                    let mut per_task = Vec::new();
+                    for t in tptf_episode::tasks::TASKS {
+                        let key = match &run.family {
+                            Family::SingleTask { .. } => RunKey {
+                                family: Family::SingleTask { task: t.to_string() },
+                                ..run.clone()
+                            },
+                            Family::MultiTask { .. } => run.clone(),
+                        };
+                        if let Some(a) = self.aggregate(scale, &key, t, over)? {
+                            per_task.push(a);
+                        }
+                    }
+                    if !per_task.is_empty() {
+                        return Ok(Some(Ours::across(&per_task, scale)));
+                    }
+                }
+            }
+        }
+        Ok(None)
+    }
+}
+
+/// One rendered row.
+#[derive(Debug, Clone)]
+pub struct Row {
+    /// Model.
+    pub model: String,
+    /// `single-task` or `multi-task`.
+    pub training: String,
+    /// Task, or `all` across tasks.
+    pub task: String,
+    /// Demos per task.
+    pub demos: usize,
+    /// κ of a multi-task cell.
+    pub kappa: Option<u64>,
+    /// Aggregate.
+    pub over: Over,
+    /// Ours.
+    pub ours: Option<Ours>,
+    /// The thesis's.
+    pub thesis: Option<ThesisValue>,
+}
+
+/// The rows of a success-rate table: every cell of the thesis's table.
+pub fn table_rows(spec: &TableSpec, tables_dir: &Path, results: &mut Results) -> Result<Vec<Row>> {
+    let thesis = match &spec.thesis {
+        Some(f) => read_thesis_csv(&tables_dir.join(f))?,
+        None => BTreeMap::new(),
+    };
+    let mut families: Vec<(Option<u64>, Family)> = Vec::new();
+    if spec.single_task {
+        families.push((None, Family::SingleTask { task: String::new() }));
+    }
+    families.extend(spec.kappa.iter().map(|&k| (Some(k), Family::MultiTask { kappa: k })));
+    let tasks: Vec<Option<&str>> = if spec.per_task {
+        spec.tasks.iter().map(|t| Some(t.as_str())).collect()
+    } else {
+        vec![None]
+    };
+    let mut rows = Vec::new();
+    for model in &spec.models {
+        for (kappa, family) in &families {
+            for task in &tasks {
+                for &demos in &spec.demos {
+                    for &over in &spec.aggregates {
+                        let family = match (family, task) {
+                            (Family::SingleTask { .. }, Some(t)) => {
+                                Family::SingleTask { task: t.to_string() }
+                            }
+                            (f, _) => f.clone(),
+                        };
+                        let key = RunKey { model: model.clone(), family, demos };
+                        let ours = results.cell(&key, *task, over)?;
+                        let task_name = task.unwrap_or("all").to_string();
+                        let thesis = thesis
+                            .get(&(model.clone(), task_name.clone(), demos, *kappa, over))
+                            .copied();
+                        rows.push(Row {
+                            model: model.clone(),
+                            training: if kappa.is_some() { "multi-task" } else { "single-task" }
+                                .into(),
+                            task: task_name,
+                            demos,
+                            kappa: *kappa,
+                            over,
+                            ours,
+                            thesis,
+                        });
+                    }
+                }
+            }
+        }
+    }
+    Ok(rows)
+}
+
+fn ours_text(o: &Option<Ours>) -> (String, String, String, String) {
+    match o {
+        Some(o) => (
+            format!("{:.1} ({:.1})", o.mean, o.sd_thesis),
+            format!("[{:.1}, {:.1}]", o.interval.0, o.interval.1),
+            if o.tasks > 1 {
+                format!("{} ({} tasks)", o.episodes, o.tasks)
+            } else {
+                o.episodes.to_string()
+            },
+            scale_label(o.scale).to_string(),
+        ),
+        None => ("missing".into(), "-".into(), "-".into(), "-".into()),
+    }
+}
+
+fn thesis_text(t: &Option<ThesisValue>) -> String {
+    match t {
+        Some(ThesisValue { mean, sd: Some(sd) }) => format!("{mean:.1} ({sd:.1})"),
+        Some(ThesisValue { mean, sd: None }) => format!("{mean:.1}"),
+        None => "-".into(),
+    }
+}
+
+/// The three renderings (Markdown, CSV, LaTeX) of a success-rate table.
+pub fn render(spec: &TableSpec, rows: &[Row]) -> (String, String, String) {
+    let head = [
+        "model",
+        "training",
+        "task",
+        "demos",
+        "κ",
+        "over",
+        "ours: mean (SD)",
+        "95% CI",
+        "episodes",
+        "scale",
+        "thesis: mean (SD)",
+    ];
+    let have = rows.iter().filter(|r| r.ours.is_some()).count();
+    let mut md = format!(
+        "# Table {}: {}\n\nOurs: mean (SD, the thesis's convention: the mean of the per-checkpoint SDs) \
+         of the total reward in percent, its 95% interval and episode count, and the scale of \
+         the run; \"thesis\" is the thesis's own number. {have} of {} cells have a run. \
+         Generated by `tptf paper` from `results/grid/`.\n\n| {} |\n|{}|\n",
+        spec.table,
+        spec.title,
+        rows.len(),
+        head.join(" | "),
+        head.iter().map(|_| "---").collect::<Vec<_>>().join("|")
+    );
+    let mut csv = String::from(
+        "model,training,task,demos,kappa,aggregate,ours_mean,ours_sd_thesis,ours_ci_low,ours_ci_high,episodes,tasks,scale,thesis_mean,thesis_sd\n",
+    );
+    let mut tex = format!(
+        "% Table {} ({}): generated by `tptf paper`; ours beside the thesis's numbers.\n\
+         \\begin{{tabular}}{{lllrrlllrll}}\n\\hline\nmodel & training & task & demos & $\\kappa$ & over & ours & 95\\% CI & episodes & scale & thesis \\\\\n\\hline\n",
+        spec.table, spec.title
+    );
+    for r in rows {
+        let (o, ci, n, scale) = ours_text(&r.ours);
+        let kappa = r.kappa.map_or("-".to_string(), |k| k.to_string());
+        let th = thesis_text(&r.thesis);
+        md.push_str(&format!(
+            "| {} | {} | {} | {} | {kappa} | {} | {o} | {ci} | {n} | {scale} | {th} |\n",
+            r.model,
+            r.training,
+            r.task,
+            r.demos,
+            r.over.label()
+        ));
+        let num = |x: Option<f64>| x.map_or(String::new(), |v| format!("{v:.4}"));
+        csv.push_str(&format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            r.model,
+            r.training,
+            r.task,
+            r.demos,
+            r.kappa.map_or(String::new(), |k| k.to_string()),
+            r.over.label(),
+            num(r.ours.as_ref().map(|o| o.mean)),
+            num(r.ours.as_ref().map(|o| o.sd_thesis)),
+            num(r.ours.as_ref().map(|o| o.interval.0)),
+            num(r.ours.as_ref().map(|o| o.interval.1)),
+            r.ours.as_ref().map_or(String::new(), |o| o.episodes.to_string()),
+            r.ours.as_ref().map_or(String::new(), |o| o.tasks.to_string()),
+            r.ours.as_ref().map_or(String::new(), |o| scale_label(o.scale).to_string()),
+            num(r.thesis.map(|t| t.mean)),
+            num(r.thesis.and_then(|t| t.sd)),
+        ));
+        tex.push_str(&format!(
+            "{} & {} & {} & {} & {kappa} & {} & {o} & {} & {n} & {scale} & {th} \\\\\n",
+            r.model,
+            r.training,
+            r.task,
+            r.demos,
+            r.over.label(),
+            ci.replace('[', "$[").replace(']', "]$")
+        ));
+    }
+    tex.push_str("\\hline\n\\end{tabular}\n");
+    (md, csv, tex)
+}
+
+/// Table 4.3 from the complexity reports in `dir`: Markdown, CSV and LaTeX (None when there is
+/// no report).
+pub fn render_complexity(dir: &Path) -> Result<Option<(String, String, String)>> {
+    let Ok(listing) = std::fs::read_dir(dir) else { return Ok(None) };
+    let mut files: Vec<PathBuf> = listing
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "json"))
+        .collect();
+    files.sort();
+    let Some(file) = files.last() else { return Ok(None) };
+    let text =
+        std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;
+    let report: serde_json::Value =
+        serde_json::from_str(&text).with_context(|| format!("parsing {}", file.display()))?;
+    let cols: [(&str, &str, &str); 7] = [
+        ("forward GFLOPs", "thesis_convention/forward_gflops", "forward_gflops"),
+        ("train GFLOPs", "thesis_convention/total_gflops", "total_gflops"),
+        ("forward GMACs", "thesis_convention/forward_gmacs", "forward_gmacs"),
+        ("train GMACs", "thesis_convention/total_gmacs", "total_gmacs"),
+        ("params (M)", "params_m", "params_m"),
+        ("memory (MiB)", "memory/mib", "memory_mb"),
+        ("size (MiB)", "size_mib", "size_mb"),
+    ];
+    let get = |v: &serde_json::Value, path: &str| {
+        path.split('/').fold(v.clone(), |v, k| v[k].clone()).as_f64()
+    };
+    let p = &report["provenance"];
+    let mut md = format!(
+        "# Table 4.3: complexity of the models\n\nOurs (counted under the thesis's convention; \
+         memory: {}) beside the thesis's number, from `{}` (commit {}, {}). The true cost of a \
+         training step is in that report's `true_step`.\n\n| model | {} |\n|---|{}|\n",
+        report["models"][0]["memory"]["method"].as_str().unwrap_or("see the report"),
+        file.display(),
+        p["commit"].as_str().unwrap_or("?"),
+        p["cpu"].as_str().unwrap_or("?"),
+        cols.iter().map(|c| format!("{} ours / thesis", c.0)).collect::<Vec<_>>().join(" | "),
+        cols.iter().map(|_| "---").collect::<Vec<_>>().join("|")
+    );
+    let mut csv = String::from("model");
+    for c in &cols {
+        csv.push_str(&format!(",{0} (ours),{0} (thesis)", c.0));
+    }
+    csv.push('\n');
+    let mut tex = String::from("% Table 4.3: generated by `tptf paper`.\n\\begin{tabular}{l");
+    tex.push_str(&"r".repeat(cols.len()));
+    tex.push_str("}\n\\hline\nmodel");
+    for c in &cols {
+        tex.push_str(&format!(" & {}", c.0));
+    }
+    tex.push_str(" \\\\\n\\hline\n");
+    for m in report["models"].as_array().into_iter().flatten() {
+        let name = m["model"].as_str().unwrap_or("?");
+        let th = &m["thesis_table_4_3"];
+        let fmt = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.2}"));
+        let cells: Vec<(String, String)> =
+            cols.iter().map(|c| (fmt(get(m, c.1)), fmt(get(th, c.2)))).collect();
+        md.push_str(&format!(
+            "| {name} | {} |\n",
+            cells.iter().map(|(o, t)| format!("{o} / {t}")).collect::<Vec<_>>().join(" | ")
+        ));
+        csv.push_str(name);
+        tex.push_str(name);
+        for (o, t) in &cells {
+            csv.push_str(&format!(",{o},{t}"));
+            tex.push_str(&format!(" & {o} ({t})"));
+        }
+        csv.push('\n');
+        tex.push_str(" \\\\\n");
+    }
+    tex.push_str("\\hline\n\\end{tabular}\n");
+    Ok(Some((md, csv, tex)))
+}

@@ -1,0 +1,128 @@
+//! The table renderer on synthetic results with known answers: L4 against all checkpoints, the
+//! thesis's SD convention, and the cross-task aggregate that reproduces Table A.5's
+//! "50.9 (20.3)" from Table 4.1's own cells.
+
+mod common;
+
+use ravens_bridge::EpisodeResult;
+use std::path::{Path, PathBuf};
+use tptf_cli::commands::eval::{CheckpointEval, Score};
+use tptf_cli::grid::{self, Family, Over, RunKey, ScaleSpec, TableSpec};
+use tptf_cli::paper::{read_thesis_csv, table_rows, Results};
+use tptf_episode::write_atomic;
+
+fn configs() -> PathBuf {
+    common::repo().join("configs")
+}
+
+fn episode(seed: u64, percent: f64) -> EpisodeResult {
+    let total_reward = percent / 100.0;
+    EpisodeResult {
+        seed,
+        total_reward,
+        steps: 1,
+        rewards: vec![total_reward],
+        done: false,
+        timed_out: false,
+    }
+}
+
+/// Writes an exported single-task run of `model` on `task` at the paper scale whose
+/// checkpoints are given as (iteration, episode rewards in percent).
+fn fake_run(root: &Path, model: &str, task: &str, demos: usize, checkpoints: &[(u64, Vec<f64>)]) {
+    let scale = ScaleSpec::from_yaml_file(&configs().join("grid/paper.yaml")).unwrap();
+    let key =
+        RunKey { model: model.into(), family: Family::SingleTask { task: task.into() }, demos };
+    let cfg = grid::experiment(&key, &scale, &[], &configs(), Path::new("runs"), Path::new("data"))
+        .unwrap();
+    let dir = root.join("grid/paper").join(&cfg.name);
+    write_atomic(&dir.join("config.yaml"), serde_yaml::to_string(&cfg).unwrap().as_bytes())
+        .unwrap();
+    for (it, rewards) in checkpoints {
+        let episodes: Vec<EpisodeResult> =
+            rewards.iter().enumerate().map(|(i, &r)| episode(2 * i as u64 + 1, r)).collect();
+        let eval = CheckpointEval {
+            iteration: *it,
+            score: Score::of(&episodes),
+            seconds: 1.0,
+            episodes,
+            provenance: None,
+        };
+        let path = dir.join(format!("eval/iter-{it:06}.json"));
+        write_atomic(&path, serde_json::to_string(&eval).unwrap().as_bytes()).unwrap();
+    }
+}
+
+#[test]
+fn table_a5s_50_9_20_3_is_the_mean_of_table_4_1s_task_means_and_task_sds() {
+    let root = common::scratch("paper-a5");
+    let thesis = read_thesis_csv(&configs().join("tables/thesis/table-4.1.csv")).unwrap();
+    // Every task's L4 checkpoints: two episodes at mean ± SD, so each checkpoint has exactly
+    // the thesis's mean and SD (rewards outside [0, 1] are fine for the arithmetic). A first,
+    // earlier checkpoint at 0% is outside L4.
+    for task in tptf_episode::tasks::TASKS {
+        let v = thesis[&("tptf".to_string(), task.to_string(), 1, None, Over::L4)];
+        let sd = v.sd.unwrap();
+        let mut cps = vec![(36_000, vec![0.0, 0.0])];
+        cps.extend((37..=40).map(|k| (k * 1000, vec![v.mean - sd, v.mean + sd])));
+        fake_run(&root, "tptf", task, 1, &cps);
+    }
+    let spec = TableSpec::from_yaml_file(&configs().join("tables/a.5.yaml")).unwrap();
+    let mut results = Results::new(&root.join("grid"));
+    let rows = table_rows(&spec, &configs().join("tables"), &mut results).unwrap();
+    let row = rows.iter().find(|r| r.model == "tptf" && r.demos == 1).unwrap();
+    let ours = row.ours.clone().expect("the synthetic runs give the cell a value");
+    assert_eq!((ours.tasks, ours.episodes), (10, 80));
+    assert_eq!(format!("{:.1} ({:.1})", ours.mean, ours.sd_thesis), "50.9 (20.3)");
+    let th = row.thesis.unwrap();
+    assert_eq!((th.mean, th.sd), (50.9, Some(20.3)));
+    // The same runs over all checkpoints include the 0% one: A.4's cell is lower.
+    let spec = TableSpec::from_yaml_file(&configs().join("tables/a.4.yaml")).unwrap();
+    let rows = table_rows(&spec, &configs().join("tables"), &mut results).unwrap();
+    let all =
+        rows.iter().find(|r| r.model == "tptf" && r.demos == 1).unwrap().ours.clone().unwrap();
+    assert!((all.mean - ours.mean * 4.0 / 5.0).abs() < 1e-9, "{all:?}");
+    assert_eq!(all.episodes, 100);
+    // Cells without runs are missing, not zero.
+    assert!(rows.iter().filter(|r| r.model != "tptf" || r.demos != 1).all(|r| r.ours.is_none()));
+    std::fs::remove_dir_all(&root).unwrap();
+}
+
+#[test]
+fn a_per_task_cell_pools_its_checkpoints_and_averages_their_sds() {
+    let root = common::scratch("paper-l4");
+    // Five checkpoints; L4 = the last four: (100, 100), (0, 100), (50, 50), (100, 100).
+    let cps = vec![
+        (36_000, vec![0.0, 0.0]),
+        (37_000, vec![100.0, 100.0]),
+        (38_000, vec![0.0, 100.0]),
+        (39_000, vec![50.0, 50.0]),
+        (40_000, vec![100.0, 100.0]),
+    ];
+    fake_run(&root, "sptptf", "block-insertion", 10, &cps);
+    let spec = TableSpec::from_yaml_file(&configs().join("tables/4.1.yaml")).unwrap();
+    let mut results = Results::new(&root.join("grid"));
+    let rows = table_rows(&spec, &configs().join("tables"), &mut results).unwrap();
+    let cell = |over: Over| {
+        rows.iter()
+            .find(|r| {
+                r.model == "sptptf"
+                    && r.task == "block-insertion"
+                    && r.demos == 10
+                    && r.over == over
+            })
+            .unwrap()
+            .clone()
+    };
+    let l4 = cell(Over::L4).ours.unwrap();
+    assert!((l4.mean - 75.0).abs() < 1e-9, "{l4:?}");
+    // Per-checkpoint SDs 0, 50, 0, 0: the thesis's SD is 12.5; the pooled SD (of the
+    // interval) is larger.
+    assert!((l4.sd_thesis - 12.5).abs() < 1e-9, "{l4:?}");
+    let pooled = (((25.0f64.powi(2) * 4.0) + 75.0f64.powi(2) + 25.0f64.powi(2) * 3.0) / 8.0).sqrt();
+    assert!((l4.interval.1 - (75.0 + 1.96 * pooled / 8f64.sqrt())).abs() < 1e-9, "{l4:?}");
+    assert_eq!(l4.episodes, 8);
+    // Table 4.1 has only L4 cells; its thesis value is the thesis's.
+    assert_eq!(cell(Over::L4).thesis.unwrap().mean, 99.5);
+    std::fs::remove_dir_all(&root).unwrap();
+}

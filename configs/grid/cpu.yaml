@@ -1,0 +1,28 @@
+# The CPU scale (a 2-core machine): the protocol of configs/cpu/protocol/ (issue "the TpTf
+# family learns") on four tasks of different kinds, 10 demonstrations, κ = 1 and 100. Every
+# model at half its paper width; 2 000 iterations with a checkpoint every 250 (L4 = the last
+# four), 20 test episodes per checkpoint and task, the same seeds for every model.
+scale: cpu
+description: |
+  cpu: 4 tasks (block-insertion, place-red-in-green, towers-of-hanoi, align-box-corner),
+  10 demos, kappa 1 and 100, half-width models, 2 000 iterations, checkpoint every 250,
+  20 test episodes per checkpoint and task
+tasks: [block-insertion, place-red-in-green, towers-of-hanoi, align-box-corner]
+demos: [10]
+kappa: [1, 100]
+models:
+  transporter: {base_width: 32}
+  tptf: {backbone: {dim: 288}}
+  tptf-xs: {backbone: {dim: 192}}
+  sptptf: {backbone: {dim: 192}}
+iterations: 2000
+interval: 250
+eval_episodes: 20
+last: 4
+train_episodes: 10
+learning_rate: 1.0e-4
+seed: 0
+workers: 2
+cost:
+  step_runs: "results/protocol/block-insertion-{model}"
+  episode_runs: "results/protocol/block-insertion-{model}"
