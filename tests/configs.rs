@@ -51,6 +51,9 @@ fn every_yaml_in_configs_parses_and_validates() {
             Some("tables") => {
                 TableSpec::from_yaml_file(&f).unwrap_or_else(|e| panic!("{e:#}"));
             }
+            Some("slurm") => {
+                tptf_cli::slurm::Profile::from_yaml_file(&f).unwrap_or_else(|e| panic!("{e:#}"));
+            }
             Some("grid") => {
                 let s = ScaleSpec::from_yaml_file(&f).unwrap_or_else(|e| panic!("{e:#}"));
                 let stem = f.file_stem().and_then(|s| s.to_str()).unwrap();

@@ -8,3 +8,4 @@ pub mod grid;
 pub mod paper;
 pub mod plot;
 pub mod provenance;
+pub mod slurm;

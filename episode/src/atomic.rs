@@ -1,18 +1,21 @@
 //! Atomic file output, the one helper every writer of the Rust code goes through: the bytes go
 //! to a hidden sibling in the same directory, are synced, and the sibling is renamed over the
 //! target. A reader never sees a partial file; a failed write leaves the previous file intact
-//! and removes the sibling.
+//! and removes the sibling. The sibling's name carries the writer's PID, so processes writing
+//! the same file at once (array tasks of one grid) never share a temporary file: the last
+//! rename wins with a complete file.
 
 use crate::EpisodeError;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// The hidden sibling `dir/.<name>.tmp[.<ext>]` a write of `path` goes through; the target's
-/// extension is repeated at the end, for writers (libtorch) that pick the format from it.
+/// The hidden sibling `dir/.<name>.tmp-<pid>[.<ext>]` a write of `path` goes through; the
+/// target's extension is repeated at the end, for writers (libtorch) that pick the format from
+/// it.
 pub fn temp_sibling(path: &Path) -> PathBuf {
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let ext = path.extension().map(|e| format!(".{}", e.to_string_lossy())).unwrap_or_default();
-    path.with_file_name(format!(".{name}.tmp{ext}"))
+    path.with_file_name(format!(".{name}.tmp-{}{ext}", std::process::id()))
 }
 
 /// Writes `path` atomically with `write`, which receives the temporary path and must create

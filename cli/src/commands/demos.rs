@@ -189,6 +189,7 @@ pub fn run(args: &Job) -> Result<Report> {
     let mut manifest = load_manifest(&dir, &args.task, args.split)?;
     let on_disk = Dataset::open(&dir)?.seeds;
     // Files written before their attempt was recorded (a kill between the two writes).
+    let recorded = manifest.attempts.len();
     for seed in &on_disk {
         manifest.attempts.entry(*seed).or_insert(Attempt {
             total_reward: 1.0,
@@ -198,6 +199,16 @@ pub fn run(args: &Job) -> Result<Report> {
         });
     }
     let mut kept: Vec<u64> = on_disk;
+    if kept.len() >= args.n && manifest.attempts.len() == recorded {
+        // Complete and recorded: nothing to write (several runs may read the dataset at once).
+        return Ok(Report {
+            dir,
+            kept: kept.len(),
+            attempted: 0,
+            seconds: 0.0,
+            episodes_per_minute: 0.0,
+        });
+    }
     let start = Instant::now();
     let bar = progress_bar(args, kept.len());
     let parity = match args.split {

@@ -65,6 +65,13 @@ pub enum Command {
         /// Local executor: runs at a time (each gets `cores / jobs` torch threads).
         #[arg(long, default_value_t = 1)]
         jobs: usize,
+        /// SLURM executor: the profile (`configs/slurm/<name>.yaml`: partition, time limit,
+        /// GPUs, CPUs, memory, account).
+        #[arg(long)]
+        profile: Option<PathBuf>,
+        /// SLURM executor: wait until the array has left the queue, then report.
+        #[arg(long)]
+        wait: bool,
     },
     /// Done, running, failed, partial or missing, per run and per table.
     Status {
@@ -129,15 +136,18 @@ impl Grid {
         self.results_dir.join(&cfg.name)
     }
 
-    fn config_path(&self, cfg: &ExperimentConfig) -> PathBuf {
+    /// Where a run's resolved config is written.
+    pub fn config_path(&self, cfg: &ExperimentConfig) -> PathBuf {
         self.runs_dir.join("configs").join(format!("{}.yaml", cfg.name))
     }
 
-    fn state_path(&self, cfg: &ExperimentConfig) -> PathBuf {
+    /// Where the executor records a run's state.
+    pub fn state_path(&self, cfg: &ExperimentConfig) -> PathBuf {
         self.runs_dir.join("state").join(format!("{}.json", cfg.name))
     }
 
-    fn log_path(&self, cfg: &ExperimentConfig) -> PathBuf {
+    /// A run's log.
+    pub fn log_path(&self, cfg: &ExperimentConfig) -> PathBuf {
         self.runs_dir.join("logs").join(format!("{}.log", cfg.name))
     }
 
@@ -162,6 +172,9 @@ impl Grid {
         if let Some(state) = read_state(&self.state_path(cfg))? {
             match state {
                 ExecState::Running { pid } if pid_alive(pid) => return Ok(RunStatus::Running),
+                ExecState::Slurm { job } if crate::slurm::in_queue(&job) => {
+                    return Ok(RunStatus::Running)
+                }
                 ExecState::Failed { code } => return Ok(RunStatus::Failed(code)),
                 _ => {}
             }
@@ -232,6 +245,11 @@ pub enum ExecState {
         /// Its PID.
         pid: u32,
     },
+    /// Submitted to SLURM as this array task (`JOB_INDEX`).
+    Slurm {
+        /// The array task's id.
+        job: String,
+    },
     /// The last attempt succeeded.
     Finished,
     /// The last attempt failed.
@@ -250,7 +268,8 @@ fn read_state(path: &Path) -> Result<Option<ExecState>> {
     Ok(Some(serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?))
 }
 
-fn write_state(path: &Path, state: &ExecState) -> Result<()> {
+/// Records a run's state, atomically.
+pub fn write_state(path: &Path, state: &ExecState) -> Result<()> {
     Ok(write_atomic(path, (serde_json::to_string(state)? + "\n").as_bytes())?)
 }
 
@@ -266,13 +285,20 @@ fn pid_alive(pid: u32) -> bool {
 pub fn run(command: &Command) -> Result<()> {
     match command {
         Command::Plan { grid, json } => plan(&Grid::load(grid)?, *json),
-        Command::Run { grid, executor, jobs } => {
+        Command::Run { grid, executor, jobs, profile, wait } => {
             let g = Grid::load(grid)?;
             g.write_configs()?;
             match executor {
                 Executor::Local => run_local(&g, *jobs),
                 Executor::Slurm => {
-                    bail!("the SLURM executor is not built yet; use --executor local")
+                    let Some(profile) = profile else {
+                        bail!("--executor slurm needs --profile configs/slurm/<name>.yaml");
+                    };
+                    crate::slurm::submit(
+                        &g,
+                        &crate::slurm::Profile::from_yaml_file(profile)?,
+                        *wait,
+                    )
                 }
             }
         }
@@ -503,7 +529,8 @@ fn plan(g: &Grid, json: bool) -> Result<()> {
     Ok(())
 }
 
-fn status(g: &Grid) -> Result<()> {
+/// Prints the state of every run and how many runs of each table are done.
+pub fn status(g: &Grid) -> Result<()> {
     let mut counts = std::collections::BTreeMap::<String, usize>::new();
     for (_, cfg) in &g.runs {
         let s = g.status(cfg)?;
