@@ -285,8 +285,7 @@ fn the_cpu_grid_trains_block_insertion_exactly_as_the_committed_cpu_protocol() {
             })
             .unwrap();
         let path = repo().join(format!("configs/cpu/protocol/block-insertion-{model}.yaml"));
-        let mut protocol = ExperimentConfig::from_yaml_file(&path).unwrap();
-        protocol.name = grid_cfg.name.clone();
+        let protocol = ExperimentConfig::from_yaml_file(&path).unwrap();
         assert_eq!(protocol, grid_cfg, "{model}");
     }
 }

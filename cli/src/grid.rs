@@ -137,6 +137,10 @@ pub struct ScaleSpec {
     /// κ kept from the tables (default: the tables' own).
     #[serde(default)]
     pub kappa: Option<Vec<u64>>,
+    /// Models trained at this scale beside each success table's own (the thesis has TpTf-xs
+    /// only in Table 4.4; a reproduction may ask about it everywhere).
+    #[serde(default)]
+    pub extra_models: Vec<String>,
     /// Overrides merged into each model's `configs/models/<name>.yaml` at this scale.
     #[serde(default)]
     pub models: BTreeMap<String, serde_yaml::Value>,
@@ -217,6 +221,11 @@ impl ScaleSpec {
                 bail!("invalid field `models`: unknown model {m:?}");
             }
         }
+        for (i, m) in self.extra_models.iter().enumerate() {
+            if !crate::config::MODEL_NAMES.contains(&m.as_str()) {
+                bail!("invalid field `extra_models[{i}]`: unknown model {m:?}");
+            }
+        }
         Ok(())
     }
 }
@@ -279,8 +288,15 @@ pub struct ScaledTable {
 }
 
 impl ScaledTable {
-    /// `spec` restricted to `scale`'s tasks, demo counts and κ.
-    pub fn new(spec: TableSpec, scale: &ScaleSpec) -> Self {
+    /// `spec` restricted to `scale`'s tasks, demo counts and κ, with its extra models.
+    pub fn new(mut spec: TableSpec, scale: &ScaleSpec) -> Self {
+        if !spec.complexity {
+            for m in &scale.extra_models {
+                if !spec.models.contains(m) {
+                    spec.models.push(m.clone());
+                }
+            }
+        }
         let keep = |all: &[String], only: &Option<Vec<String>>| -> Vec<String> {
             all.iter().filter(|x| only.as_ref().is_none_or(|o| o.contains(x))).cloned().collect()
         };

@@ -199,6 +199,24 @@ impl Results {
         Ok(found)
     }
 
+    /// Whether any exported run at any scale trained `model`.
+    pub fn has_model(&mut self, model: &str) -> Result<bool> {
+        for scale in SCALES {
+            let Ok(listing) = std::fs::read_dir(self.root.join(scale_label(scale))) else {
+                continue;
+            };
+            for entry in listing {
+                let name = entry?.file_name().to_string_lossy().into_owned();
+                if let Some((cfg, _)) = self.run(scale, &name)? {
+                    if cfg.model.name() == model {
+                        return Ok(true);
+                    }
+                }
+            }
+        }
+        Ok(false)
+    }
+
     /// The aggregate of `task` in `run` at `scale`, if that run exported its scores.
     fn aggregate(
         &mut self,
@@ -294,8 +312,15 @@ pub fn table_rows(spec: &TableSpec, tables_dir: &Path, results: &mut Results) ->
     } else {
         vec![None]
     };
+    // Models a scale trained beside the table's own (`extra_models`) get rows too.
+    let mut models = spec.models.clone();
+    for m in crate::config::MODEL_NAMES {
+        if !models.iter().any(|x| x == m) && results.has_model(m)? {
+            models.push(m.to_string());
+        }
+    }
     let mut rows = Vec::new();
-    for model in &spec.models {
+    for model in &models {
         for (kappa, family) in &families {
             for task in &tasks {
                 for &demos in &spec.demos {
@@ -506,4 +531,61 @@ pub fn render_complexity(dir: &Path) -> Result<Option<(String, String, String)>>
     }
     tex.push_str("\\hline\n\\end{tabular}\n");
     Ok(Some((md, csv, tex)))
+}
+
+/// The learning-curve figures of every exported run group: per scale, task and demo count, the
+/// test score of each checkpoint of every model's single-task run; per scale, κ and demo count,
+/// the mean over tasks of each model's multi-task run. Points carry the 95% interval of
+/// [`Ours::task`] (per task) and [`Ours::across`] (across tasks). Returns the files written.
+pub fn learning_curves(results_root: &Path, out: &Path) -> Result<Vec<PathBuf>> {
+    type Group = BTreeMap<String, Vec<(u64, f64, f64, f64)>>;
+    let mut groups: BTreeMap<(String, String, usize), Group> = BTreeMap::new();
+    for scale in SCALES {
+        let dir = results_root.join(scale_label(scale));
+        let Ok(listing) = std::fs::read_dir(&dir) else { continue };
+        let mut names: Vec<PathBuf> = listing.filter_map(|e| e.ok().map(|e| e.path())).collect();
+        names.sort();
+        for run in names {
+            if !run.join("config.yaml").exists() {
+                continue;
+            }
+            let cfg = ExperimentConfig::from_yaml_file(&run.join("config.yaml"))?;
+            let tasks = cfg.tasks();
+            let per_task: Vec<Vec<CheckpointEval>> =
+                tasks.iter().map(|t| task_evals(&run, &cfg, t)).collect::<Result<_>>()?;
+            let n = per_task.iter().map(Vec::len).min().unwrap_or(0);
+            if n == 0 {
+                continue;
+            }
+            let points: Vec<(u64, f64, f64, f64)> = (0..n)
+                .map(|i| {
+                    let aggs: Vec<Aggregate> =
+                        per_task.iter().map(|e| Aggregate::of(&e[i..=i])).collect();
+                    let o = if aggs.len() == 1 {
+                        Ours::task(&aggs[0], scale)
+                    } else {
+                        Ours::across(&aggs, scale)
+                    };
+                    (per_task[0][i].iteration, o.mean, o.interval.0, o.interval.1)
+                })
+                .collect();
+            let what = match &cfg.multi_task {
+                Some(m) => format!("multi-task-k{}", m.kappa),
+                None => tasks[0].clone(),
+            };
+            groups
+                .entry((scale_label(scale).to_string(), what, cfg.train.n_demos))
+                .or_default()
+                .insert(cfg.model.name().to_string(), points);
+        }
+    }
+    let mut written = Vec::new();
+    for ((scale, what, demos), models) in groups {
+        let series: Vec<crate::plot::ScoreSeries> = models.into_iter().collect();
+        let path = out.join("figures").join(format!("curves-{scale}-{what}-{demos}.svg"));
+        let title = format!("{what}, {demos} demos ({scale} scale): test score per checkpoint");
+        crate::plot::score_curves(&path, &title, &series)?;
+        written.push(path);
+    }
+    Ok(written)
 }

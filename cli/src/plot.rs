@@ -163,3 +163,70 @@ pub fn run_curves(
     let window = (losses.len() / 40).clamp(1, 100);
     training_curves(out, title, &losses, scores, window)
 }
+
+/// A palette for one series per model.
+const PALETTE: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+    RGBColor(255, 127, 14),
+    RGBColor(23, 190, 207),
+];
+
+/// One series of [`score_curves`]: a label and `(iteration, mean %, low %, high %)` points.
+pub type ScoreSeries = (String, Vec<(u64, f64, f64, f64)>);
+
+/// Writes an SVG of test score against training iteration, one line per series with its
+/// interval as error bars, and an 80% reference line.
+pub fn score_curves(path: &Path, title: &str, series: &[ScoreSeries]) -> Result<()> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (720, 440)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| anyhow!("plot: {e}"))?;
+        let max_it =
+            series.iter().flat_map(|(_, p)| p.iter().map(|q| q.0)).max().unwrap_or(1).max(1) as f64;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 16))
+            .margin(12)
+            .x_label_area_size(35)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0f64..max_it * 1.05, 0f64..105f64)
+            .map_err(|e| anyhow!("plot: {e}"))?;
+        chart
+            .configure_mesh()
+            .x_desc("training iteration")
+            .y_desc("mean total reward on test episodes (%)")
+            .draw()
+            .map_err(|e| anyhow!("plot: {e}"))?;
+        chart
+            .draw_series(LineSeries::new([(0.0, 80.0), (max_it * 1.05, 80.0)], BLACK.mix(0.3)))
+            .map_err(|e| anyhow!("plot: {e}"))?;
+        for (k, (label, points)) in series.iter().enumerate() {
+            let colour = PALETTE[k % PALETTE.len()];
+            let line: Vec<(f64, f64)> = points.iter().map(|p| (p.0 as f64, p.1)).collect();
+            chart
+                .draw_series(LineSeries::new(line.iter().copied(), colour.stroke_width(2)))
+                .map_err(|e| anyhow!("plot: {e}"))?
+                .label(label.as_str())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
+            chart
+                .draw_series(line.iter().map(|&p| Circle::new(p, 3, colour.filled())))
+                .map_err(|e| anyhow!("plot: {e}"))?;
+            chart
+                .draw_series(points.iter().map(|&(it, _, lo, hi)| {
+                    PathElement::new(vec![(it as f64, lo), (it as f64, hi)], colour)
+                }))
+                .map_err(|e| anyhow!("plot: {e}"))?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .border_style(BLACK)
+            .background_style(WHITE.mix(0.8))
+            .draw()
+            .map_err(|e| anyhow!("plot: {e}"))?;
+        root.present().map_err(|e| anyhow!("plot: {e}"))?;
+    }
+    Ok(tptf_episode::write_atomic(path, svg.as_bytes())?)
+}

@@ -10,6 +10,7 @@ description: |
 tasks: [block-insertion, place-red-in-green, towers-of-hanoi, align-box-corner]
 demos: [10]
 kappa: [1, 100]
+extra_models: [tptf-xs]     # the thesis has it only in Table 4.4; here in every table
 models:
   transporter: {base_width: 32}
   tptf: {backbone: {dim: 288}}
@@ -24,5 +25,5 @@ learning_rate: 1.0e-4
 seed: 0
 workers: 2
 cost:
-  step_runs: "results/protocol/block-insertion-{model}"
-  episode_runs: "results/protocol/block-insertion-{model}"
+  step_runs: "results/grid/cpu/cpu-{model}-block-insertion-10"
+  episode_runs: "results/grid/cpu/cpu-{model}-block-insertion-10"

@@ -349,25 +349,22 @@ pub struct Plan {
     pub cost_basis: Vec<String>,
 }
 
-/// Median seconds per training iteration of an exported run's `loss.csv`, and where it came
-/// from.
+/// Seconds per training iteration of an exported run: the wall time of its training stage
+/// (`run.json`) over its iterations (checkpoint writes included), and where it came from.
 fn measured_step(template: &str, model: &str) -> Option<(f64, String)> {
     let dir = PathBuf::from(template.replace("{model}", model));
-    let text = std::fs::read_to_string(dir.join("loss.csv")).ok()?;
-    let mut secs: Vec<f64> = text
-        .lines()
-        .filter(|l| !l.starts_with('#') && !l.starts_with("iteration"))
-        .filter_map(|l| l.rsplit(',').next()?.parse().ok())
-        .collect();
-    if secs.is_empty() {
-        return None;
-    }
-    secs.sort_by(f64::total_cmp);
+    let text = std::fs::read_to_string(dir.join("run.json")).ok()?;
+    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+    let train = &v["stages"]["train"];
+    let iterations = train["iterations"].as_f64().filter(|n| *n > 0.0)?;
+    let s = train["seconds"].as_f64()? / iterations;
     let cpu = provenance_cpu(&dir.join("run.json"));
-    let median = secs[secs.len() / 2];
     Some((
-        median,
-        format!("{model}: {median:.2} s/iteration, median of {}/loss.csv ({cpu})", dir.display()),
+        s,
+        format!(
+            "{model}: {s:.2} s/iteration, training wall time in {}/run.json ({cpu})",
+            dir.display()
+        ),
     ))
 }
 

@@ -56,6 +56,17 @@ pub fn run(args: &Args) -> Result<()> {
             spec.table, spec.title
         ));
     }
+    let figures = paper::learning_curves(&args.results.join("grid"), &args.out)?;
+    if !figures.is_empty() {
+        index.push_str(
+            "\nLearning curves (test score of every checkpoint with its 95% interval; the grey \
+             line is 80%), one figure per scale, task (or multi-task κ) and demo count:\n\n",
+        );
+        for f in &figures {
+            let rel = f.strip_prefix(&args.out).unwrap_or(f);
+            index.push_str(&format!("* [{}]({})\n", rel.display(), rel.display()));
+        }
+    }
     write_atomic(&args.out.join("README.md"), index.as_bytes())?;
     println!("{} tables rendered into {}", specs.len(), args.out.display());
     Ok(())

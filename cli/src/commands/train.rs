@@ -44,8 +44,9 @@ pub struct Args {
 
 /// Writes the resolved config into `run_dir/config.yaml`, or checks that the one there
 /// describes the same run: a run directory belongs to one config, except that
-/// `train.iterations` may grow (extending a finished run) and the evaluation settings may
-/// change. The file is then rewritten with the new values.
+/// `train.iterations` may grow (extending a finished run), the evaluation settings may change,
+/// and the directory may have been moved or renamed (`name`, `runs_dir`). The file is then
+/// rewritten with the new values.
 pub fn claim_run_dir(cfg: &ExperimentConfig, run_dir: &Path) -> Result<()> {
     let path = run_dir.join("config.yaml");
     if path.exists() {
@@ -55,6 +56,9 @@ pub fn claim_run_dir(cfg: &ExperimentConfig, run_dir: &Path) -> Result<()> {
             serde_yaml::from_str(&old).with_context(|| format!("parsing {}", path.display()))?;
         let same_run = |c: &ExperimentConfig| {
             let mut c = c.clone();
+            // Where the run lives is not what it is: a run directory may be moved or renamed.
+            c.name = String::new();
+            c.runs_dir = PathBuf::new();
             c.train.iterations = 0;
             c.eval = cfg.eval.clone();
             c.workers = cfg.workers;

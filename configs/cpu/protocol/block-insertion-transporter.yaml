@@ -2,7 +2,7 @@
 # with. Every model at half its paper width; block-insertion, 10 demonstrations, SE(2)
 # augmentation, Adam lr 1e-4, batch 1, seed 0; 2 000 iterations with a checkpoint every 250,
 # each scored on the same 20 test episodes; L4 = the last four checkpoints.
-name: cpu-transporter-block-insertion
+name: cpu-transporter-block-insertion-10
 task: block-insertion
 scale: cpu
 runs_dir: runs
