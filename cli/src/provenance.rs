@@ -74,7 +74,7 @@ impl Provenance {
         let known = commit != "unknown";
         Self {
             commit: if dirty && known { format!("{commit}-dirty") } else { commit },
-            command: std::env::args().collect::<Vec<_>>().join(" "),
+            command: command_line(),
             hostname: output("hostname", &[]).unwrap_or_else(|| "unknown".into()),
             cpu,
             cpu_flags,
@@ -84,4 +84,9 @@ impl Provenance {
             utc: output("date", &["-u", "+%Y-%m-%dT%H:%M:%SZ"]).unwrap_or_default(),
         }
     }
+}
+
+/// This process's command line, space-separated.
+pub fn command_line() -> String {
+    std::env::args().collect::<Vec<_>>().join(" ")
 }

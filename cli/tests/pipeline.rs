@@ -10,6 +10,7 @@ use common::{
 use std::path::{Path, PathBuf};
 use std::process::Stdio;
 use std::time::{Duration, Instant};
+use tptf_episode::lock::{Contention, DirLock};
 use tptf_episode::Episode;
 
 /// The smoke config with its data and runs moved under `dir`, beside a copy of the model
@@ -219,6 +220,43 @@ fn sigkill_at_three_points_and_resume_gives_identical_checkpoints() {
     let out = tptf().args(["train", "--quiet", "--config"]).arg(&reference).output().unwrap();
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("different config"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_second_writer_of_a_run_directory_is_refused_naming_the_holder_until_it_is_killed() {
+    let dir = scratch("lock");
+    synthetic_dataset(&dir.join("data"), 3);
+    // Long enough never to finish during the test: it is killed.
+    let config = tiny_train_config(&dir, "locked", TINY_TRANSPORTER, 1_000_000, 1000);
+    let run = dir.join("runs/locked");
+    let mut first = tptf()
+        .args(["train", "--quiet", "--config"])
+        .arg(&config)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while loss_rows(&run) < 2 {
+        assert!(Instant::now() < deadline, "the first training never started");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let holder = format!("pid {}", first.id());
+    for args in [vec!["train", "--quiet", "--config"], vec!["eval", "--quiet", "--run"]] {
+        let target = if args[0] == "train" { config.clone() } else { run.clone() };
+        let out = tptf().args(&args).arg(&target).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "a second `tptf {}` ran beside the first", args[0]);
+        assert!(err.contains("is locked by process") && err.contains(&holder), "{err}");
+    }
+    assert!(first.try_wait().unwrap().is_none(), "the refused writers disturbed the first");
+    first.kill().unwrap(); // SIGKILL: the kernel drops its lock, the file stays
+    first.wait().unwrap();
+    assert!(run.join(".lock").exists());
+    // The lock file outlives its holder but not its lock: a restart may take it at once.
+    let lock = DirLock::acquire(&run, "test", Contention::Fail).expect("a stale lock blocks");
+    assert!(std::fs::read_to_string(lock.path()).unwrap().contains("test"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

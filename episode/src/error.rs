@@ -23,6 +23,14 @@ pub enum EpisodeError {
         /// What is wrong, naming the array or field.
         message: String,
     },
+    /// Another process holds the directory's lock.
+    #[error("{dir} is locked by {holder}: one writer per directory (wait for it, or stop it)")]
+    Locked {
+        /// The locked directory.
+        dir: PathBuf,
+        /// The holder, as its lock file names it (PID and command).
+        holder: String,
+    },
     /// A value given by name (a split, a task) is not one of the valid ones.
     #[error("invalid `{field}`: {reason}")]
     Invalid {

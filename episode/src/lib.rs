@@ -8,7 +8,8 @@
 //! * [`episode`]: one demonstration episode and its `.npz` file;
 //! * [`npy`]: the `.npy` array codec behind it;
 //! * [`dataset`]: a directory of episodes, one file per seed;
-//! * [`atomic`]: the one atomic-write helper of the Rust code.
+//! * [`atomic`]: the one atomic-write helper of the Rust code;
+//! * [`lock`]: one writer per run or dataset directory.
 #![deny(missing_docs)]
 
 pub mod atomic;
@@ -16,6 +17,7 @@ pub mod dataset;
 pub mod episode;
 pub mod error;
 pub mod heightmap;
+pub mod lock;
 pub mod npy;
 pub mod pose;
 pub mod tasks;

@@ -5,6 +5,11 @@
 //! task list, workspace and agent cameras; [`Worker::spawn`] refuses a worker whose constants
 //! differ from this crate's ([`tptf_episode::tasks::TASKS`], [`AGENT`], [`agent_cameras`]), so
 //! the two languages cannot drift apart silently.
+//!
+//! Every request has a deadline ([`WorkerConfig::timeout`]): a worker that neither answers nor
+//! dies within it (a simulator stuck in a physics loop, a stopped process) is killed by the
+//! worker's watchdog thread, and the request fails as a worker death, so a [`crate::Pool`]
+//! restarts the worker and reruns the episode from the start.
 
 use crate::camera::agent_cameras;
 use crate::error::{BridgeError, Episode};
@@ -17,6 +22,9 @@ use std::collections::BTreeMap;
 use std::io::{BufReader, BufWriter};
 use std::path::PathBuf;
 use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
 use tptf_episode::{ObjectState, PickPlace, Pose, AGENT};
 
 /// Protocol version this crate speaks (`ravens_sim.worker.PROTOCOL_VERSION`).
@@ -193,11 +201,19 @@ pub struct WorkerConfig {
     pub renderer: Renderer,
     /// Asset cache directory (default: the package's).
     pub assets: Option<PathBuf>,
+    /// How long one request may take before the worker counts as hung and is killed.
+    pub timeout: Duration,
 }
+
+/// The default request timeout: more than ten times the slowest mean step time of the committed
+/// oracle runs (`results/ravens/oracle/`, where palletizing-boxes' heaviest episodes are), so
+/// only a worker that is really stuck reaches it.
+pub const DEFAULT_TIMEOUT: Duration = Duration::from_secs(1800);
 
 impl WorkerConfig {
     /// `$TPTF_PYTHON`, else `.venv/bin/python` below the current directory or any parent, else
-    /// `python3` from `PATH`; TinyRenderer; default asset cache.
+    /// `python3` from `PATH`; TinyRenderer; default asset cache; the request timeout from
+    /// `$TPTF_WORKER_TIMEOUT` (seconds), else [`DEFAULT_TIMEOUT`].
     pub fn from_env() -> Self {
         let python = std::env::var_os("TPTF_PYTHON").map(PathBuf::from).unwrap_or_else(|| {
             std::env::current_dir()
@@ -207,14 +223,63 @@ impl WorkerConfig {
                 })
                 .unwrap_or_else(|| PathBuf::from("python3"))
         });
-        Self { python, renderer: Renderer::Tiny, assets: None }
+        let timeout = std::env::var("TPTF_WORKER_TIMEOUT")
+            .ok()
+            .and_then(|t| t.parse::<f64>().ok())
+            .filter(|t| t.is_finite() && *t > 0.0)
+            .map_or(DEFAULT_TIMEOUT, Duration::from_secs_f64);
+        Self { python, renderer: Renderer::Tiny, assets: None, timeout }
+    }
+}
+
+/// The deadline of the request in flight, watched by a thread that kills the worker when it
+/// passes.
+#[derive(Debug)]
+struct Watchdog {
+    deadline: Mutex<Option<Instant>>,
+    fired: AtomicBool,
+    done: AtomicBool,
+}
+
+impl Watchdog {
+    /// Starts the watching thread for `child`.
+    fn start(child: Arc<Mutex<Child>>) -> Arc<Self> {
+        let dog = Arc::new(Self {
+            deadline: Mutex::new(None),
+            fired: AtomicBool::new(false),
+            done: AtomicBool::new(false),
+        });
+        let watch = Arc::clone(&dog);
+        std::thread::spawn(move || {
+            while !watch.done.load(Ordering::SeqCst) {
+                std::thread::sleep(Duration::from_millis(50));
+                let due = watch.deadline.lock().unwrap_or_else(|p| p.into_inner());
+                if due.is_some_and(|d| Instant::now() >= d) {
+                    drop(due);
+                    watch.fired.store(true, Ordering::SeqCst);
+                    let _ = child.lock().unwrap_or_else(|p| p.into_inner()).kill();
+                    break;
+                }
+            }
+        });
+        dog
+    }
+
+    fn arm(&self, timeout: Duration) {
+        *self.deadline.lock().unwrap_or_else(|p| p.into_inner()) = Some(Instant::now() + timeout);
+    }
+
+    fn disarm(&self) {
+        *self.deadline.lock().unwrap_or_else(|p| p.into_inner()) = None;
     }
 }
 
 /// A running simulator process.
 #[derive(Debug)]
 pub struct Worker {
-    child: Child,
+    child: Arc<Mutex<Child>>,
+    watchdog: Arc<Watchdog>,
+    timeout: Duration,
     input: BufWriter<ChildStdin>,
     output: BufReader<ChildStdout>,
     pid: u32,
@@ -239,7 +304,10 @@ impl Worker {
         let (Some(stdin), Some(stdout)) = (child.stdin.take(), child.stdout.take()) else {
             return Err(spawn_err(std::io::Error::other("child streams missing")));
         };
+        let child = Arc::new(Mutex::new(child));
         let mut worker = Self {
+            watchdog: Watchdog::start(Arc::clone(&child)),
+            timeout: config.timeout,
             child,
             input: BufWriter::new(stdin),
             output: BufReader::with_capacity(1 << 20, stdout),
@@ -301,14 +369,19 @@ impl Worker {
     /// Asks the worker to exit and waits for it.
     pub fn close(mut self) -> Result<(), BridgeError> {
         self.request(&json!({"op": "close"}))?;
-        let _ = self.child.wait();
+        let _ = self.lock_child().wait();
         Ok(())
     }
 
     /// Kills the process (SIGKILL) without asking.
     pub fn kill(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
+        let mut child = self.lock_child();
+        let _ = child.kill();
+        let _ = child.wait();
+    }
+
+    fn lock_child(&self) -> std::sync::MutexGuard<'_, Child> {
+        self.child.lock().unwrap_or_else(|p| p.into_inner())
     }
 
     fn protocol(&self, message: String) -> BridgeError {
@@ -316,18 +389,26 @@ impl Worker {
     }
 
     fn died(&mut self, what: &std::io::Error) -> BridgeError {
-        let status = match self.child.try_wait() {
+        let status = match self.lock_child().try_wait() {
             Ok(Some(status)) => format!("; {status}"),
             _ => String::new(),
         };
-        BridgeError::Died {
-            pid: self.pid,
-            episode: self.episode.clone(),
-            message: format!("{what}{status}"),
-        }
+        let message = if self.watchdog.fired.load(Ordering::SeqCst) {
+            format!("no reply within {:?}: killed as hung ({what}{status})", self.timeout)
+        } else {
+            format!("{what}{status}")
+        };
+        BridgeError::Died { pid: self.pid, episode: self.episode.clone(), message }
     }
 
     fn request(&mut self, header: &Value) -> Result<Frame, BridgeError> {
+        self.watchdog.arm(self.timeout);
+        let frame = self.exchange(header);
+        self.watchdog.disarm();
+        frame
+    }
+
+    fn exchange(&mut self, header: &Value) -> Result<Frame, BridgeError> {
         if let Err(e) = protocol::write_request(&mut self.input, header) {
             return Err(self.died(&e));
         }
@@ -379,11 +460,16 @@ impl Worker {
 
 impl Drop for Worker {
     fn drop(&mut self) {
-        if let Ok(None) = self.child.try_wait() {
+        self.watchdog.done.store(true, Ordering::SeqCst);
+        let alive = matches!(self.lock_child().try_wait(), Ok(None));
+        if alive {
             let _ = protocol::write_request(&mut self.input, &json!({"op": "close"}));
-            let _ = self.child.kill();
         }
-        let _ = self.child.wait();
+        let mut child = self.lock_child();
+        if alive {
+            let _ = child.kill();
+        }
+        let _ = child.wait();
     }
 }
 

@@ -1,6 +1,6 @@
 //! The simulator worker and pool against real `python -m ravens_sim worker` processes: typed
-//! steps and oracle actions, Python errors with task and seed, restart of a killed worker with
-//! its episode rerun, and the dataset layout of a recorded oracle episode.
+//! steps and oracle actions, Python errors with task and seed, restart of a killed or hung
+//! worker with its episode rerun, and the dataset layout of a recorded oracle episode.
 
 use ravens_bridge::heightmap::Fusion;
 use ravens_bridge::rollout::{record_oracle_episode, run_policy_episode, EpisodeJob};
@@ -86,6 +86,45 @@ fn a_killed_worker_is_restarted_and_its_episode_rerun() {
         assert!(r.is_ok(), "seed {seed}: {r:?}");
     }
     assert_eq!(attempts.load(Ordering::SeqCst), 2, "seed 3 ran twice");
+}
+
+#[test]
+fn a_worker_that_stops_answering_is_killed_at_the_timeout_and_its_episode_rerun() {
+    let timeout = std::time::Duration::from_millis(1500);
+    let pool = Pool::new(WorkerConfig { timeout, ..config() }, 1);
+    let attempts = AtomicUsize::new(0);
+    let mut results = Vec::new();
+    let started = std::time::Instant::now();
+    pool.run(
+        [1u64, 3].into_iter().map(|s| job("block-insertion", s)),
+        |worker, job| {
+            // The first attempt at seed 3 freezes its worker (SIGSTOP): alive, never answering.
+            if job.seed == 3 && attempts.fetch_add(1, Ordering::SeqCst) == 0 {
+                std::process::Command::new("kill")
+                    .args(["-STOP", &worker.pid().to_string()])
+                    .status()
+                    .unwrap();
+                let err = worker.reset(&job.task, job.seed).unwrap_err();
+                assert!(err.is_worker_death(), "{err:?}");
+                assert!(err.to_string().contains("killed as hung"), "{err}");
+                return Err(err);
+            }
+            let step = worker.reset(&job.task, job.seed)?;
+            Ok((worker.pid(), step.info.len()))
+        },
+        |job, result| {
+            results.push((job.seed, result));
+            Flow::Continue
+        },
+    );
+    assert!(started.elapsed() >= timeout, "the hung request returned before its deadline");
+    results.sort_by_key(|r| r.0);
+    for (seed, r) in &results {
+        assert!(r.is_ok(), "seed {seed}: {r:?}");
+    }
+    assert_eq!(attempts.load(Ordering::SeqCst), 2, "seed 3 ran twice");
+    let pids: Vec<u32> = results.iter().map(|r| r.1.as_ref().unwrap().0).collect();
+    assert_ne!(pids[0], pids[1], "the hung worker was replaced");
 }
 
 #[test]

@@ -17,6 +17,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use tptf_episode::dataset::{dataset_dir, episode_file_name};
+use tptf_episode::lock::{Contention, DirLock};
 use tptf_episode::tasks::{is_task, TASKS};
 use tptf_episode::write_atomic;
 use tptf_episode::{Dataset, Split};
@@ -186,6 +187,9 @@ pub fn run(args: &Job) -> Result<Report> {
     }
     let dir = dataset_dir(&args.root, &args.task, args.split);
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    // Several runs may fill one dataset at once (grid array tasks): the later ones wait, then
+    // find it complete.
+    let _lock = DirLock::acquire(&dir, &crate::provenance::command_line(), Contention::Wait)?;
     let mut manifest = load_manifest(&dir, &args.task, args.split)?;
     let on_disk = Dataset::open(&dir)?.seeds;
     // Files written before their attempt was recorded (a kill between the two writes).

@@ -33,6 +33,7 @@ use std::sync::Mutex;
 use std::time::Instant;
 use tptf_core::checkpoint::{self, CheckpointPaths};
 use tptf_core::Agent;
+use tptf_episode::lock::{Contention, DirLock};
 use tptf_episode::{write_atomic, Dataset, Split, AGENT};
 
 /// Arguments of `tptf eval`.
@@ -290,6 +291,7 @@ pub fn evaluate(
     quiet: bool,
 ) -> Result<RunSummary> {
     let run_dir = cfg.run_dir();
+    let _lock = DirLock::acquire(&run_dir, &crate::provenance::command_line(), Contention::Fail)?;
     let tasks = cfg.tasks();
     let mut test_seeds = Vec::with_capacity(tasks.len());
     for task in &tasks {

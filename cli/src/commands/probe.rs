@@ -158,6 +158,11 @@ pub fn probe(cfg: &ExperimentConfig, validation: usize, quiet: bool) -> Result<P
         );
     }
     let seeds = dataset.seeds[pool..pool + validation].to_vec();
+    let _lock = tptf_episode::lock::DirLock::acquire(
+        &run_dir,
+        &crate::provenance::command_line(),
+        tptf_episode::lock::Contention::Fail,
+    )?;
     let iterations = checkpoint::complete(&run_dir)?;
     if iterations.is_empty() {
         bail!("{} has no complete checkpoint; run `tptf train` first", run_dir.display());

@@ -29,6 +29,7 @@ use tptf_core::checkpoint::{self, CheckpointPaths, CheckpointState};
 use tptf_core::rng::Rng;
 use tptf_core::sampler::{demo_subset, single_task_draw, MultiTaskSampler};
 use tptf_core::Agent;
+use tptf_episode::lock::{Contention, DirLock};
 use tptf_episode::{write_atomic, Dataset, Episode, Split, AGENT};
 
 /// Arguments of `tptf train`.
@@ -122,6 +123,7 @@ pub fn train(cfg: &ExperimentConfig, quiet: bool) -> Result<Report> {
     let run_dir = cfg.run_dir();
     std::fs::create_dir_all(checkpoint::checkpoint_dir(&run_dir))
         .with_context(|| format!("creating {}", run_dir.display()))?;
+    let _lock = DirLock::acquire(&run_dir, &crate::provenance::command_line(), Contention::Fail)?;
     claim_run_dir(cfg, &run_dir)?;
     let tasks = cfg.tasks();
     let mut datasets = Vec::with_capacity(tasks.len());
