@@ -1,11 +1,16 @@
 #!/usr/bin/env python3
-"""Tabulates the diagnosis runs of the TpTf family (results/diagnosis/<run>/) into
-results/diagnosis/summary.md: per run, the test score of every checkpoint (eval/summary.json)
-and the probe on held-out train-split episodes (eval/probe.json, from `tptf probe`), with the
-commit and machine each came from. Nothing is measured here; every number is read from the
-run's own files.
+"""Tabulates the TpTf family's learning runs into results/diagnosis/summary.md.
 
-Usage: scripts/diagnosis_summary.py [RESULTS_DIR]   (default: results/diagnosis)
+Two parts: the CPU protocol's block-insertion runs of the four models
+(results/grid/cpu/cpu-<model>-block-insertion-10/: the runs the cpu-scale grid uses), with
+the score of every checkpoint, the first checkpoint at 80% or more, the L4 aggregate and the
+wall time of each stage; and the diagnosis runs (results/diagnosis/<run>/), with the score
+of every checkpoint (eval/summary.json) and the probe on held-out train-split episodes
+(eval/probe.json, from `tptf probe`). Each with the commit and machine it came from. Nothing is
+measured here; every number is read from the runs' own files.
+
+Usage: scripts/diagnosis_summary.py [RESULTS_DIR [GRID_DIR]]
+       (default: results/diagnosis results/grid/cpu)
 """
 
 from __future__ import annotations
@@ -59,11 +64,86 @@ def _rows(run: Path) -> list[str]:
     return rows
 
 
+MODELS = ("transporter", "tptf", "tptf-xs", "sptptf")
+
+
+def _checkpoints(run: Path) -> list[dict]:
+    """Every eval/iter-*.json of a single-task run, by iteration."""
+    evals = [json.loads(p.read_text()) for p in (run / "eval").glob("iter-*.json")]
+    return sorted(evals, key=lambda e: e["iteration"])
+
+
+def _protocol(grid: Path) -> list[str]:
+    runs = [(m, grid / f"cpu-{m}-block-insertion-10") for m in MODELS]
+    runs = [(m, r) for m, r in runs if (r / "run.json").exists()]
+    if not runs:
+        return []
+    its = sorted({e["iteration"] for _, r in runs for e in _checkpoints(r)})
+    lines = [
+        "## The CPU protocol on block-insertion",
+        "",
+        "Every model at half its paper width, 10 demonstrations, Adam lr 1e-4, batch 1, SE(2)",
+        "augmentation, seed 0; a checkpoint every 250 iterations, each scored on the same 20 test",
+        "episodes (`configs/cpu/protocol/`, the cpu-scale grid's block-insertion runs). Score: mean",
+        "total reward in %. L4: the last four checkpoints pooled (pooled SD; the thesis's SD",
+        "convention, the mean of the per-checkpoint SDs). Hours: wall time of training and of",
+        "evaluation (two workers) from `run.json`; each run had one torch thread and shared the",
+        "2-core machine with another run and with builds, so these are upper bounds.",
+        "",
+        "| model | " + " | ".join(str(i) for i in its) + " | first >= 80% | L4 | train h | eval h |",
+        "|---|" + "---|" * (len(its) + 4),
+    ]
+    for model, run in runs:
+        evals = {e["iteration"]: e for e in _checkpoints(run)}
+        cells = [f"{evals[i]['score']['mean_percent']:.0f}" if i in evals else "-" for i in its]
+        first = next((i for i in its if i in evals and evals[i]["score"]["mean_percent"] >= 80), None)
+        last = [evals[i] for i in its if i in evals][-4:]
+        rewards = [100 * ep["total_reward"] for e in last for ep in e["episodes"]]
+        mean = sum(rewards) / len(rewards)
+        pooled = (sum((r - mean) ** 2 for r in rewards) / len(rewards)) ** 0.5
+        thesis_sd = sum(e["score"]["sd_percent"] for e in last) / len(last)
+        report = json.loads((run / "run.json").read_text())
+        stages = report["stages"]
+        lines.append(
+            f"| {model} | " + " | ".join(cells) + f" | {first if first else 'never'} | "
+            f"{mean:.1f} ({pooled:.1f} pooled, {thesis_sd:.1f} thesis; n={len(rewards)}) | "
+            f"{stages['train']['seconds'] / 3600:.2f} | {stages['eval_seconds'] / 3600:.2f} |"
+        )
+    lines += [
+        "",
+        "Probe of the last checkpoint (`tptf probe --validation 5`, train-split episodes 10-14):",
+        "",
+        "| model | pick px | place px (expert pick) | rotation exact | pick / place loss |",
+        "|---|---|---|---|---|",
+    ]
+    for model, run in runs:
+        probe = _load(run / "eval" / "probe.json")
+        if probe and probe["checkpoints"]:
+            it, p = probe["checkpoints"][-1]
+            lines.append(
+                f"| {model} (iteration {it}) | {p['pick_error_px']:.1f} | {p['place_error_px']:.1f} | "
+                f"{100 * p['rotation_exact']:.0f}% | {p['pick_loss']:.2f} / {p['place_loss']:.2f} |"
+            )
+    lines += ["", "Runs:", ""]
+    for _, run in runs:
+        prov = json.loads((run / "run.json").read_text())["provenance"]
+        lines.append(
+            f"* {run}: `{prov.get('command', '?')}`; commit {prov.get('commit', '?')}; "
+            f"{prov.get('cpu', '?')}, {prov.get('cores', '?')} cores, "
+            f"{prov.get('torch_threads', '?')} torch threads"
+        )
+    return lines + [""]
+
+
 def main(argv: list[str]) -> int:
     root = Path(argv[1]) if len(argv) > 1 else Path("results/diagnosis")
+    grid = Path(argv[2]) if len(argv) > 2 else Path("results/grid/cpu")
     runs = sorted(p for p in root.iterdir() if (p / "eval" / "summary.json").exists())
     lines = [
-        "# Diagnosis runs of the TpTf family (cpu scale)",
+        "# The TpTf family's learning runs (cpu scale)",
+        "",
+        *_protocol(grid),
+        "## Diagnosis runs",
         "",
         "Generated by `scripts/diagnosis_summary.py` from each run's `eval/summary.json` (test",
         "episodes) and `eval/probe.json` (`tptf probe --validation 5`: train-split episodes after",
