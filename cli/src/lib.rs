@@ -8,4 +8,5 @@ pub mod grid;
 pub mod paper;
 pub mod plot;
 pub mod provenance;
+pub mod scores;
 pub mod slurm;

@@ -22,9 +22,9 @@
 //! Table 4.3 comes from `results/complexity/*.json` (`tptf complexity --out`), with the thesis's
 //! row that each report carries.
 
-use crate::commands::eval::{Aggregate, CheckpointEval, CrossTask};
 use crate::experiment::{ExperimentConfig, Scale};
 use crate::grid::{Family, Over, RunKey, TableSpec};
+use crate::scores::{Aggregate, CheckpointEval, CrossTask};
 use anyhow::{Context, Result};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

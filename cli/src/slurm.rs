@@ -8,7 +8,7 @@
 //! status in `<runs>/state/<run>.json`. The batch script, with the job id and the runs of each
 //! submission, is kept under `<runs>/slurm/`.
 
-use crate::commands::grid::{write_state, ExecState, Grid, RunStatus};
+use crate::grid::runs::{in_queue, write_state, ExecState, Grid, RunStatus};
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -71,14 +71,6 @@ impl Profile {
         }
         Ok(())
     }
-}
-
-/// Whether a job (or array task, `JOB_INDEX`) is still pending or running.
-pub fn in_queue(job: &str) -> bool {
-    Command::new("squeue")
-        .args(["-h", "-o", "%T", "-j", job])
-        .output()
-        .is_ok_and(|o| o.status.success() && !String::from_utf8_lossy(&o.stdout).trim().is_empty())
 }
 
 /// Single-quotes `s` for bash.

@@ -6,9 +6,9 @@ mod common;
 
 use ravens_bridge::EpisodeResult;
 use std::path::{Path, PathBuf};
-use tptf_cli::commands::eval::{CheckpointEval, Score};
 use tptf_cli::grid::{self, Family, Over, RunKey, ScaleSpec, TableSpec};
 use tptf_cli::paper::{read_thesis_csv, table_rows, Results};
+use tptf_cli::scores::{CheckpointEval, Score};
 use tptf_episode::write_atomic;
 
 fn configs() -> PathBuf {

@@ -3,7 +3,7 @@
 //! the cross-task means).
 
 use ravens_bridge::EpisodeResult;
-use tptf_cli::commands::eval::{Aggregate, CheckpointEval, CrossTask, Score};
+use tptf_cli::scores::{Aggregate, CheckpointEval, CrossTask, Score};
 
 fn episode(seed: u64, total_reward: f64) -> EpisodeResult {
     EpisodeResult {

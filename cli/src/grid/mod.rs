@@ -12,6 +12,8 @@
 //! runs with another aggregate; 4.4 reads the 1 000-demo runs of both families). Each run is an
 //! ordinary experiment config, so `tptf run` trains, evaluates and resumes it.
 
+pub mod runs;
+
 use crate::experiment::{ExperimentConfig, Scale};
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};

@@ -1,0 +1,207 @@
+//! A grid's runs on disk: where each run's config, log, executor state and exported outputs
+//! live, and what state each run is in (done, running, failed, partial, missing). Every
+//! executor (`tptf grid run --executor local|slurm`) records its runs here.
+
+use super::{RunKey, ScaleSpec, ScaledTable};
+use crate::experiment::ExperimentConfig;
+use anyhow::{Context, Result};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use tptf_core::checkpoint;
+use tptf_episode::write_atomic;
+
+/// A grid resolved: its tables at the scale, its runs and their configs.
+pub struct Grid {
+    /// The scale file.
+    pub scale: ScaleSpec,
+    /// The tables at this scale.
+    pub tables: Vec<ScaledTable>,
+    /// Every run with its experiment config.
+    pub runs: Vec<(RunKey, ExperimentConfig)>,
+    /// Run directories.
+    pub runs_dir: PathBuf,
+    /// Results directory.
+    pub results_dir: PathBuf,
+}
+
+impl Grid {
+    /// Reads `configs/grid/<scale>.yaml` and the `tables` (`all` or ids) of
+    /// `configs/tables/`, and builds every run's config with its run directory under
+    /// `runs_dir`, its data under `data` and its exported outputs under `results_dir`.
+    pub fn load(
+        configs: &Path,
+        scale: &str,
+        tables: &str,
+        runs_dir: PathBuf,
+        data: &Path,
+        results_dir: PathBuf,
+    ) -> Result<Self> {
+        let scale = ScaleSpec::from_yaml_file(&configs.join("grid").join(format!("{scale}.yaml")))?;
+        let specs = super::load_tables(&configs.join("tables"), tables)?;
+        let tables: Vec<ScaledTable> =
+            specs.into_iter().map(|t| ScaledTable::new(t, &scale)).collect();
+        let multi = super::multi_task_tasks(&tables, &scale);
+        let mut runs = Vec::new();
+        for key in super::plan(&tables) {
+            let cfg = super::experiment(&key, &scale, &multi, configs, &runs_dir, data)?;
+            runs.push((key, cfg));
+        }
+        Ok(Self { scale, tables, runs, runs_dir, results_dir })
+    }
+
+    /// Where a run's exported outputs go.
+    pub fn results_of(&self, cfg: &ExperimentConfig) -> PathBuf {
+        self.results_dir.join(&cfg.name)
+    }
+
+    /// Where a run's resolved config is written.
+    pub fn config_path(&self, cfg: &ExperimentConfig) -> PathBuf {
+        self.runs_dir.join("configs").join(format!("{}.yaml", cfg.name))
+    }
+
+    /// Where the executor records a run's state.
+    pub fn state_path(&self, cfg: &ExperimentConfig) -> PathBuf {
+        self.runs_dir.join("state").join(format!("{}.json", cfg.name))
+    }
+
+    /// A run's log.
+    pub fn log_path(&self, cfg: &ExperimentConfig) -> PathBuf {
+        self.runs_dir.join("logs").join(format!("{}.log", cfg.name))
+    }
+
+    /// Writes every run's resolved config (unchanged files are left alone).
+    pub fn write_configs(&self) -> Result<()> {
+        for (_, cfg) in &self.runs {
+            let path = self.config_path(cfg);
+            let text = serde_yaml::to_string(cfg)?;
+            if std::fs::read_to_string(&path).ok().as_deref() != Some(text.as_str()) {
+                write_atomic(&path, text.as_bytes())?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The state of one run.
+    pub fn status(&self, cfg: &ExperimentConfig) -> Result<RunStatus> {
+        let results = self.results_of(cfg);
+        if results.join("run.json").exists() && results_complete(cfg, &results)? {
+            return Ok(RunStatus::Done);
+        }
+        if let Some(state) = read_state(&self.state_path(cfg))? {
+            match state {
+                ExecState::Running { pid } if pid_alive(pid) => return Ok(RunStatus::Running),
+                ExecState::Slurm { job } if in_queue(&job) => return Ok(RunStatus::Running),
+                ExecState::Failed { code } => return Ok(RunStatus::Failed(code)),
+                _ => {}
+            }
+        }
+        let done = checkpoint::complete(&cfg.run_dir())?;
+        Ok(match done.last() {
+            Some(&it) => RunStatus::Partial(it),
+            None => RunStatus::Missing,
+        })
+    }
+}
+
+/// Whether an exported run has scores for every checkpoint its schedule makes.
+fn results_complete(cfg: &ExperimentConfig, results: &Path) -> Result<bool> {
+    let schedule = checkpoint::schedule(cfg.train.iterations, cfg.train.interval);
+    let text = std::fs::read_to_string(results.join("run.json"))
+        .with_context(|| format!("reading {}", results.join("run.json").display()))?;
+    let report: serde_json::Value = serde_json::from_str(&text)
+        .with_context(|| format!("parsing {}", results.join("run.json").display()))?;
+    let summary = &report["summary"];
+    let per_task: Vec<&serde_json::Value> = match summary["tasks"].as_array() {
+        Some(tasks) => tasks.iter().collect(),
+        None => vec![summary],
+    };
+    Ok(per_task.len() == cfg.tasks().len()
+        && per_task.iter().all(|s| {
+            let its: Vec<u64> = s["checkpoints"]
+                .as_array()
+                .map(|c| c.iter().filter_map(|p| p[0].as_u64()).collect())
+                .unwrap_or_default();
+            its == schedule
+        }))
+}
+
+/// A run's state, as `status` reports it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RunStatus {
+    /// Results exported for every checkpoint.
+    Done,
+    /// An executor process is working on it.
+    Running,
+    /// The last attempt exited with this status.
+    Failed(i32),
+    /// Checkpoints up to this iteration exist; it resumes from there.
+    Partial(u64),
+    /// Nothing yet.
+    Missing,
+}
+
+impl std::fmt::Display for RunStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RunStatus::Done => write!(f, "done"),
+            RunStatus::Running => write!(f, "running"),
+            RunStatus::Failed(code) => write!(f, "failed (exit {code})"),
+            RunStatus::Partial(it) => write!(f, "partial (checkpoint {it})"),
+            RunStatus::Missing => write!(f, "missing"),
+        }
+    }
+}
+
+/// The executor's record of a run (`state/<run>.json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "state", rename_all = "kebab-case")]
+pub enum ExecState {
+    /// A process is running it.
+    Running {
+        /// Its PID.
+        pid: u32,
+    },
+    /// Submitted to SLURM as this array task (`JOB_INDEX`).
+    Slurm {
+        /// The array task's id.
+        job: String,
+    },
+    /// The last attempt succeeded.
+    Finished,
+    /// The last attempt failed.
+    Failed {
+        /// Its exit status (-1: killed by a signal).
+        code: i32,
+    },
+}
+
+fn read_state(path: &Path) -> Result<Option<ExecState>> {
+    if !path.exists() {
+        return Ok(None);
+    }
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    Ok(Some(serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?))
+}
+
+/// Records a run's state, atomically.
+pub fn write_state(path: &Path, state: &ExecState) -> Result<()> {
+    Ok(write_atomic(path, (serde_json::to_string(state)? + "\n").as_bytes())?)
+}
+
+/// Whether `pid` is a live process (a zombie counts as gone).
+fn pid_alive(pid: u32) -> bool {
+    std::fs::read_to_string(format!("/proc/{pid}/stat"))
+        .ok()
+        .and_then(|s| s.rsplit_once(')').map(|(_, rest)| rest.trim_start().starts_with('Z')))
+        .is_some_and(|zombie| !zombie)
+}
+
+/// Whether a job (or array task, `JOB_INDEX`) is still pending or running.
+pub fn in_queue(job: &str) -> bool {
+    Command::new("squeue")
+        .args(["-h", "-o", "%T", "-j", job])
+        .output()
+        .is_ok_and(|o| o.status.success() && !String::from_utf8_lossy(&o.stdout).trim().is_empty())
+}
