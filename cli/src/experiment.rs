@@ -214,10 +214,14 @@ impl ExperimentConfig {
         if t.iterations == 0 {
             field("train.iterations", "must be >= 1".into())?;
         }
-        if t.interval == 0 || t.interval > t.iterations {
+        if t.interval == 0 || t.interval > t.iterations || !t.iterations.is_multiple_of(t.interval)
+        {
             field(
                 "train.interval",
-                format!("must be in 1..={}, got {}", t.iterations, t.interval),
+                format!(
+                    "must divide train.iterations ({}) into whole checkpoints, got {}",
+                    t.iterations, t.interval
+                ),
             )?;
         }
         if !(t.learning_rate.is_finite() && t.learning_rate > 0.0) {
@@ -255,8 +259,11 @@ impl ExperimentConfig {
         if let Some(model) = value.get_mut("model") {
             resolve_model(dir, model).with_context(|| format!("{origin}: field `model`"))?;
         }
-        let cfg: Self =
-            serde_yaml::from_value(value).with_context(|| format!("parsing {origin}"))?;
+        // Deserialised with its path, so a type error names the field (`train.iterations`).
+        let cfg: Self = serde_path_to_error::deserialize(value).map_err(|e| {
+            let field = e.path().to_string();
+            anyhow::anyhow!("parsing {origin}: field `{field}`: {}", e.into_inner())
+        })?;
         cfg.validate().with_context(|| format!("validating {origin}"))?;
         Ok(cfg)
     }

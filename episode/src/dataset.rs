@@ -55,7 +55,8 @@ impl Dataset {
         self.dir.join(episode_file_name(seed))
     }
 
-    /// Reads the episode of `seed`; fails if the file's recorded seed differs.
+    /// Reads the episode of `seed`; fails if the file's recorded seed differs from its name, or
+    /// its task or split from the directory's (`<task>-<split>`, when the directory is named so).
     pub fn load(&self, seed: u64) -> Result<Episode, EpisodeError> {
         let path = self.path(seed);
         let episode = Episode::read_npz(&path)?;
@@ -65,6 +66,26 @@ impl Dataset {
                 format!("meta.npy: seed {} does not match the file name", episode.seed),
             ));
         }
+        if let Some((task, split)) = self.task_split() {
+            if episode.task != task || episode.split != split {
+                return Err(EpisodeError::dataset(
+                    &path,
+                    format!(
+                        "meta.npy: task {} ({}) in a {task}-{split} dataset",
+                        episode.task, episode.split
+                    ),
+                ));
+            }
+        }
         Ok(episode)
+    }
+
+    /// The task and split the directory's name says it holds, if it is `<task>-<split>`.
+    pub fn task_split(&self) -> Option<(&'static str, Split)> {
+        let name = self.dir.file_name()?.to_str()?;
+        crate::tasks::TASKS.iter().find_map(|&task| {
+            let split = name.strip_prefix(task)?.strip_prefix('-')?.parse().ok()?;
+            Some((task, split))
+        })
     }
 }

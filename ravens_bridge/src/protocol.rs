@@ -7,6 +7,10 @@ use std::io::{self, Read, Write};
 
 /// Largest header accepted (the info dict of the biggest scene is a few tens of kB).
 const MAX_HEADER: u32 = 64 << 20;
+/// Upper bound on one frame's arrays together (a real step frame holds three 480×640 colour and
+/// depth images, about 6 MB; raw-image frames a few times that): a header asking for more is
+/// refused before anything is allocated.
+const MAX_PAYLOAD: usize = 512 << 20;
 
 /// Element type of an array payload.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -118,12 +122,88 @@ pub fn read_frame(input: &mut impl Read) -> Result<Frame, ReadError> {
             .map_err(|e| ReadError::Malformed(format!("bad \"arrays\" list: {e}")))?,
         None => Vec::new(),
     };
+    let mut sizes = Vec::with_capacity(specs.len());
+    let mut total = 0usize;
+    for spec in &specs {
+        let n = spec
+            .shape
+            .iter()
+            .try_fold(spec.dtype.size(), |acc, &d| acc.checked_mul(d))
+            .filter(|n| *n <= MAX_PAYLOAD)
+            .ok_or_else(|| {
+                ReadError::Malformed(format!(
+                    "array {:?} of shape {:?} is too large",
+                    spec.name, spec.shape
+                ))
+            })?;
+        total = total.saturating_add(n);
+        if total > MAX_PAYLOAD {
+            return Err(ReadError::Malformed(format!(
+                "the frame's arrays need more than {MAX_PAYLOAD} bytes"
+            )));
+        }
+        sizes.push(n);
+    }
     let mut arrays = Vec::with_capacity(specs.len());
-    for spec in specs {
-        let n: usize = spec.shape.iter().product::<usize>() * spec.dtype.size();
+    for (spec, n) in specs.into_iter().zip(sizes) {
         let mut bytes = vec![0u8; n];
         input.read_exact(&mut bytes).map_err(ReadError::Io)?;
         arrays.push(Array { spec, bytes });
     }
     Ok(Frame { header, arrays })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn frame(header: &[u8], payload: &[u8]) -> Vec<u8> {
+        let mut out = (header.len() as u32).to_le_bytes().to_vec();
+        out.extend_from_slice(header);
+        out.extend_from_slice(payload);
+        out
+    }
+
+    fn malformed(bytes: &[u8]) -> String {
+        match read_frame(&mut &bytes[..]) {
+            Err(ReadError::Malformed(m)) => m,
+            other => panic!("expected a malformed-frame error, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn a_length_prefix_far_above_any_real_header_is_refused_before_reading_it() {
+        let m = malformed(&u32::MAX.to_le_bytes());
+        assert!(m.contains("header of 4294967295 bytes"), "{m}");
+    }
+
+    #[test]
+    fn a_header_that_is_not_a_json_object_is_refused() {
+        assert!(malformed(&frame(b"{not json", b"")).contains("not JSON"));
+        assert!(malformed(&frame(b"[1, 2]", b"")).contains("not a JSON object"));
+        let m = malformed(&frame(br#"{"ok": true, "arrays": [{"name": "x"}]}"#, b""));
+        assert!(m.contains("bad \"arrays\" list"), "{m}");
+    }
+
+    #[test]
+    fn arrays_larger_than_any_frame_are_refused_before_allocation() {
+        // 2^62 elements of 8 bytes overflow usize; 2^40 bytes exceed the bound.
+        let huge = br#"{"ok": true, "arrays": [{"name": "d", "dtype": "f64", "shape": [4611686018427387904, 4]}]}"#;
+        assert!(malformed(&frame(huge, b"")).contains("too large"));
+        let big = br#"{"ok": true, "arrays": [{"name": "c", "dtype": "u8", "shape": [1048576, 1048576]}]}"#;
+        assert!(malformed(&frame(big, b"")).contains("too large"));
+        let many = br#"{"ok": true, "arrays": [{"name": "a", "dtype": "u8", "shape": [400000000]}, {"name": "b", "dtype": "u8", "shape": [400000000]}]}"#;
+        assert!(malformed(&frame(many, b"")).contains("more than"));
+    }
+
+    #[test]
+    fn a_payload_shorter_than_its_header_says_is_an_io_error_not_a_short_array() {
+        let header = br#"{"ok": true, "arrays": [{"name": "c", "dtype": "u8", "shape": [2, 3]}]}"#;
+        match read_frame(&mut &frame(header, &[1, 2, 3])[..]) {
+            Err(ReadError::Io(e)) => assert_eq!(e.kind(), io::ErrorKind::UnexpectedEof),
+            other => panic!("expected end of input, got {other:?}"),
+        }
+        let ok = read_frame(&mut &frame(header, &[1, 2, 3, 4, 5, 6])[..]).unwrap();
+        assert_eq!(ok.arrays[0].bytes, [1, 2, 3, 4, 5, 6]);
+    }
 }

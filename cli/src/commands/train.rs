@@ -121,10 +121,8 @@ pub fn run(args: &Args) -> Result<Report> {
 /// Runs (or resumes) the training of `cfg`.
 pub fn train(cfg: &ExperimentConfig, quiet: bool) -> Result<Report> {
     let run_dir = cfg.run_dir();
-    std::fs::create_dir_all(checkpoint::checkpoint_dir(&run_dir))
-        .with_context(|| format!("creating {}", run_dir.display()))?;
-    let _lock = DirLock::acquire(&run_dir, &crate::provenance::command_line(), Contention::Fail)?;
-    claim_run_dir(cfg, &run_dir)?;
+    // Everything that can be checked is checked before the first write: the datasets, and for
+    // a new run every demonstration it will train on, so bad input leaves nothing behind.
     let tasks = cfg.tasks();
     let mut datasets = Vec::with_capacity(tasks.len());
     for task in &tasks {
@@ -143,10 +141,30 @@ pub fn train(cfg: &ExperimentConfig, quiet: bool) -> Result<Report> {
         datasets.push(dataset);
     }
     let mut agent = Agent::new(cfg.build_model()?, AGENT).with_optimizer(cfg.train.learning_rate);
-
+    let fresh = checkpoint::complete(&run_dir)?.is_empty();
+    let mut cache: HashMap<(usize, u64), Episode> = HashMap::new();
+    let mut fresh_start = None;
+    if fresh {
+        let mut rng = Rng::seed_from_u64(cfg.train.seed);
+        let mut subsets = Vec::with_capacity(tasks.len());
+        for dataset in &datasets {
+            let pool_seeds = &dataset.seeds[..cfg.data.train_episodes];
+            subsets.push(demo_subset(pool_seeds, cfg.train.n_demos, &mut rng)?);
+        }
+        preload(&datasets, &subsets, &mut cache)?;
+        let sampler = match &cfg.multi_task {
+            None => Sampler::Single(subsets.remove(0)),
+            Some(m) => Sampler::Multi(MultiTaskSampler::new(subsets, m.kappa)?),
+        };
+        fresh_start = Some((0, rng, sampler));
+    }
+    std::fs::create_dir_all(checkpoint::checkpoint_dir(&run_dir))
+        .with_context(|| format!("creating {}", run_dir.display()))?;
+    let _lock = DirLock::acquire(&run_dir, &crate::provenance::command_line(), Contention::Fail)?;
+    claim_run_dir(cfg, &run_dir)?;
     let done = checkpoint::complete(&run_dir)?;
-    let (start, mut rng, mut sampler) = match done.last() {
-        Some(&it) => {
+    let (start, mut rng, mut sampler) = match (done.last(), fresh_start) {
+        (Some(&it), _) => {
             let paths = CheckpointPaths::new(&run_dir, it);
             let state = agent.load_checkpoint(&paths)?;
             let sampler = match (state.multi_task, &cfg.multi_task) {
@@ -157,25 +175,20 @@ pub fn train(cfg: &ExperimentConfig, quiet: bool) -> Result<Report> {
                     paths.state.display()
                 ),
             };
+            let subsets = match &sampler {
+                Sampler::Single(d) => vec![d.clone()],
+                Sampler::Multi(s) => s.demos.clone(),
+            };
+            preload(&datasets, &subsets, &mut cache)?;
             (it, state.rng, sampler)
         }
-        None => {
-            let mut rng = Rng::seed_from_u64(cfg.train.seed);
-            let mut subsets = Vec::with_capacity(tasks.len());
-            for dataset in &datasets {
-                let pool_seeds = &dataset.seeds[..cfg.data.train_episodes];
-                subsets.push(demo_subset(pool_seeds, cfg.train.n_demos, &mut rng)?);
-            }
-            let sampler = match &cfg.multi_task {
-                None => Sampler::Single(subsets.remove(0)),
-                Some(m) => Sampler::Multi(MultiTaskSampler::new(subsets, m.kappa)?),
-            };
-            (0, rng, sampler)
+        (None, Some(start)) => start,
+        (None, None) => {
+            bail!("{}: its checkpoints disappeared while it was opened", run_dir.display())
         }
     };
     let header = if cfg.multi_task.is_some() { MULTI_TASK_LOSS_HEADER } else { LOSS_HEADER };
     let mut log = open_loss_log(&run_dir.join("loss.csv"), header, start)?;
-    let mut cache: HashMap<(usize, u64), Episode> = HashMap::new();
     let total = cfg.train.iterations;
     let schedule = checkpoint::schedule(total, cfg.train.interval);
     let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(total) };
@@ -246,6 +259,23 @@ pub fn train(cfg: &ExperimentConfig, quiet: bool) -> Result<Report> {
         iterations: total - start,
         seconds: began.elapsed().as_secs_f64(),
     })
+}
+
+/// Reads every demonstration of `subsets` (per task) into `cache`: a bad episode file fails
+/// the run before it writes anything, not in the middle of training.
+fn preload(
+    datasets: &[Dataset],
+    subsets: &[Vec<u64>],
+    cache: &mut HashMap<(usize, u64), Episode>,
+) -> Result<()> {
+    for (task, (dataset, seeds)) in datasets.iter().zip(subsets).enumerate() {
+        for &seed in seeds {
+            if let std::collections::hash_map::Entry::Vacant(e) = cache.entry((task, seed)) {
+                e.insert(dataset.load(seed)?);
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Opens `loss.csv` for appending after cutting it back to the rows of iterations `<= keep`

@@ -195,8 +195,11 @@ impl ScaleSpec {
 
     /// Checks every field.
     pub fn validate(&self) -> Result<()> {
-        if self.iterations == 0 || self.interval == 0 || self.interval > self.iterations {
-            bail!("invalid field `interval`: must be in 1..=iterations ({})", self.iterations);
+        if self.iterations == 0
+            || self.interval == 0
+            || !self.iterations.is_multiple_of(self.interval)
+        {
+            bail!("invalid field `interval`: must divide iterations ({})", self.iterations);
         }
         if self.eval_episodes == 0 || self.last == 0 || self.workers == 0 {
             bail!("invalid field `eval_episodes`/`last`/`workers`: must be >= 1");
