@@ -341,3 +341,86 @@ fn probe_scores_every_checkpoint_on_train_episodes_outside_the_demo_pool() {
     assert!(String::from_utf8_lossy(&fail.stderr).contains("tptf demos"), "{fail:?}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The `.npz` files of a dataset directory with their bytes.
+fn dataset_files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "npz"))
+        .map(|p| {
+            (p.file_name().unwrap().to_string_lossy().into_owned(), std::fs::read(&p).unwrap())
+        })
+        .filter(|(name, _)| !name.starts_with('.'))
+        .collect();
+    files.sort();
+    files
+}
+
+/// A dataset's attempts without their wall times: (seed, success, total reward, steps).
+fn attempts(dir: &Path) -> Vec<(String, bool, f64, u64)> {
+    let v = json(&dir.join("attempts.json"));
+    v["attempts"]
+        .as_object()
+        .unwrap()
+        .iter()
+        .map(|(seed, a)| {
+            let reward = a["total_reward"].as_f64().unwrap();
+            (seed.clone(), a["success"].as_bool().unwrap(), reward, a["steps"].as_u64().unwrap())
+        })
+        .collect()
+}
+
+#[test]
+fn demos_killed_at_several_points_resume_to_the_same_dataset_byte_for_byte() {
+    let dir = scratch("demos-kill");
+    let demos = |root: &Path| {
+        let mut c = tptf();
+        c.args(["demos", "--quiet", "--task", "block-insertion", "--split", "train", "--n", "3"])
+            .arg("--root")
+            .arg(root);
+        c
+    };
+    run_ok(&mut demos(&dir.join("reference")));
+    let reference = dir.join("reference/block-insertion-train");
+    let files = dataset_files(&reference);
+    assert_eq!(files.len(), 3);
+    for kill_after in [0usize, 1, 2] {
+        let root = dir.join(format!("killed-{kill_after}"));
+        let data = root.join("block-insertion-train");
+        let mut child = demos(&root).stdout(Stdio::null()).stderr(Stdio::null()).spawn().unwrap();
+        let deadline = Instant::now() + Duration::from_secs(300);
+        // Kill once `kill_after` episodes are on disk (0: while the first is being recorded).
+        loop {
+            assert!(Instant::now() < deadline, "demos never reached {kill_after} episodes");
+            assert!(child.try_wait().unwrap().is_none(), "finished before the kill");
+            let on_disk = if data.exists() { dataset_files(&data).len() } else { 0 };
+            if on_disk >= kill_after && (kill_after > 0 || data.exists()) {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        child.kill().unwrap(); // SIGKILL, its worker with it
+        child.wait().unwrap();
+        run_ok(&mut demos(&root));
+        let got = dataset_files(&data);
+        let left: Vec<String> = std::fs::read_dir(&data)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.contains(".tmp-"))
+            .collect();
+        assert!(left.is_empty(), "killed after {kill_after}: temporary files left: {left:?}");
+        let names = |f: &[(String, Vec<u8>)]| f.iter().map(|x| x.0.clone()).collect::<Vec<_>>();
+        assert_eq!(names(&got), names(&files), "killed after {kill_after}: other seeds kept");
+        for ((name, a), (_, b)) in got.iter().zip(&files) {
+            if a != b {
+                let keep = std::env::temp_dir().join(format!("demos-kill-{kill_after}-{name}"));
+                std::fs::write(&keep, a).unwrap();
+                std::fs::write(keep.with_extension("ref.npz"), b).unwrap();
+            }
+            assert!(a == b, "killed after {kill_after}: {name} differs");
+        }
+        assert_eq!(attempts(&data), attempts(&reference), "killed after {kill_after}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

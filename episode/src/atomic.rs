@@ -18,6 +18,32 @@ pub fn temp_sibling(path: &Path) -> PathBuf {
     path.with_file_name(format!(".{name}.tmp-{}{ext}", std::process::id()))
 }
 
+/// Whether `name` is a [`temp_sibling`]'s file name (`.<name>.tmp-<pid>[.<ext>]`).
+pub fn is_temp_sibling(name: &str) -> bool {
+    name.starts_with('.')
+        && name.split(".tmp-").nth(1).is_some_and(|rest| {
+            rest.split('.')
+                .next()
+                .is_some_and(|pid| !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()))
+        })
+}
+
+/// Removes the temporary files that writers killed in the middle of a write left in `dir`
+/// (not recursive); call it only while holding the directory's lock
+/// ([`crate::lock::DirLock`]), so that no live writer owns them. Returns how many it removed.
+pub fn remove_stale_temps(dir: &Path) -> Result<usize, EpisodeError> {
+    let Ok(entries) = std::fs::read_dir(dir) else { return Ok(0) };
+    let mut removed = 0;
+    for entry in entries {
+        let entry = entry.map_err(|e| EpisodeError::io(dir, e))?;
+        if entry.file_name().to_str().is_some_and(is_temp_sibling) {
+            std::fs::remove_file(entry.path()).map_err(|e| EpisodeError::io(&entry.path(), e))?;
+            removed += 1;
+        }
+    }
+    Ok(removed)
+}
+
 /// Writes `path` atomically with `write`, which receives the temporary path and must create
 /// the file there. Parent directories are created. On success the temporary file is synced to
 /// disk and renamed over `path`; on failure it is removed and the error returned.

@@ -190,17 +190,24 @@ pub fn run(args: &Job) -> Result<Report> {
     // Several runs may fill one dataset at once (grid array tasks): the later ones wait, then
     // find it complete.
     let _lock = DirLock::acquire(&dir, &crate::provenance::command_line(), Contention::Wait)?;
+    tptf_episode::atomic::remove_stale_temps(&dir)?;
     let mut manifest = load_manifest(&dir, &args.task, args.split)?;
-    let on_disk = Dataset::open(&dir)?.seeds;
-    // Files written before their attempt was recorded (a kill between the two writes).
+    let dataset = Dataset::open(&dir)?;
+    let on_disk = dataset.seeds.clone();
     let recorded = manifest.attempts.len();
     for seed in &on_disk {
-        manifest.attempts.entry(*seed).or_insert(Attempt {
-            total_reward: 1.0,
-            steps: 0,
-            success: true,
-            seconds: 0.0,
-        });
+        if !manifest.attempts.contains_key(seed) {
+            // Written before its attempt was recorded (a kill between the two writes): the
+            // record is rebuilt from the episode itself (its wall time is lost).
+            let episode = dataset.load(*seed)?;
+            let attempt = Attempt {
+                total_reward: episode.total_reward(),
+                steps: episode.n_actions(),
+                success: true,
+                seconds: 0.0,
+            };
+            manifest.attempts.insert(*seed, attempt);
+        }
     }
     let mut kept: Vec<u64> = on_disk;
     if kept.len() >= args.n && manifest.attempts.len() == recorded {

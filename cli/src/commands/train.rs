@@ -161,6 +161,9 @@ pub fn train(cfg: &ExperimentConfig, quiet: bool) -> Result<Report> {
     std::fs::create_dir_all(checkpoint::checkpoint_dir(&run_dir))
         .with_context(|| format!("creating {}", run_dir.display()))?;
     let _lock = DirLock::acquire(&run_dir, &crate::provenance::command_line(), Contention::Fail)?;
+    for dir in [run_dir.clone(), checkpoint::checkpoint_dir(&run_dir)] {
+        tptf_episode::atomic::remove_stale_temps(&dir)?;
+    }
     claim_run_dir(cfg, &run_dir)?;
     let done = checkpoint::complete(&run_dir)?;
     let (start, mut rng, mut sampler) = match (done.last(), fresh_start) {
