@@ -40,6 +40,12 @@ fn every_yaml_in_configs_parses_and_validates() {
             Some(tier @ ("smoke" | "cpu" | "paper")) => {
                 let cfg = ExperimentConfig::from_yaml_file(&f).unwrap_or_else(|e| panic!("{e:#}"));
                 assert_eq!(serde_yaml::to_value(cfg.scale).unwrap(), tier, "{}", f.display());
+                assert_eq!(
+                    cfg.scale.label(),
+                    tier,
+                    "{}: Scale::label and serde disagree",
+                    f.display()
+                );
                 let raw: serde_yaml::Value =
                     serde_yaml::from_str(&std::fs::read_to_string(&f).unwrap()).unwrap();
                 assert!(

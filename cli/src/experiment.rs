@@ -56,6 +56,17 @@ pub enum Scale {
     Paper,
 }
 
+impl Scale {
+    /// The label in files and names (`smoke`, `cpu`, `paper`), as serde writes it.
+    pub fn label(self) -> &'static str {
+        match self {
+            Scale::Smoke => "smoke",
+            Scale::Cpu => "cpu",
+            Scale::Paper => "paper",
+        }
+    }
+}
+
 /// One experiment: demonstrations, training and evaluation of one model on one task.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

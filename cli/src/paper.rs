@@ -32,15 +32,6 @@ use std::path::{Path, PathBuf};
 /// Scales in the order a cell prefers them.
 pub const SCALES: [Scale; 3] = [Scale::Paper, Scale::Cpu, Scale::Smoke];
 
-/// The label of a scale in files ("paper", "cpu", "smoke").
-pub fn scale_label(s: Scale) -> &'static str {
-    match s {
-        Scale::Paper => "paper",
-        Scale::Cpu => "cpu",
-        Scale::Smoke => "smoke",
-    }
-}
-
 /// One of the thesis's numbers (`configs/tables/thesis/*.csv`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ThesisValue {
@@ -189,7 +180,7 @@ impl Results {
         if let Some(hit) = self.cache.get(&key) {
             return Ok(hit.clone());
         }
-        let dir = self.root.join(scale_label(scale)).join(name);
+        let dir = self.root.join(scale.label()).join(name);
         let found = if dir.join("config.yaml").exists() {
             Some((ExperimentConfig::from_yaml_file(&dir.join("config.yaml"))?, dir))
         } else {
@@ -202,7 +193,7 @@ impl Results {
     /// Whether any exported run at any scale trained `model`.
     pub fn has_model(&mut self, model: &str) -> Result<bool> {
         for scale in SCALES {
-            let Ok(listing) = std::fs::read_dir(self.root.join(scale_label(scale))) else {
+            let Ok(listing) = std::fs::read_dir(self.root.join(scale.label())) else {
                 continue;
             };
             for entry in listing {
@@ -366,7 +357,7 @@ fn ours_text(o: &Option<Ours>) -> (String, String, String, String) {
             } else {
                 o.episodes.to_string()
             },
-            scale_label(o.scale).to_string(),
+            o.scale.label().to_string(),
         ),
         None => ("missing".into(), "-".into(), "-".into(), "-".into()),
     }
@@ -442,7 +433,7 @@ pub fn render(spec: &TableSpec, rows: &[Row]) -> (String, String, String) {
             num(r.ours.as_ref().map(|o| o.interval.1)),
             r.ours.as_ref().map_or(String::new(), |o| o.episodes.to_string()),
             r.ours.as_ref().map_or(String::new(), |o| o.tasks.to_string()),
-            r.ours.as_ref().map_or(String::new(), |o| scale_label(o.scale).to_string()),
+            r.ours.as_ref().map_or(String::new(), |o| o.scale.label().to_string()),
             num(r.thesis.map(|t| t.mean)),
             num(r.thesis.and_then(|t| t.sd)),
         ));
@@ -541,7 +532,7 @@ pub fn learning_curves(results_root: &Path, out: &Path) -> Result<Vec<PathBuf>> 
     type Group = BTreeMap<String, Vec<(u64, f64, f64, f64)>>;
     let mut groups: BTreeMap<(String, String, usize), Group> = BTreeMap::new();
     for scale in SCALES {
-        let dir = results_root.join(scale_label(scale));
+        let dir = results_root.join(scale.label());
         let Ok(listing) = std::fs::read_dir(&dir) else { continue };
         let mut names: Vec<PathBuf> = listing.filter_map(|e| e.ok().map(|e| e.path())).collect();
         names.sort();
@@ -574,7 +565,7 @@ pub fn learning_curves(results_root: &Path, out: &Path) -> Result<Vec<PathBuf>> 
                 None => tasks[0].clone(),
             };
             groups
-                .entry((scale_label(scale).to_string(), what, cfg.train.n_demos))
+                .entry((scale.label().to_string(), what, cfg.train.n_demos))
                 .or_default()
                 .insert(cfg.model.name().to_string(), points);
         }

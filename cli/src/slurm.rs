@@ -97,7 +97,7 @@ pub fn batch_script(
         None => format!("0-{}", runs.len() - 1),
     };
     let mut opt = |o: String| s.push_str(&format!("#SBATCH {o}\n"));
-    opt(format!("--job-name=tptf-grid-{}", crate::paper::scale_label(g.scale.scale)));
+    opt(format!("--job-name=tptf-grid-{}", g.scale.scale.label()));
     opt(format!("--array={array}"));
     opt(format!("--chdir={}", cwd.display()));
     opt(format!("--output={}/slurm-%A_%a.log", logs.display()));

@@ -266,10 +266,7 @@ impl RunKey {
     /// The run's name (its run and results directory): `<scale>-<model>-<task>-<demos>` or
     /// `<scale>-<model>-multi-k<κ>-<demos>`.
     pub fn name(&self, scale: Scale) -> String {
-        let scale = serde_yaml::to_value(scale)
-            .ok()
-            .and_then(|v| v.as_str().map(str::to_string))
-            .unwrap_or_default();
+        let scale = scale.label();
         match &self.family {
             Family::SingleTask { task } => format!("{scale}-{}-{task}-{}", self.model, self.demos),
             Family::MultiTask { kappa } => {
@@ -428,7 +425,7 @@ pub fn experiment(
          train: {{n_demos: {demos}, iterations: {its}, interval: {interval}, \
          learning_rate: {lr:e}, seed: {seed}, augment: true}}\n\
          eval: {{episodes: {test}, last: {last}}}\n",
-        scale = serde_yaml::to_value(scale.scale)?.as_str().unwrap_or_default(),
+        scale = scale.scale.label(),
         runs = runs_dir.display(),
         workers = scale.workers,
         data = data_root.display(),
