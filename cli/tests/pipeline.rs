@@ -4,34 +4,14 @@
 mod common;
 
 use common::{
-    json, run_ok, scratch, synthetic_dataset, synthetic_task_dataset, tiny_multi_task_config,
-    tiny_train_config, tptf, TINY_TRANSPORTER,
+    attempts, dataset_files, json, run_ok, scratch, smoke_config, synthetic_dataset,
+    synthetic_task_dataset, tiny_multi_task_config, tiny_train_config, tptf, TINY_TRANSPORTER,
 };
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Stdio;
 use std::time::{Duration, Instant};
 use tptf_episode::lock::{Contention, DirLock};
 use tptf_episode::Episode;
-
-/// The smoke config with its data and runs moved under `dir`, beside a copy of the model
-/// configs so that its `model.name` resolves.
-fn smoke_config(dir: &Path, file: &str) -> PathBuf {
-    let configs = common::repo().join("configs");
-    let text = std::fs::read_to_string(configs.join("smoke").join(file)).unwrap();
-    let text = text
-        .replace("runs_dir: runs", &format!("runs_dir: {}", dir.join("runs").display()))
-        .replace("root: data", &format!("root: {}", dir.join("data").display()));
-    let models = dir.join("configs/models");
-    std::fs::create_dir_all(&models).unwrap();
-    for entry in std::fs::read_dir(configs.join("models")).unwrap() {
-        let entry = entry.unwrap();
-        std::fs::copy(entry.path(), models.join(entry.file_name())).unwrap();
-    }
-    std::fs::create_dir_all(dir.join("configs/smoke")).unwrap();
-    let path = dir.join("configs/smoke").join(file);
-    std::fs::write(&path, text).unwrap();
-    path
-}
 
 #[test]
 fn smoke_config_runs_demos_train_and_eval_end_to_end() {
@@ -340,35 +320,6 @@ fn probe_scores_every_checkpoint_on_train_episodes_outside_the_demo_pool() {
     assert!(!fail.status.success());
     assert!(String::from_utf8_lossy(&fail.stderr).contains("tptf demos"), "{fail:?}");
     std::fs::remove_dir_all(&dir).unwrap();
-}
-
-/// The `.npz` files of a dataset directory with their bytes.
-fn dataset_files(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "npz"))
-        .map(|p| {
-            (p.file_name().unwrap().to_string_lossy().into_owned(), std::fs::read(&p).unwrap())
-        })
-        .filter(|(name, _)| !name.starts_with('.'))
-        .collect();
-    files.sort();
-    files
-}
-
-/// A dataset's attempts without their wall times: (seed, success, total reward, steps).
-fn attempts(dir: &Path) -> Vec<(String, bool, f64, u64)> {
-    let v = json(&dir.join("attempts.json"));
-    v["attempts"]
-        .as_object()
-        .unwrap()
-        .iter()
-        .map(|(seed, a)| {
-            let reward = a["total_reward"].as_f64().unwrap();
-            (seed.clone(), a["success"].as_bool().unwrap(), reward, a["steps"].as_u64().unwrap())
-        })
-        .collect()
 }
 
 #[test]

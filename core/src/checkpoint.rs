@@ -126,14 +126,21 @@ pub fn save(
     adam: &Adam,
     state: &CheckpointState,
 ) -> Result<(), CoreError> {
-    save_weights(vs, &paths.weights)?;
-    adam.save(&paths.adam)?;
-    let json = serde_json::to_string_pretty(state).map_err(|e| CoreError::CheckpointContent {
-        path: paths.state.clone(),
-        message: e.to_string(),
-    })? + "\n";
-    tptf_episode::write_atomic(&paths.state, json.as_bytes())?;
-    Ok(())
+    let written = (|| {
+        save_weights(vs, &paths.weights)?;
+        adam.save(&paths.adam)?;
+        let json = serde_json::to_string_pretty(state).map_err(|e| {
+            CoreError::CheckpointContent { path: paths.state.clone(), message: e.to_string() }
+        })? + "\n";
+        tptf_episode::write_atomic(&paths.state, json.as_bytes())?;
+        Ok(())
+    })();
+    if written.is_err() {
+        // No marker, so not a checkpoint: leave no part of it behind (a full disk, say).
+        let _ = std::fs::remove_file(&paths.weights);
+        let _ = std::fs::remove_file(&paths.adam);
+    }
+    written
 }
 
 /// Loads a complete checkpoint into `vs` and `adam`; returns its JSON state.

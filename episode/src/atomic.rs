@@ -57,7 +57,7 @@ pub fn write_atomic_with<E: From<EpisodeError>>(
     let tmp = temp_sibling(path);
     let result = write(&tmp).and_then(|()| {
         let sync = std::fs::File::open(&tmp).and_then(|f| f.sync_all());
-        sync.map_err(|e| EpisodeError::io(&tmp, e))?;
+        sync.map_err(|e| EpisodeError::io(path, e))?;
         std::fs::rename(&tmp, path).map_err(|e| E::from(EpisodeError::io(path, e)))
     });
     if result.is_err() {
@@ -69,7 +69,7 @@ pub fn write_atomic_with<E: From<EpisodeError>>(
 /// Writes `bytes` to `path` atomically (see [`write_atomic_with`]).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), EpisodeError> {
     write_atomic_with(path, |tmp| {
-        let mut file = std::fs::File::create(tmp).map_err(|e| EpisodeError::io(tmp, e))?;
-        file.write_all(bytes).map_err(|e| EpisodeError::io(tmp, e))
+        let mut file = std::fs::File::create(tmp).map_err(|e| EpisodeError::io(path, e))?;
+        file.write_all(bytes).map_err(|e| EpisodeError::io(path, e))
     })
 }

@@ -229,16 +229,19 @@ impl Episode {
     /// size are those of [`AGENT`], the grid the episodes are fused on.
     pub fn write_npz(&self, path: &Path) -> Result<(), EpisodeError> {
         self.validate(path)?;
-        crate::atomic::write_atomic_with(path, |tmp| self.write_members(tmp))
+        crate::atomic::write_atomic_with(path, |tmp| self.write_members(tmp, path))
     }
 
-    /// Writes every member to `tmp`.
-    fn write_members(&self, tmp: &Path) -> Result<(), EpisodeError> {
-        let file = std::fs::File::create(tmp).map_err(|e| io_error(tmp, e))?;
+    /// Writes every member to `tmp`, the temporary sibling of `path` (which errors name).
+    fn write_members(&self, tmp: &Path, path: &Path) -> Result<(), EpisodeError> {
+        let file = std::fs::File::create(tmp).map_err(|e| io_error(path, e))?;
         let mut zip = zip::ZipWriter::new(std::io::BufWriter::new(file));
         let n = self.steps.len();
         let (rows, cols) = (self.rows, self.cols);
-        let zip_err = |e: zip::result::ZipError| dataset_error(tmp, format!("zip: {e}"));
+        let zip_err = |e: zip::result::ZipError| match e {
+            zip::result::ZipError::Io(e) => io_error(path, e),
+            other => dataset_error(path, format!("zip: {other}")),
+        };
 
         let mut add = |member: &str, array: npy::Array| -> Result<(), EpisodeError> {
             let bytes = npy::encode(&array);
@@ -246,7 +249,7 @@ impl Episode {
                 .compression_method(zip::CompressionMethod::Deflated)
                 .large_file(bytes.len() as u64 >= u32::MAX as u64);
             zip.start_file(format!("{member}.npy"), options).map_err(zip_err)?;
-            zip.write_all(&bytes).map_err(|e| io_error(tmp, e))
+            zip.write_all(&bytes).map_err(|e| io_error(path, e))
         };
 
         let color = self.steps.iter().flat_map(|s| s.map.color.iter().copied()).collect();
@@ -264,7 +267,7 @@ impl Episode {
 
         let info: Vec<Option<&Info>> = self.steps.iter().map(|s| s.info.as_ref()).collect();
         let info =
-            serde_json::to_vec(&info).map_err(|e| dataset_error(tmp, format!("info: {e}")))?;
+            serde_json::to_vec(&info).map_err(|e| dataset_error(path, format!("info: {e}")))?;
         add("info", npy::Array::new(vec![info.len()], npy::Data::U1(info)))?;
         let meta = Meta {
             format: FORMAT_NAME.into(),
@@ -277,7 +280,7 @@ impl Episode {
             total_reward: self.total_reward(),
         };
         let meta =
-            serde_json::to_vec(&meta).map_err(|e| dataset_error(tmp, format!("meta: {e}")))?;
+            serde_json::to_vec(&meta).map_err(|e| dataset_error(path, format!("meta: {e}")))?;
         add("meta", npy::Array::new(vec![meta.len()], npy::Data::U1(meta)))?;
 
         if self.steps[0].raw.is_some() {
@@ -293,7 +296,7 @@ impl Episode {
 
         let writer = zip.finish().map_err(zip_err)?;
         // flushed here; synced and renamed by `write_atomic_with`
-        writer.into_inner().map_err(|e| io_error(tmp, e.into_error()))?;
+        writer.into_inner().map_err(|e| io_error(path, e.into_error()))?;
         Ok(())
     }
 

@@ -2,7 +2,8 @@
 //!
 //! Jobs are taken from an iterator in order, one per idle worker. A job whose worker dies (crash,
 //! kill, out of memory) gets a fresh worker and is run again from the start, up to
-//! [`Pool::max_attempts`] times; it is never dropped silently. Python exceptions are not
+//! [`Pool::max_attempts`] times (a worker killed while it starts counts as a death of the job
+//! it was started for); it is never dropped silently. Python exceptions are not
 //! retried: the simulator is deterministic, so they would recur; they are reported as the job's
 //! result.
 
@@ -19,6 +20,10 @@ pub enum Flow {
     /// Take no new jobs; jobs already running still finish and are reported.
     Stop,
 }
+
+/// Attempts per job by default: a job whose worker dies three times in a row is more likely
+/// the cause than the victim (an episode that exhausts memory), and is reported.
+pub const DEFAULT_ATTEMPTS: usize = 3;
 
 /// W simulator workers.
 #[derive(Debug, Clone)]
@@ -38,9 +43,21 @@ pub trait Job {
 }
 
 impl Pool {
-    /// A pool of `workers` processes started by `config`, 3 attempts per job.
+    /// A pool of `workers` processes started by `config`, [`DEFAULT_ATTEMPTS`] attempts per job.
     pub fn new(config: WorkerConfig, workers: usize) -> Self {
-        Self { config, workers: workers.max(1), max_attempts: 3 }
+        Self { config, workers: workers.max(1), max_attempts: DEFAULT_ATTEMPTS }
+    }
+
+    /// A pool of `workers` processes started by [`WorkerConfig::from_env`], with
+    /// `$TPTF_WORKER_ATTEMPTS` attempts per job (a positive integer), else
+    /// [`DEFAULT_ATTEMPTS`].
+    pub fn from_env(workers: usize) -> Self {
+        let attempts = std::env::var("TPTF_WORKER_ATTEMPTS")
+            .ok()
+            .and_then(|a| a.parse::<usize>().ok())
+            .filter(|a| *a > 0)
+            .unwrap_or(DEFAULT_ATTEMPTS);
+        Self { max_attempts: attempts, ..Self::new(WorkerConfig::from_env(), workers) }
     }
 
     /// Runs `run(worker, job)` for the jobs of `jobs` on the workers, calling `sink(job, result)`
@@ -108,7 +125,15 @@ impl Pool {
         for _ in 0..self.max_attempts.max(1) {
             let w = match worker {
                 Some(w) => w,
-                None => worker.insert(Worker::spawn(&self.config)?),
+                None => match Worker::spawn(&self.config) {
+                    Ok(w) => worker.insert(w),
+                    // Killed while starting (before its `hello`): the job's attempt is spent.
+                    Err(e) if e.is_worker_death() => {
+                        last = Some(e);
+                        continue;
+                    }
+                    Err(e) => return Err(e),
+                },
             };
             match run(w, job) {
                 Err(e) if e.is_worker_death() => {

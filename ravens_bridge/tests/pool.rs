@@ -128,6 +128,35 @@ fn a_worker_that_stops_answering_is_killed_at_the_timeout_and_its_episode_rerun(
 }
 
 #[test]
+fn a_worker_that_dies_while_it_starts_costs_its_job_one_attempt_not_the_run() {
+    // The first start of the interpreter dies before its `hello` (as a worker killed while it
+    // imports would); later starts are the real worker.
+    let dir = std::env::temp_dir().join(format!("tptf-pool-start-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (mark, wrapper) = (dir.join("started-once"), dir.join("python"));
+    let script = format!(
+        "#!/bin/sh\nif [ ! -e '{mark}' ]; then touch '{mark}'; kill -9 $$; fi\nexec '{python}' \"$@\"\n",
+        mark = mark.display(),
+        python = config().python.display()
+    );
+    std::fs::write(&wrapper, script).unwrap();
+    std::process::Command::new("chmod").arg("+x").arg(&wrapper).status().unwrap();
+    let pool = Pool::new(WorkerConfig { python: wrapper, ..config() }, 1);
+    let mut results = Vec::new();
+    pool.run(
+        std::iter::once(job("block-insertion", 1)),
+        |worker, job| worker.reset(&job.task, job.seed).map(|s| s.info.len()),
+        |_, r| {
+            results.push(r);
+            Flow::Continue
+        },
+    );
+    assert!(mark.exists(), "the first start did not run");
+    assert!(matches!(results.as_slice(), [Ok(2)]), "{results:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn a_job_that_always_kills_its_worker_reports_exhausted_restarts() {
     let mut pool = Pool::new(config(), 1);
     pool.max_attempts = 2;

@@ -11,7 +11,7 @@ use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use ravens_bridge::heightmap::Fusion;
 use ravens_bridge::rollout::{record_oracle_episode, EpisodeJob};
-use ravens_bridge::{Flow, Pool, WorkerConfig};
+use ravens_bridge::{Flow, Pool};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -232,7 +232,7 @@ pub fn run(args: &Job) -> Result<Report> {
         .filter(move |s| decided.binary_search(s).is_err())
         .map(|seed| EpisodeJob { task: args.task.clone(), seed });
     let fusion = Fusion::agent();
-    let pool = Pool::new(WorkerConfig::from_env(), args.workers);
+    let pool = Pool::from_env(args.workers);
     let mut attempted = 0usize;
     let mut new_seeds: Vec<u64> = Vec::new();
     let mut failure: Option<anyhow::Error> = None;

@@ -27,7 +27,7 @@ use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use ravens_bridge::heightmap::Fusion;
 use ravens_bridge::rollout::{run_policy_episode, EpisodeJob, EpisodeResult};
-use ravens_bridge::{BridgeError, Flow, Pool, WorkerConfig};
+use ravens_bridge::{BridgeError, Flow, Pool};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -217,7 +217,7 @@ pub fn evaluate(
     }
     let mut agent = Agent::new(cfg.build_model()?, AGENT);
     let fusion = Fusion::agent();
-    let pool = Pool::new(WorkerConfig::from_env(), workers);
+    let pool = Pool::from_env(workers);
     let (mut ran, mut ran_seconds) = (0usize, 0.0f64);
     let bar = if quiet {
         ProgressBar::hidden()

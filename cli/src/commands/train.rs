@@ -230,8 +230,8 @@ pub fn train(cfg: &ExperimentConfig, quiet: bool) -> Result<Report> {
                 writeln!(log, "{it},{name},{},{},{seconds:.4}", losses.pick, losses.place)
             }
         }
-        .context("appending to loss.csv")?;
-        log.flush().context("flushing loss.csv")?;
+        .and_then(|()| log.flush())
+        .with_context(|| format!("appending to {}", run_dir.join("loss.csv").display()))?;
         pick_sum += losses.pick;
         place_sum += losses.place;
         since += 1;
@@ -289,6 +289,7 @@ fn open_loss_log(path: &Path, header: &str, keep: u64) -> Result<std::fs::File> 
     let p = Provenance::collect(tch::Device::Cpu);
     let mut comments = Vec::new();
     let mut rows = vec![header.to_string()];
+    let columns = header.split(',').count();
     if path.exists() {
         let text =
             std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
@@ -297,10 +298,11 @@ fn open_loss_log(path: &Path, header: &str, keep: u64) -> Result<std::fs::File> 
             text.lines()
                 .skip(1)
                 .filter(|l| {
-                    l.split(',')
-                        .next()
-                        .and_then(|i| i.parse::<u64>().ok())
-                        .is_some_and(|i| i <= keep)
+                    // A row cut short (a full disk, a kill mid-write) is never kept.
+                    let fields: Vec<&str> = l.split(',').collect();
+                    fields.len() == columns
+                        && fields.last().is_some_and(|s| s.parse::<f64>().is_ok())
+                        && fields[0].parse::<u64>().is_ok_and(|i| i <= keep)
                 })
                 .map(str::to_string),
         );

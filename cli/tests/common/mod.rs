@@ -138,3 +138,52 @@ pub const TINY_TPTF: &str = "  kind: tptf\n  backbone: {height: 32, width: 16, p
      dim: 16, depth: 1, mlp_ratio: 2, head_stages: 1, head_blocks: 1, head_mlp_ratio: 2, \
      feature_channels: 3}\n  attention: {head_dim: 8}\n  transport: {crop_size: 8, \
      n_rotations: 4, interp: nearest, crop_strategy: window, correlation: fft}\n";
+
+/// The smoke config with its data and runs moved under `dir`, beside a copy of the model
+/// configs so that its `model.name` resolves.
+pub fn smoke_config(dir: &Path, file: &str) -> PathBuf {
+    let configs = repo().join("configs");
+    let text = std::fs::read_to_string(configs.join("smoke").join(file)).unwrap();
+    let text = text
+        .replace("runs_dir: runs", &format!("runs_dir: {}", dir.join("runs").display()))
+        .replace("root: data", &format!("root: {}", dir.join("data").display()));
+    let models = dir.join("configs/models");
+    std::fs::create_dir_all(&models).unwrap();
+    for entry in std::fs::read_dir(configs.join("models")).unwrap() {
+        let entry = entry.unwrap();
+        std::fs::copy(entry.path(), models.join(entry.file_name())).unwrap();
+    }
+    std::fs::create_dir_all(dir.join("configs/smoke")).unwrap();
+    let path = dir.join("configs/smoke").join(file);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// The `.npz` files of a dataset directory with their bytes.
+pub fn dataset_files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "npz"))
+        .map(|p| {
+            (p.file_name().unwrap().to_string_lossy().into_owned(), std::fs::read(&p).unwrap())
+        })
+        .filter(|(name, _)| !name.starts_with('.'))
+        .collect();
+    files.sort();
+    files
+}
+
+/// A dataset's attempts without their wall times: (seed, success, total reward, steps).
+pub fn attempts(dir: &Path) -> Vec<(String, bool, f64, u64)> {
+    let v = json(&dir.join("attempts.json"));
+    v["attempts"]
+        .as_object()
+        .unwrap()
+        .iter()
+        .map(|(seed, a)| {
+            let reward = a["total_reward"].as_f64().unwrap();
+            (seed.clone(), a["success"].as_bool().unwrap(), reward, a["steps"].as_u64().unwrap())
+        })
+        .collect()
+}
