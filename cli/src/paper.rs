@@ -451,32 +451,79 @@ pub fn render(spec: &TableSpec, rows: &[Row]) -> (String, String, String) {
     (md, csv, tex)
 }
 
-/// Table 4.3 from the complexity reports in `dir`: Markdown, CSV and LaTeX (None when there is
-/// no report).
-pub fn render_complexity(dir: &Path) -> Result<Option<(String, String, String)>> {
+/// The newest complexity report (`tptf complexity --out`) in `dir` with its path.
+fn complexity_report(dir: &Path) -> Result<Option<(PathBuf, serde_json::Value)>> {
     let Ok(listing) = std::fs::read_dir(dir) else { return Ok(None) };
     let mut files: Vec<PathBuf> = listing
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|e| e == "json"))
         .collect();
     files.sort();
-    let Some(file) = files.last() else { return Ok(None) };
+    let Some(file) = files.pop() else { return Ok(None) };
     let text =
-        std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;
+        std::fs::read_to_string(&file).with_context(|| format!("reading {}", file.display()))?;
     let report: serde_json::Value =
         serde_json::from_str(&text).with_context(|| format!("parsing {}", file.display()))?;
-    let cols: [(&str, &str, &str); 7] = [
-        ("forward GFLOPs", "thesis_convention/forward_gflops", "forward_gflops"),
-        ("train GFLOPs", "thesis_convention/total_gflops", "total_gflops"),
-        ("forward GMACs", "thesis_convention/forward_gmacs", "forward_gmacs"),
-        ("train GMACs", "thesis_convention/total_gmacs", "total_gmacs"),
-        ("params (M)", "params_m", "params_m"),
-        ("memory (MiB)", "memory/mib", "memory_mb"),
-        ("size (MiB)", "size_mib", "size_mb"),
-    ];
-    let get = |v: &serde_json::Value, path: &str| {
-        path.split('/').fold(v.clone(), |v, k| v[k].clone()).as_f64()
-    };
+    Ok(Some((file, report)))
+}
+
+/// Table 4.3's columns: name, the path of our number in a report's model entry, the key of the
+/// thesis's number in its `thesis_table_4_3`.
+const COMPLEXITY_COLUMNS: [(&str, &str, &str); 7] = [
+    ("forward GFLOPs", "thesis_convention/forward_gflops", "forward_gflops"),
+    ("train GFLOPs", "thesis_convention/total_gflops", "total_gflops"),
+    ("forward GMACs", "thesis_convention/forward_gmacs", "forward_gmacs"),
+    ("train GMACs", "thesis_convention/total_gmacs", "total_gmacs"),
+    ("params (M)", "params_m", "params_m"),
+    ("memory (MiB)", "memory/mib", "memory_mb"),
+    ("size (MiB)", "size_mib", "size_mb"),
+];
+
+/// The number at `path` (`a/b`) of a JSON value.
+fn json_number(v: &serde_json::Value, path: &str) -> Option<f64> {
+    path.split('/').fold(v.clone(), |v, k| v[k].clone()).as_f64()
+}
+
+/// Table 4.3 as bars (`paper/figures/table-4.3.svg`): per column, ours beside the thesis's for
+/// every model (None when there is no report).
+pub fn complexity_figure(dir: &Path) -> Result<Option<String>> {
+    let Some((file, report)) = complexity_report(dir)? else { return Ok(None) };
+    let models: Vec<&serde_json::Value> =
+        report["models"].as_array().into_iter().flatten().collect();
+    let names: Vec<String> =
+        models.iter().map(|m| m["model"].as_str().unwrap_or("?").to_string()).collect();
+    let panels = [0usize, 1, 4, 5]
+        .iter()
+        .map(|&c| {
+            let (name, ours, thesis) = COMPLEXITY_COLUMNS[c];
+            let bars =
+                |label: &str, f: &dyn Fn(&serde_json::Value) -> Option<f64>| crate::plot::Bars {
+                    label: label.into(),
+                    values: models.iter().map(|m| f(m)).collect(),
+                };
+            (
+                name.to_string(),
+                vec![
+                    bars("ours", &|m| json_number(m, ours)),
+                    bars("thesis", &|m| json_number(&m["thesis_table_4_3"], thesis)),
+                ],
+            )
+        })
+        .collect::<Vec<_>>();
+    let title = format!(
+        "Table 4.3: complexity per model, ours (counted under the thesis's convention; {}) and the thesis's",
+        file.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
+    );
+    Ok(Some(crate::plot::bars_svg(&title, &names, &panels, 2)?))
+}
+
+/// Table 4.3 from the newest complexity report in `dir`: Markdown, CSV and LaTeX (None when
+/// there is no report).
+pub fn render_complexity(dir: &Path) -> Result<Option<(String, String, String)>> {
+    let Some((file, report)) = complexity_report(dir)? else { return Ok(None) };
+    let file = &file;
+    let cols = COMPLEXITY_COLUMNS;
+    let get = json_number;
     let p = &report["provenance"];
     let mut md = format!(
         "# Table 4.3: complexity of the models\n\nOurs (counted under the thesis's convention; \
@@ -522,6 +569,134 @@ pub fn render_complexity(dir: &Path) -> Result<Option<(String, String, String)>>
     }
     tex.push_str("\\hline\n\\end{tabular}\n");
     Ok(Some((md, csv, tex)))
+}
+
+/// The figures of a success-rate table, as `(file name, SVG)` under `paper/figures/`:
+/// a single-task table with several demo counts as success against demonstrations (log axis),
+/// one panel per task (Table 4.1 as curves); a multi-task table with several κ as success
+/// against κ (log axis), one panel per task and one figure per demo count, or, across tasks,
+/// one panel per demo count (Table 4.2's ablation). Each model is a solid line of our numbers
+/// (95% intervals as error bars; the label names the scales behind them) and a thin line with
+/// hollow markers of the thesis's. Other tables get no figure.
+pub fn table_figures(spec: &TableSpec, rows: &[Row]) -> Result<Vec<(String, String)>> {
+    table_figure_panels(spec, rows)
+        .into_iter()
+        .map(|(file, title, panels)| {
+            let cols = if panels.len() > 4 { 3 } else { panels.len().min(2) };
+            Ok((file, crate::plot::panels_svg(&title, &panels, cols)?))
+        })
+        .collect()
+}
+
+/// What [`table_figures`] draws: per figure its file name, title and panels.
+pub fn table_figure_panels(
+    spec: &TableSpec,
+    rows: &[Row],
+) -> Vec<(String, String, Vec<crate::plot::Panel>)> {
+    use crate::plot::{model_colour, Panel, Point, Series};
+    let id = spec.table.to_lowercase();
+    let by_kappa = !spec.single_task && spec.kappa.len() > 1;
+    let by_demos = spec.kappa.is_empty() && spec.demos.len() > 1;
+    if !by_kappa && !by_demos {
+        return Vec::new();
+    }
+    let x_of = |r: &Row| if by_kappa { r.kappa.unwrap_or(1) as f64 } else { r.demos as f64 };
+    // Figures, then panels, in the order of the rows.
+    type Panels<'r> = Vec<(String, Vec<&'r Row>)>;
+    let mut figures: Vec<(String, String, Panels)> = Vec::new();
+    for r in rows {
+        let (file, title, panel) = if by_kappa && spec.per_task {
+            (
+                format!("table-{id}-kappa-{}demos.svg", r.demos),
+                format!("Table {}, {} demos: success against κ", spec.table, r.demos),
+                r.task.clone(),
+            )
+        } else if by_kappa {
+            let file = format!("table-{id}-kappa.svg");
+            (file, format!("Table {}: success against κ", spec.table), format!("{} demos", r.demos))
+        } else {
+            let title = format!("Table {}: success against demonstrations", spec.table);
+            (format!("table-{id}-demos.svg"), title, r.task.clone())
+        };
+        let at = match figures.iter().position(|f| f.0 == file) {
+            Some(i) => i,
+            None => {
+                figures.push((file, title, Vec::new()));
+                figures.len() - 1
+            }
+        };
+        let panels = &mut figures[at].2;
+        match panels.iter_mut().find(|p| p.0 == panel) {
+            Some(p) => p.1.push(r),
+            None => panels.push((panel, vec![r])),
+        }
+    }
+    let mut out = Vec::new();
+    for (file, title, panels) in figures {
+        let panels: Vec<Panel> = panels
+            .into_iter()
+            .map(|(name, rows)| {
+                let mut models: Vec<&str> = Vec::new();
+                for r in &rows {
+                    if !models.contains(&r.model.as_str()) {
+                        models.push(&r.model);
+                    }
+                }
+                let mut series = Vec::new();
+                for m in models {
+                    let of: Vec<&&Row> = rows.iter().filter(|r| r.model == m).collect();
+                    let ours: Vec<Point> = of
+                        .iter()
+                        .filter_map(|r| {
+                            r.ours.as_ref().map(|o| Point {
+                                x: x_of(r),
+                                y: o.mean,
+                                interval: Some(o.interval),
+                            })
+                        })
+                        .collect();
+                    let mut scales: Vec<&str> = of
+                        .iter()
+                        .filter_map(|r| r.ours.as_ref().map(|o| o.scale.label()))
+                        .collect();
+                    scales.sort_unstable();
+                    scales.dedup();
+                    if !ours.is_empty() {
+                        series.push(Series {
+                            label: format!("{m} ({} scale)", scales.join("/")),
+                            colour: model_colour(m),
+                            reference: false,
+                            points: ours,
+                        });
+                    }
+                    let thesis: Vec<Point> = of
+                        .iter()
+                        .filter_map(|r| {
+                            r.thesis.map(|t| Point { x: x_of(r), y: t.mean, interval: None })
+                        })
+                        .collect();
+                    if !thesis.is_empty() {
+                        series.push(Series {
+                            label: format!("{m} (thesis)"),
+                            colour: model_colour(m),
+                            reference: true,
+                            points: thesis,
+                        });
+                    }
+                }
+                Panel {
+                    title: name,
+                    x_desc: if by_kappa { "κ".into() } else { "demonstrations per task".into() },
+                    y_desc: format!("success, {} (%)", rows[0].over.label()),
+                    log_x: true,
+                    reference_y: None,
+                    series,
+                }
+            })
+            .collect();
+        out.push((file, title, panels));
+    }
+    out
 }
 
 /// The learning-curve figures of every exported run group: per scale, task and demo count, the

@@ -174,59 +174,265 @@ const PALETTE: [RGBColor; 6] = [
     RGBColor(23, 190, 207),
 ];
 
+/// The palette index of a model: its place in [`crate::config::MODEL_NAMES`], so that a model
+/// has one colour in every figure (other labels take the next free colours).
+pub fn model_colour(model: &str) -> usize {
+    let names = crate::config::MODEL_NAMES;
+    names.iter().position(|m| *m == model).unwrap_or(names.len())
+}
+
 /// One series of [`score_curves`]: a label and `(iteration, mean %, low %, high %)` points.
 pub type ScoreSeries = (String, Vec<(u64, f64, f64, f64)>);
 
 /// Writes an SVG of test score against training iteration, one line per series with its
 /// interval as error bars, and an 80% reference line.
 pub fn score_curves(path: &Path, title: &str, series: &[ScoreSeries]) -> Result<()> {
+    let panel = Panel {
+        title: String::new(),
+        x_desc: "training iteration".into(),
+        y_desc: "mean total reward on test episodes (%)".into(),
+        log_x: false,
+        reference_y: Some(80.0),
+        series: series
+            .iter()
+            .map(|(label, points)| Series {
+                label: label.clone(),
+                colour: model_colour(label),
+                reference: false,
+                points: points
+                    .iter()
+                    .map(|&(it, y, lo, hi)| Point { x: it as f64, y, interval: Some((lo, hi)) })
+                    .collect(),
+            })
+            .collect(),
+    };
+    let svg = panels_svg(title, &[panel], 1)?;
+    Ok(tptf_episode::write_atomic(path, svg.as_bytes())?)
+}
+
+/// One point of a [`Series`]: x, y and an optional interval for y.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Point {
+    /// Position on the x axis (before any log transform).
+    pub x: f64,
+    /// Value, percent.
+    pub y: f64,
+    /// 95% interval of the value, drawn as an error bar.
+    pub interval: Option<(f64, f64)>,
+}
+
+/// One line of a [`Panel`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Series {
+    /// Legend entry.
+    pub label: String,
+    /// Colour index into the palette: a model keeps its colour across panels and figures.
+    pub colour: usize,
+    /// A reference series (the thesis's numbers): thin line, hollow markers.
+    pub reference: bool,
+    /// The points, in x order.
+    pub points: Vec<Point>,
+}
+
+/// One chart of a [`panels_svg`] figure.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Panel {
+    /// Caption.
+    pub title: String,
+    /// Axis descriptions.
+    pub x_desc: String,
+    /// Axis descriptions.
+    pub y_desc: String,
+    /// Plot x on a log₁₀ axis (demonstrations, κ).
+    pub log_x: bool,
+    /// A horizontal reference line (80% for success rates).
+    pub reference_y: Option<f64>,
+    /// The lines.
+    pub series: Vec<Series>,
+}
+
+/// A figure of panels on a grid of `cols` columns, each a 0–105% chart of its series (mean
+/// with error bars; reference series hollow), as an SVG document. Every plotting function of
+/// the crate goes through it or [`bars_svg`].
+pub fn panels_svg(title: &str, panels: &[Panel], cols: usize) -> Result<String> {
+    let cols = cols.clamp(1, panels.len().max(1));
+    let rows = panels.len().div_ceil(cols).max(1);
+    let (w, h) = (360 * cols as u32 + 20, 300 * rows as u32 + 50);
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (720, 440)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, (w.max(720), h)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| anyhow!("plot: {e}"))?;
-        let max_it =
-            series.iter().flat_map(|(_, p)| p.iter().map(|q| q.0)).max().unwrap_or(1).max(1) as f64;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(title, ("sans-serif", 16))
-            .margin(12)
-            .x_label_area_size(35)
-            .y_label_area_size(50)
-            .build_cartesian_2d(0f64..max_it * 1.05, 0f64..105f64)
-            .map_err(|e| anyhow!("plot: {e}"))?;
+        let root = root.titled(title, ("sans-serif", 18)).map_err(|e| anyhow!("plot: {e}"))?;
+        let areas = root.split_evenly((rows, cols));
+        for (panel, area) in panels.iter().zip(&areas) {
+            draw_panel(area, panel)?;
+        }
+        root.present().map_err(|e| anyhow!("plot: {e}"))?;
+    }
+    Ok(svg)
+}
+
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    panel: &Panel,
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let fx = |x: f64| if panel.log_x { x.max(1e-9).log10() } else { x };
+    let xs: Vec<f64> = panel.series.iter().flat_map(|s| s.points.iter().map(|p| fx(p.x))).collect();
+    let (lo, hi) =
+        xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+    let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 1.0) };
+    let pad = ((hi - lo) * 0.08).max(if panel.log_x { 0.2 } else { 0.5 });
+    let mut chart = ChartBuilder::on(area)
+        .caption(&panel.title, ("sans-serif", 14))
+        .margin(8)
+        .x_label_area_size(32)
+        .y_label_area_size(42)
+        .build_cartesian_2d((lo - pad)..(hi + pad), 0f64..105f64)
+        .map_err(|e| anyhow!("plot: {e}"))?;
+    let log_x = panel.log_x;
+    let label_x = move |x: &f64| {
+        if log_x {
+            // Decades only: 1, 10, 100, 1000.
+            let near = (x - x.round()).abs() < 0.02;
+            if near {
+                format!("{}", 10f64.powf(x.round()))
+            } else {
+                String::new()
+            }
+        } else {
+            format!("{x}")
+        }
+    };
+    chart
+        .configure_mesh()
+        .x_desc(panel.x_desc.as_str())
+        .y_desc(panel.y_desc.as_str())
+        .x_label_formatter(&label_x)
+        .draw()
+        .map_err(|e| anyhow!("plot: {e}"))?;
+    if let Some(y) = panel.reference_y {
         chart
-            .configure_mesh()
-            .x_desc("training iteration")
-            .y_desc("mean total reward on test episodes (%)")
-            .draw()
+            .draw_series(LineSeries::new([(lo - pad, y), (hi + pad, y)], BLACK.mix(0.3)))
             .map_err(|e| anyhow!("plot: {e}"))?;
+    }
+    for s in &panel.series {
+        let colour = PALETTE[s.colour % PALETTE.len()];
+        let line: Vec<(f64, f64)> = s.points.iter().map(|p| (fx(p.x), p.y)).collect();
+        let style =
+            if s.reference { colour.mix(0.6).stroke_width(1) } else { colour.stroke_width(2) };
         chart
-            .draw_series(LineSeries::new([(0.0, 80.0), (max_it * 1.05, 80.0)], BLACK.mix(0.3)))
-            .map_err(|e| anyhow!("plot: {e}"))?;
-        for (k, (label, points)) in series.iter().enumerate() {
-            let colour = PALETTE[k % PALETTE.len()];
-            let line: Vec<(f64, f64)> = points.iter().map(|p| (p.0 as f64, p.1)).collect();
+            .draw_series(LineSeries::new(line.iter().copied(), style))
+            .map_err(|e| anyhow!("plot: {e}"))?
+            .label(s.label.as_str())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+        if s.reference {
             chart
-                .draw_series(LineSeries::new(line.iter().copied(), colour.stroke_width(2)))
-                .map_err(|e| anyhow!("plot: {e}"))?
-                .label(label.as_str())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
+                .draw_series(line.iter().map(|&p| Circle::new(p, 4, colour.stroke_width(1))))
+                .map_err(|e| anyhow!("plot: {e}"))?;
+        } else {
             chart
                 .draw_series(line.iter().map(|&p| Circle::new(p, 3, colour.filled())))
                 .map_err(|e| anyhow!("plot: {e}"))?;
-            chart
-                .draw_series(points.iter().map(|&(it, _, lo, hi)| {
-                    PathElement::new(vec![(it as f64, lo), (it as f64, hi)], colour)
-                }))
-                .map_err(|e| anyhow!("plot: {e}"))?;
         }
+        chart
+            .draw_series(s.points.iter().filter_map(|p| {
+                p.interval.map(|(a, b)| PathElement::new(vec![(fx(p.x), a), (fx(p.x), b)], colour))
+            }))
+            .map_err(|e| anyhow!("plot: {e}"))?;
+    }
+    if !panel.series.is_empty() {
         chart
             .configure_series_labels()
             .position(SeriesLabelPosition::LowerRight)
+            .label_font(("sans-serif", 11))
             .border_style(BLACK)
             .background_style(WHITE.mix(0.8))
             .draw()
             .map_err(|e| anyhow!("plot: {e}"))?;
+    }
+    Ok(())
+}
+
+/// One group of bars of a [`bars_svg`] panel: a label per bar set and one value per category.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Bars {
+    /// Legend entry ("ours", "thesis").
+    pub label: String,
+    /// One value per category (None: not known, no bar).
+    pub values: Vec<Option<f64>>,
+}
+
+/// A figure of bar panels, one per `(title, bar sets)`: the categories (models) along x, one
+/// bar per set side by side, as an SVG document.
+pub fn bars_svg(
+    title: &str,
+    categories: &[String],
+    panels: &[(String, Vec<Bars>)],
+    cols: usize,
+) -> Result<String> {
+    let cols = cols.clamp(1, panels.len().max(1));
+    let rows = panels.len().div_ceil(cols).max(1);
+    let mut svg = String::new();
+    {
+        let size = (420 * cols as u32 + 20, 300 * rows as u32 + 50);
+        let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| anyhow!("plot: {e}"))?;
+        let root = root.titled(title, ("sans-serif", 18)).map_err(|e| anyhow!("plot: {e}"))?;
+        for ((caption, sets), area) in panels.iter().zip(&root.split_evenly((rows, cols))) {
+            let top =
+                sets.iter().flat_map(|s| s.values.iter().flatten()).fold(0f64, |a, &v| a.max(v));
+            let n = categories.len().max(1);
+            let mut chart = ChartBuilder::on(area)
+                .caption(caption, ("sans-serif", 14))
+                .margin(8)
+                .x_label_area_size(32)
+                .y_label_area_size(48)
+                .build_cartesian_2d(0f64..n as f64, 0f64..(top * 1.15).max(1e-9))
+                .map_err(|e| anyhow!("plot: {e}"))?;
+            let names = categories.to_vec();
+            let label = move |x: &f64| {
+                let k = x.floor() as usize;
+                if (x - k as f64 - 0.5).abs() < 1e-6 {
+                    names.get(k).cloned().unwrap_or_default()
+                } else {
+                    String::new()
+                }
+            };
+            chart
+                .configure_mesh()
+                .disable_x_mesh()
+                .x_labels(2 * n + 1)
+                .x_label_formatter(&label)
+                .draw()
+                .map_err(|e| anyhow!("plot: {e}"))?;
+            let width = 0.8 / sets.len().max(1) as f64;
+            for (j, set) in sets.iter().enumerate() {
+                let colour = PALETTE[j % PALETTE.len()];
+                let style = if j == 0 { colour.filled() } else { colour.mix(0.5).filled() };
+                chart
+                    .draw_series(set.values.iter().enumerate().filter_map(|(k, v)| {
+                        v.map(|v| {
+                            let x0 = k as f64 + 0.1 + j as f64 * width;
+                            Rectangle::new([(x0, 0.0), (x0 + width * 0.95, v)], style)
+                        })
+                    }))
+                    .map_err(|e| anyhow!("plot: {e}"))?
+                    .label(set.label.as_str())
+                    .legend(move |(x, y)| Rectangle::new([(x, y - 4), (x + 12, y + 4)], style));
+            }
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperLeft)
+                .label_font(("sans-serif", 11))
+                .border_style(BLACK)
+                .background_style(WHITE.mix(0.8))
+                .draw()
+                .map_err(|e| anyhow!("plot: {e}"))?;
+        }
         root.present().map_err(|e| anyhow!("plot: {e}"))?;
     }
-    Ok(tptf_episode::write_atomic(path, svg.as_bytes())?)
+    Ok(svg)
 }

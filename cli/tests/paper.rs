@@ -7,7 +7,8 @@ mod common;
 use ravens_bridge::EpisodeResult;
 use std::path::{Path, PathBuf};
 use tptf_cli::grid::{self, Family, Over, RunKey, ScaleSpec, TableSpec};
-use tptf_cli::paper::{read_thesis_csv, table_rows, Results};
+use tptf_cli::paper::{read_thesis_csv, table_figure_panels, table_figures, table_rows, Results};
+use tptf_cli::plot::Point;
 use tptf_cli::scores::{CheckpointEval, Score};
 use tptf_episode::write_atomic;
 
@@ -124,5 +125,59 @@ fn a_per_task_cell_pools_its_checkpoints_and_averages_their_sds() {
     assert_eq!(l4.episodes, 8);
     // Table 4.1 has only L4 cells; its thesis value is the thesis's.
     assert_eq!(cell(Over::L4).thesis.unwrap().mean, 99.5);
+    std::fs::remove_dir_all(&root).unwrap();
+}
+
+#[test]
+fn table_figures_draw_our_cells_beside_the_thesiss_against_demos_and_kappa() {
+    let root = common::scratch("paper-figures");
+    let cps = vec![(39_000, vec![50.0, 100.0]), (40_000, vec![100.0, 100.0])];
+    fake_run(&root, "sptptf", "block-insertion", 10, &cps);
+    let mut results = Results::new(&root.join("grid"));
+    let spec = TableSpec::from_yaml_file(&configs().join("tables/4.1.yaml")).unwrap();
+    let rows = table_rows(&spec, &configs().join("tables"), &mut results).unwrap();
+    let figures = table_figure_panels(&spec, &rows);
+    assert_eq!(figures.len(), 1);
+    let (file, _, panels) = &figures[0];
+    assert_eq!(file, "table-4.1-demos.svg");
+    assert_eq!(panels.len(), 10, "one panel per task");
+    let panel = panels.iter().find(|p| p.title == "block-insertion").unwrap();
+    assert!(panel.log_x);
+    let series = |label: &str| panel.series.iter().find(|s| s.label == label);
+    // Ours: the one cell with a run, at 10 demos, with its interval and its scale named.
+    let ours = series("sptptf (paper scale)").expect("our series");
+    assert!(!ours.reference);
+    let cell =
+        rows.iter().find(|r| r.model == "sptptf" && r.task == "block-insertion" && r.demos == 10);
+    let cell = cell.unwrap().ours.clone().unwrap();
+    assert_eq!(ours.points, vec![Point { x: 10.0, y: 87.5, interval: Some(cell.interval) }]);
+    // The thesis's: every demo count, no interval; models without a run have no series of ours.
+    let thesis = series("sptptf (thesis)").expect("the thesis's series");
+    assert!(thesis.reference);
+    assert_eq!(thesis.points.iter().map(|p| p.x).collect::<Vec<_>>(), [1.0, 10.0, 100.0, 1000.0]);
+    assert_eq!(thesis.points[1].y, 99.5);
+    assert!(series("tptf (thesis)").is_some() && series("tptf (paper scale)").is_none());
+    assert!(panels
+        .iter()
+        .filter(|p| p.title != "block-insertion")
+        .all(|p| p.series.iter().all(|s| s.reference)));
+    // The multi-task tables: against κ, per demo count (4.2) or with a panel per demo count (A.7).
+    for (table, files, panels) in [("4.2", 4, 10), ("a.7", 1, 4)] {
+        let spec =
+            TableSpec::from_yaml_file(&configs().join(format!("tables/{table}.yaml"))).unwrap();
+        let rows = table_rows(&spec, &configs().join("tables"), &mut results).unwrap();
+        let figures = table_figure_panels(&spec, &rows);
+        assert_eq!(figures.len(), files, "{table}");
+        assert!(figures.iter().all(|f| f.2.len() == panels && f.0.contains("kappa")), "{table}");
+        let xs: Vec<f64> = figures[0].2[0].series[0].points.iter().map(|p| p.x).collect();
+        assert_eq!(xs, [1.0, 10.0, 100.0], "{table}: the thesis's κ");
+    }
+    // Rendered: an SVG naming both series.
+    let svg = &table_figures(&spec, &rows).unwrap()[0].1;
+    assert!(
+        svg.starts_with("<svg")
+            && svg.contains("sptptf (paper scale)")
+            && svg.contains("sptptf (thesis)")
+    );
     std::fs::remove_dir_all(&root).unwrap();
 }

@@ -37,26 +37,35 @@ pub fn run(args: &Args) -> Result<()> {
          paper: the thesis's protocol), and the thesis's own number beside it, labelled.\n\n\
          | table | what | cells with a run | files |\n|---|---|---|---|\n",
     );
+    let complexity = args.results.join("complexity");
     for spec in &specs {
         let id = spec.table.to_lowercase();
-        let (md, csv, tex, have) = if spec.complexity {
-            match paper::render_complexity(&args.results.join("complexity"))? {
-                Some((md, csv, tex)) => (md, csv, tex, "all models".to_string()),
+        let (md, csv, tex, have, figures) = if spec.complexity {
+            match paper::render_complexity(&complexity)? {
+                Some((md, csv, tex)) => {
+                    let bars = paper::complexity_figure(&complexity)?
+                        .map(|svg| (format!("table-{id}.svg"), svg));
+                    (md, csv, tex, "all models".to_string(), bars.into_iter().collect())
+                }
                 None => continue,
             }
         } else {
             let rows = paper::table_rows(spec, &tables_dir, &mut results)?;
             let have = rows.iter().filter(|r| r.ours.is_some()).count();
             let (md, csv, tex) = paper::render(spec, &rows);
-            (md, csv, tex, format!("{have} of {}", rows.len()))
+            let figures = paper::table_figures(spec, &rows)?;
+            (md, csv, tex, format!("{have} of {}", rows.len()), figures)
         };
         for (ext, text) in [("md", md), ("csv", csv), ("tex", tex)] {
             outputs.push((args.out.join(format!("table-{id}.{ext}")), text));
         }
-        index.push_str(&format!(
-            "| {} | {} | {have} | [md](table-{id}.md), [csv](table-{id}.csv), [tex](table-{id}.tex) |\n",
-            spec.table, spec.title
-        ));
+        let mut links =
+            format!("[md](table-{id}.md), [csv](table-{id}.csv), [tex](table-{id}.tex)");
+        for (name, svg) in figures {
+            links.push_str(&format!(", [figure](figures/{name})"));
+            outputs.push((args.out.join("figures").join(name), svg));
+        }
+        index.push_str(&format!("| {} | {} | {have} | {links} |\n", spec.table, spec.title));
     }
     let figures = paper::learning_curves(&args.results.join("grid"), &args.out)?;
     if !figures.is_empty() {
