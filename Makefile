@@ -8,7 +8,7 @@ PYTEST := $(VENV)/bin/python -m pytest
 TPTF := target/release/tptf
 
 .PHONY: setup build test check fmt-check clippy doc cargo-test pytest pytest-all ruff quickstart smoke \
-	throughput complexity bench clean-venv test-faults reproduce grid-reproduce paper reproduce-smoke
+	throughput complexity bench clean-venv test-slow reproduce grid-reproduce paper reproduce-smoke
 
 ## Create .venv with the pinned torch/numpy/pybullet and install ravens_sim (idempotent, fast).
 setup:
@@ -40,10 +40,11 @@ cargo-test: setup
 pytest: setup
 	$(PYTEST) ravens_bridge/python -m "not slow" -q
 
-## The slow fault-injection tests (workers killed at random during an evaluation and a demo
-## collection, a full disk during an evaluation; docs/faults.md): a few minutes.
-test-faults: setup
-	$(CARGO) test -p tptf-cli --test faults -- --ignored --nocapture --test-threads 1
+## The slow tests, run apart from `make test`: fault injection (workers killed at random
+## during an evaluation and a demo collection, a full disk during an evaluation;
+## docs/faults.md) and the ten-task scene figure. About five minutes on 2 cores.
+test-slow: setup
+	$(CARGO) test -p tptf-cli -- --ignored --nocapture --test-threads 1
 
 pytest-all: setup
 	$(PYTEST) ravens_bridge/python -q

@@ -8,5 +8,6 @@ pub mod grid;
 pub mod paper;
 pub mod plot;
 pub mod provenance;
+pub mod raster;
 pub mod scores;
 pub mod slurm;

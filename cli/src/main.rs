@@ -37,6 +37,10 @@ enum Command {
     Grid(commands::grid::Command),
     /// Render every thesis table from results/ into paper/ (runs nothing).
     Paper(commands::paper::Args),
+    /// A checkpoint's pick and place heatmaps on a test scene, with its action (PNG + JSON).
+    Viz(commands::viz::Args),
+    /// The ten tasks' scenes side by side (SVG + JSON; thesis Figure 1.1).
+    Scenes(commands::viz::ScenesArgs),
 }
 
 fn dispatch(command: Command) -> Result<()> {
@@ -84,6 +88,10 @@ fn dispatch(command: Command) -> Result<()> {
         Command::Complexity(args) => commands::complexity::run(&args),
         Command::Grid(cmd) => commands::grid::run(&cmd),
         Command::Paper(args) => commands::paper::run(&args),
+        Command::Viz(args) => commands::viz::run(&args).map(|out| println!("{}", out.display())),
+        Command::Scenes(args) => {
+            commands::viz::scenes(&args).map(|out| println!("{}", out.display()))
+        }
     }
 }
 

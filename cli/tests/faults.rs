@@ -7,7 +7,7 @@
 //!   result is written gives an error naming the file, leaves the previous complete state
 //!   intact, and a rerun without the limit finishes to the fault-free result.
 //!
-//! The simulator tests are slow (about a minute each on 2 cores) and run by `make test-faults`.
+//! The simulator tests are slow (about a minute each on 2 cores) and run by `make test-slow`.
 
 mod common;
 
@@ -87,7 +87,7 @@ fn assert_success(out: &Output, what: &str) {
 }
 
 #[test]
-#[ignore = "slow (simulator, about a minute): make test-faults"]
+#[ignore = "slow (simulator, about a minute): make test-slow"]
 fn twelve_worker_kills_during_a_demo_collection_change_no_episode_byte() {
     let dir = scratch("faults-demos");
     let demos = |root: &Path| {
@@ -155,7 +155,7 @@ fn smoke_run(dir: &Path, episodes: usize) -> PathBuf {
 }
 
 #[test]
-#[ignore = "slow (simulator, about a minute): make test-faults"]
+#[ignore = "slow (simulator, about a minute): make test-slow"]
 fn twelve_worker_kills_during_an_evaluation_change_no_episode_result() {
     let dir = scratch("faults-eval");
     let run = smoke_run(&dir, 8);
@@ -291,7 +291,7 @@ fn a_demonstration_that_does_not_fit_on_disk_fails_naming_it_and_leaves_the_data
 }
 
 #[test]
-#[ignore = "slow (simulator): make test-faults"]
+#[ignore = "slow (simulator): make test-slow"]
 fn an_evaluation_result_that_does_not_fit_on_disk_fails_naming_it_and_changes_nothing() {
     let dir = scratch("full-disk-eval");
     let run = smoke_run(&dir, 2);

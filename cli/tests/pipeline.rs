@@ -7,7 +7,7 @@ use common::{
     attempts, dataset_files, json, run_ok, scratch, smoke_config, synthetic_dataset,
     synthetic_task_dataset, tiny_multi_task_config, tiny_train_config, tptf, TINY_TRANSPORTER,
 };
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Stdio;
 use std::time::{Duration, Instant};
 use tptf_episode::lock::{Contention, DirLock};
@@ -82,6 +82,24 @@ fn smoke_config_runs_demos_train_and_eval_end_to_end() {
     // Evaluating again skips the checkpoints already scored on the same seeds.
     let out = run_ok(tptf().args(["eval", "--quiet", "--run"]).arg(&run));
     assert!(out.contains("iteration      4"), "{out}");
+
+    // Heatmaps of the last checkpoint on the first test scene: three map-sized panels (6 px
+    // apart) and a record of the action the evaluation would take there.
+    let png = PathBuf::from(run_ok(tptf().args(["viz", "--run"]).arg(&run)).trim());
+    assert_eq!(png, run.join("viz/block-insertion-1-iter-000004.png"));
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&png).unwrap()));
+    let info = decoder.read_info().unwrap().info().clone();
+    assert_eq!((info.width, info.height), (3 * 160 + 2 * 6, 320));
+    let record = json(&png.with_extension("json"));
+    assert_eq!((record["iteration"].as_u64(), record["seed"].as_u64()), (Some(4), Some(1)));
+    assert!(
+        record["action"]["pose1"]["position"].is_array()
+            && record["provenance"]["commit"].is_string()
+    );
+    let wrong =
+        tptf().args(["viz", "--task", "towers-of-hanoi", "--run"]).arg(&run).output().unwrap();
+    assert!(!wrong.status.success());
+    assert!(String::from_utf8_lossy(&wrong.stderr).contains("not trained on towers-of-hanoi"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -373,5 +391,22 @@ fn demos_killed_at_several_points_resume_to_the_same_dataset_byte_for_byte() {
         }
         assert_eq!(attempts(&data), attempts(&reference), "killed after {kill_after}");
     }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+#[ignore = "slow (ten simulator resets): make test-slow"]
+fn scenes_draws_the_first_observation_of_every_task_beside_its_name() {
+    let dir = scratch("scenes");
+    let out = dir.join("scenes.svg");
+    run_ok(tptf().args(["scenes", "--seed", "3", "--out"]).arg(&out));
+    let svg = std::fs::read_to_string(&out).unwrap();
+    assert_eq!(svg.matches("<image ").count(), 10, "one scene per task");
+    for task in tptf_episode::tasks::TASKS {
+        assert!(svg.contains(&format!(">{task}</text>")), "{task} is not labelled");
+    }
+    assert!(svg.contains("href=\"data:image/png;base64,iVBORw0KGgo"), "scenes are not PNGs");
+    let record = json(&out.with_extension("json"));
+    assert_eq!(record["seed"], 3);
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -8,7 +8,8 @@
 //! * [`Agent::train_step`]: one Adam step on the pick and place cross-entropies;
 //! * [`Agent::act`]: the argmax pick, then the argmax place for that pick, decoded to poses on
 //!   the current heightmap;
-//! * [`Agent::probe`]: how far the argmaxes land from an expert's labels, pick and place apart.
+//! * [`Agent::probe`]: how far the argmaxes land from an expert's labels, pick and place apart;
+//! * [`Agent::heatmaps`]: the pick and place distributions behind [`Agent::act`]'s action.
 
 use crate::augment::{augment, sample_step, Sample};
 use crate::checkpoint::{self, CheckpointPaths, CheckpointState};
@@ -73,6 +74,27 @@ pub struct Probe {
     pub pick_loss: f64,
     /// Place cross-entropy.
     pub place_loss: f64,
+}
+
+/// The distributions behind one action ([`Agent::heatmaps`]), for figures: row-major `rows ×
+/// cols` maps of probabilities.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Heatmaps {
+    /// Map rows.
+    pub rows: usize,
+    /// Map columns.
+    pub cols: usize,
+    /// Softmax of the pick logits over the pixels.
+    pub pick: Vec<f32>,
+    /// Softmax of the place logits (for the chosen pick) over rotations and pixels, the largest
+    /// over rotations per pixel.
+    pub place: Vec<f32>,
+    /// The pick argmax.
+    pub pick_pixel: Pixel,
+    /// The place argmax: pixel and rotation bin.
+    pub place_index: MapIndex,
+    /// The action the two argmaxes decode to (the one [`Agent::act`] takes).
+    pub action: PickPlace,
 }
 
 /// A model, the workspace its pixels map to, and (when training) its optimiser.
@@ -152,6 +174,43 @@ impl Agent {
         // [H*W] -> [H, W]
         let heights = Tensor::from_slice(&map.height).view([map.rows as i64, map.cols as i64]);
         act_on_input(self.model.as_ref(), &self.workspace, &obs, &heights)
+    }
+
+    /// The pick and place distributions of one forward pass on `map`, their argmaxes and the
+    /// action they decode to: what [`Agent::act`] does, with the maps kept.
+    pub fn heatmaps(&self, map: &Heightmap) -> Result<Heatmaps, CoreError> {
+        let _guard = tch::no_grad_guard();
+        let obs = self.get_input(map);
+        let logits = self.model.forward_t(&obs, None, false)?;
+        // [1, H, W] -> [H*W]
+        let pick = logits.pick.reshape([-1]).softmax(0, Kind::Float);
+        let size = logits.place.size();
+        // [R, H, W] -> [R*H*W] -> softmax -> [R, H, W] -> max over R -> [H*W]
+        let place = logits.place.reshape([-1]).softmax(0, Kind::Float).reshape(size.as_slice());
+        let place = place.amax([0i64].as_slice(), false).reshape([-1]);
+        let to_vec = |t: &Tensor| {
+            Vec::<f32>::try_from(t.to_device(tch::Device::Cpu)).map_err(CoreError::from)
+        };
+        let place_index = argmax(&logits.place);
+        // [H*W] -> [H, W]
+        let heights = Tensor::from_slice(&map.height).view([map.rows as i64, map.cols as i64]);
+        let pick_index = MapIndex { rotation: 0, pixel: logits.pick_pixel };
+        let action = decode_action(
+            &self.workspace,
+            &heights,
+            pick_index,
+            place_index,
+            self.model.n_rotations(),
+        );
+        Ok(Heatmaps {
+            rows: map.rows,
+            cols: map.cols,
+            pick: to_vec(&pick)?,
+            place: to_vec(&place)?,
+            pick_pixel: logits.pick_pixel,
+            place_index,
+            action,
+        })
     }
 
     /// Compares the agent's argmaxes with `sample`'s labels ([`Probe`]).

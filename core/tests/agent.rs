@@ -105,3 +105,30 @@ fn probes_measure_pick_place_and_rotation_errors_and_the_losses() {
     assert!((probe.pick_loss - ce(n)).abs() < 1e-4, "{probe:?}");
     assert!((probe.place_loss - ce(4.0 * n)).abs() < 1e-4, "{probe:?}");
 }
+
+#[test]
+fn heatmaps_are_the_softmaxes_behind_the_action_act_takes() {
+    use tptf_core::Agent;
+    use tptf_episode::{Pixel, AGENT};
+    let (rows, cols) = (32, 16);
+    let map = Heightmap::zeros(rows, cols);
+    let model = Peaks {
+        vs: tch::nn::VarStore::new(tch::Device::Cpu),
+        pick: Pixel::new(12, 8),
+        place: (2, Pixel::new(22, 15)),
+    };
+    let agent = Agent::new(Box::new(model), AGENT);
+    let maps = agent.heatmaps(&map).unwrap();
+    assert_eq!(maps.action, agent.act(&map).unwrap());
+    assert_eq!((maps.pick_pixel, maps.place_index.pixel), (Pixel::new(12, 8), Pixel::new(22, 15)));
+    assert_eq!(maps.place_index.rotation, 2);
+    assert_eq!((maps.pick.len(), maps.place.len()), (rows * cols, rows * cols));
+    // One logit of 10 among n zeros: e^10 / (n − 1 + e^10) at the peak.
+    let peak = |n: f64| 10f64.exp() / (n - 1.0 + 10f64.exp());
+    let n = (rows * cols) as f64;
+    assert!((f64::from(maps.pick[12 * cols + 8]) - peak(n)).abs() < 1e-5);
+    assert!((maps.pick.iter().map(|&p| f64::from(p)).sum::<f64>() - 1.0).abs() < 1e-4);
+    // Place: softmax over 4 rotations × pixels; the map keeps the largest per pixel.
+    assert!((f64::from(maps.place[22 * cols + 15]) - peak(4.0 * n)).abs() < 1e-5);
+    assert!((f64::from(maps.place[0]) - 1.0 / (4.0 * n - 1.0 + 10f64.exp())).abs() < 1e-7);
+}

@@ -2,6 +2,7 @@
 //! with the expert's pick (green) and place (red, with the place yaw as a short line) drawn on
 //! the fused colour and height maps.
 
+use crate::raster::{Panels, PICK, PLACE, YAW};
 use anyhow::{Context, Result};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -177,60 +178,18 @@ pub fn inspect(args: &InspectArgs) -> Result<Stats> {
 /// Colour map and height map side by side (height grey-scaled to 0–10 cm), with the action's
 /// pick and place marked.
 fn draw_step(ep: &Episode, k: usize, path: &Path) -> Result<()> {
-    let (rows, cols) = (ep.rows, ep.cols);
     let step = &ep.steps[k];
-    let width = 2 * cols + 4;
-    let mut img = vec![255u8; rows * width * 3];
-    for r in 0..rows {
-        for c in 0..cols {
-            let src = (r * cols + c) * 3;
-            let dst = (r * width + c) * 3;
-            img[dst..dst + 3].copy_from_slice(&step.map.color[src..src + 3]);
-            let h = (step.map.height[r * cols + c] / 0.1).clamp(0.0, 1.0);
-            let g = (h * 255.0).round() as u8;
-            let dst = (r * width + cols + 4 + c) * 3;
-            img[dst..dst + 3].copy_from_slice(&[g, g, g]);
-        }
-    }
+    let mut img = Panels::new(2, ep.rows, ep.cols, 4);
+    img.colour(0, &step.map);
+    img.height(1, &step.map, 0.1);
     if let Some(a) = &step.action {
         let labels = Labels::from_action(&AGENT, a, 36);
         let yaw = quaternion_yaw(a.pose1.orientation);
-        for offset in [0, cols + 4] {
-            let mark = |img: &mut Vec<u8>, r: i64, c: i64, rgb: [u8; 3]| {
-                if (0..rows as i64).contains(&r) && (0..cols as i64).contains(&c) {
-                    let i = (r as usize * width + c as usize + offset) * 3;
-                    img[i..i + 3].copy_from_slice(&rgb);
-                }
-            };
-            for (p, rgb) in [(labels.pick, [0, 255, 0]), (labels.place, [255, 0, 0])] {
-                for d in -3..=3i64 {
-                    mark(&mut img, p.row + d, p.col, rgb);
-                    mark(&mut img, p.row, p.col + d, rgb);
-                }
-            }
-            // Place yaw: +x (column) rotated by yaw, in (row = y, col = x).
-            for t in 0..12 {
-                let (dr, dc) = (t as f64 * yaw.sin(), t as f64 * yaw.cos());
-                mark(
-                    &mut img,
-                    labels.place.row + dr.round() as i64,
-                    labels.place.col + dc.round() as i64,
-                    [255, 255, 0],
-                );
-            }
+        for panel in [0, 1] {
+            img.cross(panel, labels.pick, PICK, 3);
+            img.cross(panel, labels.place, PLACE, 3);
+            img.yaw(panel, labels.place, yaw, 12, YAW);
         }
     }
-    write_png(path, &img, width, rows)
-}
-
-fn write_png(path: &Path, rgb: &[u8], width: usize, height: usize) -> Result<()> {
-    let mut bytes = Vec::new();
-    {
-        let mut enc = png::Encoder::new(&mut bytes, width as u32, height as u32);
-        enc.set_color(png::ColorType::Rgb);
-        enc.set_depth(png::BitDepth::Eight);
-        let mut writer = enc.write_header().context("encoding PNG")?;
-        writer.write_image_data(rgb).context("encoding PNG")?;
-    }
-    Ok(write_atomic(path, &bytes)?)
+    Ok(write_atomic(path, &img.png()?)?)
 }

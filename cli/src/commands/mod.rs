@@ -9,3 +9,4 @@ pub mod paper;
 pub mod probe;
 pub mod run;
 pub mod train;
+pub mod viz;
