@@ -332,6 +332,26 @@ fn probe_scores_every_checkpoint_on_train_episodes_outside_the_demo_pool() {
     let record = json(&run.join("eval/probe-iter-000005.json"));
     assert!(record["provenance"]["commit"].is_string());
     assert_eq!(record["steps"][0]["seed"], 6);
+    assert!(record["means"].get("grad_norms").is_none(), "gradient norms only when asked");
+    // With --grad-norms the checkpoints are probed again, with a norm per block and loss: the
+    // pick loss reaches the attention network only, the place loss the transport only.
+    run_ok(
+        tptf().args(["probe", "--quiet", "--grad-norms", "--validation", "2", "--run"]).arg(&run),
+    );
+    let record = json(&run.join("eval/probe-iter-000005.json"));
+    let norms = record["means"]["grad_norms"].as_object().expect("gradient norms");
+    let (mut attention, mut transport) = (0, 0);
+    for (block, g) in norms {
+        let (pick, place) = (g["pick"].as_f64().unwrap(), g["place"].as_f64().unwrap());
+        if block.starts_with("attention") {
+            attention += 1;
+            assert!(pick > 0.0 && place == 0.0, "{block}: {g}");
+        } else {
+            transport += 1;
+            assert!(block.starts_with("transport") && pick == 0.0 && place > 0.0, "{block}: {g}");
+        }
+    }
+    assert!(attention > 0 && transport > 0, "{norms:?}");
     // Asking for more validation episodes than exist names the command that makes them.
     let fail = tptf().args(["probe", "--quiet", "--validation", "3", "--run"]).arg(&run).output();
     let fail = fail.unwrap();

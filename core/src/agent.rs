@@ -9,7 +9,8 @@
 //! * [`Agent::act`]: the argmax pick, then the argmax place for that pick, decoded to poses on
 //!   the current heightmap;
 //! * [`Agent::probe`]: how far the argmaxes land from an expert's labels, pick and place apart;
-//! * [`Agent::heatmaps`]: the pick and place distributions behind [`Agent::act`]'s action.
+//! * [`Agent::heatmaps`]: the pick and place distributions behind [`Agent::act`]'s action;
+//! * [`Agent::grad_norms`]: the gradient norm of each block under each loss, at batch 1.
 
 use crate::augment::{augment, sample_step, Sample};
 use crate::checkpoint::{self, CheckpointPaths, CheckpointState};
@@ -95,6 +96,24 @@ pub struct Heatmaps {
     pub place_index: MapIndex,
     /// The action the two argmaxes decode to (the one [`Agent::act`] takes).
     pub action: PickPlace,
+}
+
+/// The gradient norm of one parameter block under each loss ([`Agent::grad_norms`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct GradNorms {
+    /// Under the pick loss.
+    pub pick: f64,
+    /// Under the place loss.
+    pub place: f64,
+}
+
+/// The block a parameter belongs to: its name without the leaf (`weight`, `bias`, ...), cut
+/// to the first three components (`encoder.blocks.0.mlp.fc1.weight` → `encoder.blocks.0`,
+/// `pick.out.weight` → `pick.out`).
+pub fn block_of(name: &str) -> String {
+    let parts: Vec<&str> = name.split('.').collect();
+    let keep = parts.len().saturating_sub(1).clamp(1, 3);
+    parts[..keep].join(".")
 }
 
 /// A model, the workspace its pixels map to, and (when training) its optimiser.
@@ -211,6 +230,54 @@ impl Agent {
             place_index,
             action,
         })
+    }
+
+    /// The L2 norm of the gradient of each parameter block ([`block_of`]) under the pick
+    /// loss and under the place loss of `sample` (no augmentation, no update; each loss
+    /// back-propagated on its own forward pass), by block name. Where an optimiser's step is
+    /// dominated by one loss or one block, this shows it.
+    pub fn grad_norms(
+        &self,
+        sample: &Sample,
+    ) -> Result<std::collections::BTreeMap<String, GradNorms>, CoreError> {
+        let obs = self.get_input(&sample.map);
+        let vars: Vec<(String, Tensor)> = self
+            .model
+            .var_store()
+            .variables()
+            .into_iter()
+            .filter(|(_, t)| t.requires_grad())
+            .collect();
+        let mut out: std::collections::BTreeMap<String, GradNorms> = Default::default();
+        for which in [0, 1] {
+            for (_, t) in &vars {
+                let mut t = t.shallow_clone();
+                t.zero_grad();
+            }
+            let (pick, place) = train::losses(self.model.as_ref(), &obs, &sample.labels, true)?;
+            if which == 0 { pick } else { place }.backward();
+            let mut squares: std::collections::BTreeMap<String, f64> = Default::default();
+            for (name, t) in &vars {
+                let g = t.grad();
+                if g.defined() {
+                    *squares.entry(block_of(name)).or_default() +=
+                        g.square().sum(Kind::Double).double_value(&[]);
+                }
+            }
+            for (block, sq) in squares {
+                let entry = out.entry(block).or_default();
+                if which == 0 {
+                    entry.pick = sq.sqrt();
+                } else {
+                    entry.place = sq.sqrt();
+                }
+            }
+        }
+        for (_, t) in &vars {
+            let mut t = t.shallow_clone();
+            t.zero_grad();
+        }
+        Ok(out)
     }
 
     /// Compares the agent's argmaxes with `sample`'s labels ([`Probe`]).

@@ -132,3 +132,82 @@ fn heatmaps_are_the_softmaxes_behind_the_action_act_takes() {
     assert!((f64::from(maps.place[22 * cols + 15]) - peak(4.0 * n)).abs() < 1e-5);
     assert!((f64::from(maps.place[0]) - 1.0 / (4.0 * n - 1.0 + 10f64.exp())).abs() < 1e-7);
 }
+
+/// A model of two scalars: pick logits `a · x`, place logits `b · x` for a fixed map `x`.
+#[derive(Debug)]
+struct TwoScalars {
+    vs: tch::nn::VarStore,
+    a: tch::Tensor,
+    b: tch::Tensor,
+}
+
+impl tptf_core::model::ForwardCounts for TwoScalars {
+    fn forward_counts(
+        &self,
+        _: tptf_core::complexity::Convention,
+        _: i64,
+        _: i64,
+    ) -> tptf_core::complexity::Counts {
+        tptf_core::complexity::Counts { macs: 0.0, flops: 0.0 }
+    }
+}
+
+impl tptf_core::model::PickPlaceModel for TwoScalars {
+    fn name(&self) -> &str {
+        "two-scalars"
+    }
+    fn var_store(&self) -> &tch::nn::VarStore {
+        &self.vs
+    }
+    fn var_store_mut(&mut self) -> &mut tch::nn::VarStore {
+        &mut self.vs
+    }
+    fn n_rotations(&self) -> i64 {
+        2
+    }
+    fn forward_t(
+        &self,
+        obs: &tch::Tensor,
+        pick: Option<tptf_episode::Pixel>,
+        _train: bool,
+    ) -> Result<tptf_core::model::Logits, tptf_core::CoreError> {
+        let (h, w) = (obs.size()[1], obs.size()[2]);
+        let x = tch::Tensor::arange(h * w, (tch::Kind::Float, tch::Device::Cpu)).view([1, h, w])
+            / (h * w) as f64;
+        Ok(tptf_core::model::Logits {
+            pick: &x * &self.a,
+            place: (&x * &self.b).repeat([2, 1, 1]),
+            pick_pixel: pick.unwrap_or(tptf_episode::Pixel::new(0, 0)),
+        })
+    }
+}
+
+#[test]
+fn gradient_norms_are_per_block_and_per_loss() {
+    use tptf_core::agent::block_of;
+    use tptf_core::augment::Sample;
+    use tptf_core::decode::Labels;
+    use tptf_core::Agent;
+    use tptf_episode::{Pixel, AGENT};
+    assert_eq!(block_of("encoder.blocks.0.mlp.fc1.weight"), "encoder.blocks.0");
+    assert_eq!(block_of("pick.out.weight"), "pick.out");
+    assert_eq!(block_of("pick.w"), "pick");
+    let vs = tch::nn::VarStore::new(tch::Device::Cpu);
+    let a = vs.root().sub("pick").var("w", &[1], tch::nn::Init::Const(1.0));
+    let b = vs.root().sub("place").var("w", &[1], tch::nn::Init::Const(1.0));
+    let agent = Agent::new(Box::new(TwoScalars { vs, a, b }), AGENT);
+    let sample = Sample {
+        map: Heightmap::zeros(8, 4),
+        labels: Labels { pick: Pixel::new(7, 3), place: Pixel::new(0, 0), rotation: 1 },
+    };
+    let norms = agent.grad_norms(&sample).unwrap();
+    assert_eq!(norms.keys().collect::<Vec<_>>(), ["pick", "place"]);
+    // Each loss reaches only its own parameter.
+    assert!(norms["pick"].pick > 0.0 && norms["pick"].place == 0.0, "{norms:?}");
+    assert!(norms["place"].place > 0.0 && norms["place"].pick == 0.0, "{norms:?}");
+    // d CE / d a = x_label − E[x] (softmax of a·x): the label is the largest x, so below 1.
+    let x: Vec<f64> = (0..32).map(|i| f64::from(i) / 32.0).collect();
+    let z: f64 = x.iter().map(|v| v.exp()).sum();
+    let expect = (x.iter().map(|v| v * v.exp()).sum::<f64>() / z - x[31]).abs();
+    assert!((norms["pick"].pick - expect).abs() < 1e-5, "{norms:?} against {expect}");
+}

@@ -16,9 +16,10 @@ use crate::provenance::Provenance;
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-use tptf_core::agent::Probe;
+use tptf_core::agent::{GradNorms, Probe};
 use tptf_core::augment::Sample;
 use tptf_core::checkpoint::{self, CheckpointPaths};
 use tptf_core::decode::Labels;
@@ -37,6 +38,10 @@ pub struct Args {
     /// Validation episodes: the train-split episodes after the run's `data.train_episodes`.
     #[arg(long, default_value_t = 5)]
     pub validation: usize,
+    /// Also measure the gradient norm of every parameter block under each loss (the mean over
+    /// the probed steps, batch 1; [`tptf_core::Agent::grad_norms`]).
+    #[arg(long)]
+    pub grad_norms: bool,
     /// Hide the progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -72,6 +77,9 @@ pub struct ProbeMeans {
     pub pick_loss: f64,
     /// Mean place cross-entropy.
     pub place_loss: f64,
+    /// Mean gradient norm of every parameter block under each loss (`--grad-norms`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grad_norms: Option<BTreeMap<String, GradNorms>>,
 }
 
 impl ProbeMeans {
@@ -89,6 +97,7 @@ impl ProbeMeans {
             rotation_exact: mean(&|p| f64::from(u8::from(p.rotation_error_bins == 0))),
             pick_loss: mean(&|p| p.pick_loss),
             place_loss: mean(&|p| p.place_loss),
+            grad_norms: None,
         }
     }
 }
@@ -132,11 +141,17 @@ fn probe_path(run_dir: &Path, iteration: u64) -> PathBuf {
 /// Probes every complete checkpoint of the run.
 pub fn run(args: &Args) -> Result<ProbeSummary> {
     let cfg = ExperimentConfig::from_run_dir(&args.run)?;
-    probe(&cfg, args.validation, args.quiet)
+    probe(&cfg, args.validation, args.grad_norms, args.quiet)
 }
 
-/// Probes every complete checkpoint of `cfg`'s run on `validation` held-out train episodes.
-pub fn probe(cfg: &ExperimentConfig, validation: usize, quiet: bool) -> Result<ProbeSummary> {
+/// Probes every complete checkpoint of `cfg`'s run on `validation` held-out train episodes
+/// (with the gradient norms per block when `grad_norms`).
+pub fn probe(
+    cfg: &ExperimentConfig,
+    validation: usize,
+    grad_norms: bool,
+    quiet: bool,
+) -> Result<ProbeSummary> {
     if validation == 0 {
         bail!("--validation must be >= 1");
     }
@@ -193,7 +208,9 @@ pub fn probe(cfg: &ExperimentConfig, validation: usize, quiet: bool) -> Result<P
     let mut results = Vec::new();
     for &it in &iterations {
         let out = probe_path(&run_dir, it);
-        if let Some(done) = read_probe(&out)?.filter(|p| p.seeds == seeds) {
+        let reusable =
+            |p: &CheckpointProbe| p.seeds == seeds && (!grad_norms || p.means.grad_norms.is_some());
+        if let Some(done) = read_probe(&out)?.filter(reusable) {
             bar.inc(samples.len() as u64);
             results.push((it, done.means));
             continue;
@@ -207,7 +224,21 @@ pub fn probe(cfg: &ExperimentConfig, validation: usize, quiet: bool) -> Result<P
             steps.push(StepProbe { seed: *seed, step: *step, probe });
             bar.inc(1);
         }
-        let means = ProbeMeans::of(&steps);
+        let mut means = ProbeMeans::of(&steps);
+        if grad_norms {
+            let mut sums: BTreeMap<String, GradNorms> = BTreeMap::new();
+            for (seed, _, sample) in &samples {
+                let norms = agent
+                    .grad_norms(sample)
+                    .with_context(|| format!("checkpoint {it}, seed {seed}: gradient norms"))?;
+                for (block, g) in norms {
+                    let sum = sums.entry(block).or_default();
+                    sum.pick += g.pick / samples.len() as f64;
+                    sum.place += g.place / samples.len() as f64;
+                }
+            }
+            means.grad_norms = Some(sums);
+        }
         bar.set_message(format!(
             "iter {it}: pick {:.1} px, place {:.1} px ({:.1} s)",
             means.pick_error_px,
