@@ -135,6 +135,60 @@ def _protocol(grid: Path) -> list[str]:
     return lines + [""]
 
 
+def _group(block: str) -> str:
+    """The part of a model a parameter block belongs to, for the gradient table."""
+    head = block.split(".")[0]
+    if head == "encoder":
+        return "shared encoder"
+    if head in ("pick", "attention"):
+        return "pick head"
+    return "place heads"
+
+
+def _grad_norms(runs: list[Path]) -> list[str]:
+    """Per run and checkpoint with `tptf probe --grad-norms`: the gradient norm of each part of
+    the model (the root of the summed squares of its blocks' norms) under each loss."""
+    rows = []
+    for run in runs:
+        probe = _load(run / "eval" / "probe.json") or {"checkpoints": []}
+        for it, means in probe["checkpoints"]:
+            norms = means.get("grad_norms")
+            if not norms:
+                continue
+            parts: dict[str, list[float]] = {}
+            for block, g in norms.items():
+                acc = parts.setdefault(_group(block), [0.0, 0.0])
+                acc[0] += g["pick"] ** 2
+                acc[1] += g["place"] ** 2
+            cell = {k: (v[0] ** 0.5, v[1] ** 0.5) for k, v in parts.items()}
+            enc = cell.get("shared encoder")
+            ratio = f"{enc[1] / enc[0]:.1f}" if enc and enc[0] > 0 else "-"
+            shown = [
+                f"{cell[k][i]:.3g}" if k in cell else "-"
+                for k, i in [("shared encoder", 0), ("shared encoder", 1), ("pick head", 0)]
+            ]
+            place = f"{cell['place heads'][1]:.3g}" if "place heads" in cell else "-"
+            rows.append(
+                f"| {run.name} | {it} | {shown[0]} | {shown[1]} | {ratio} | {shown[2]} | {place} |"
+            )
+    if not rows:
+        return []
+    return [
+        "",
+        "### Gradient norms per part of the model",
+        "",
+        "`tptf probe --grad-norms --validation 5`: at each checkpoint, the L2 norm of the gradient",
+        "of each part of the model under the pick loss and under the place loss, at batch 1, the",
+        "mean over the probed train-split steps (never test seeds). A part's norm is the root of",
+        "the summed squares of its blocks' norms (`eval/probe.json` has every block).",
+        "",
+        "| run | iteration | encoder, pick loss | encoder, place loss | place / pick | pick head, "
+        "pick loss | place heads, place loss |",
+        "|---|---|---|---|---|---|---|",
+        *rows,
+    ]
+
+
 def main(argv: list[str]) -> int:
     root = Path(argv[1]) if len(argv) > 1 else Path("results/diagnosis")
     grid = Path(argv[2]) if len(argv) > 2 else Path("results/grid/cpu")
@@ -167,6 +221,7 @@ def main(argv: list[str]) -> int:
             f"{prov.get('commit', '?')}; {prov.get('cpu', '?')}, {prov.get('cores', '?')} cores, "
             f"{prov.get('torch_threads', '?')} torch threads"
         )
+    lines += _grad_norms(runs)
     lines += ["", "Runs (command, commit, machine; from each `run.json`):", "", *provenance, ""]
     write_atomic(root / "summary.md", "\n".join(lines))
     print(f"wrote {root / 'summary.md'} ({len(runs)} runs)")
