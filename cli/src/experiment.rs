@@ -44,6 +44,42 @@ use tptf_core::model::PickPlaceModel;
 use tptf_episode::tasks::{is_task, TASKS};
 use tptf_episode::Split;
 
+/// Where a run's tensors live (`device:` in a config, `--device` on the command line).
+///
+/// A checkpoint written on one device loads on any other, and CPU and CUDA runs write the same
+/// files. On the CPU a seeded run is bit-reproducible (for a given torch thread count); on CUDA
+/// it is not (cuDNN picks algorithms, and some backward kernels accumulate with atomics in a
+/// varying order), so two CUDA runs of one config agree only to rounding.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum DeviceChoice {
+    /// The CPU.
+    #[default]
+    Cpu,
+    /// The first CUDA GPU; an error when there is none.
+    Cuda,
+    /// The first CUDA GPU when there is one, else the CPU.
+    Auto,
+}
+
+impl DeviceChoice {
+    /// The device this choice means on this machine.
+    pub fn resolve(self) -> Result<tch::Device> {
+        Ok(match self {
+            DeviceChoice::Cpu => tch::Device::Cpu,
+            DeviceChoice::Cuda if !tch::Cuda::is_available() => {
+                bail!("device cuda: CUDA is not available on this machine (use cpu or auto)")
+            }
+            DeviceChoice::Cuda => tch::Device::Cuda(0),
+            DeviceChoice::Auto => tch::Device::cuda_if_available(),
+        })
+    }
+
+    fn is_cpu(&self) -> bool {
+        *self == DeviceChoice::Cpu
+    }
+}
+
 /// What a run's numbers may be compared with: a label stored with every result.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -94,6 +130,9 @@ pub struct ExperimentConfig {
     pub train: TrainConfig,
     /// Evaluation.
     pub eval: EvalConfig,
+    /// Where training and evaluation run (default cpu; `--device` overrides it).
+    #[serde(default, skip_serializing_if = "DeviceChoice::is_cpu")]
+    pub device: DeviceChoice,
 }
 
 /// The tasks of a multi-task run and the sampler's block size (thesis §3.5, Algorithm 1).
@@ -290,11 +329,11 @@ impl ExperimentConfig {
         Ok(cfg)
     }
 
-    /// Builds the config's model with fresh weights on the CPU, libtorch's generator seeded by
-    /// the run seed (the only use of that generator in a run).
+    /// Builds the config's model with fresh weights on its [`DeviceChoice`], libtorch's
+    /// generator seeded by the run seed (the only use of that generator in a run).
     pub fn build_model(&self) -> Result<Box<dyn PickPlaceModel>> {
         tch::manual_seed(self.train.seed as i64);
-        self.model.build(tch::Device::Cpu)
+        self.model.build(self.device.resolve()?)
     }
 
     /// The run directory.

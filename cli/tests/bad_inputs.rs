@@ -60,6 +60,7 @@ fn bad_configs_are_refused_naming_the_file_and_field_and_write_nothing() {
     let good = std::fs::read_to_string(tiny_train_config(&dir, "good", TINY_TPTF, 10, 5)).unwrap();
     let cases: &[(&str, &str, &str, &str)] = &[
         ("unknown field", "workers: 1", "workers: 1\nworkres: 2", "workres"),
+        ("unknown device", "workers: 1", "workers: 1\ndevice: gpu", "device"),
         ("wrong type", "iterations: 10", "iterations: ten", "iterations"),
         ("zero iterations", "iterations: 10", "iterations: 0", "train.iterations"),
         ("negative iterations", "iterations: 10", "iterations: -10", "iterations"),

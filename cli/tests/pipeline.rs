@@ -430,3 +430,39 @@ fn scenes_draws_the_first_observation_of_every_task_beside_its_name() {
     assert_eq!(record["seed"], 3);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn the_device_comes_from_the_config_or_the_flag_and_a_run_resumes_on_another_device() {
+    let dir = scratch("device");
+    synthetic_dataset(&dir.join("data"), 3);
+    let config = tiny_train_config(&dir, "run", TINY_TRANSPORTER, 10, 5);
+    let train = |extra: &[&str]| {
+        let mut c = tptf();
+        c.args(["train", "--quiet", "--config"]).arg(&config).args(extra);
+        c
+    };
+    // CUDA asked for where there is none: refused before anything is written.
+    if !tch::Cuda::is_available() {
+        let out = train(&["--device", "cuda"]).output().unwrap();
+        assert!(!out.status.success());
+        assert!(String::from_utf8_lossy(&out.stderr).contains("CUDA is not available"), "{out:?}");
+        assert!(!dir.join("runs/run/checkpoints").exists(), "a refused run wrote checkpoints");
+    }
+    // `auto` trains on whatever there is; the loss log names the device.
+    let run = dir.join("runs/run");
+    let killed = train_and_kill(&config, &run, 7, 10);
+    assert!(killed >= 5, "killed before the first checkpoint");
+    run_ok(&mut train(&["--device", "auto"]));
+    let log = std::fs::read_to_string(run.join("loss.csv")).unwrap();
+    let expected = if tch::Cuda::is_available() { "device cuda" } else { "device cpu" };
+    assert!(log.lines().last().is_some() && log.contains(expected), "{log}");
+    // A config's `device:` field is read, and a run directory does not belong to one device.
+    let text = std::fs::read_to_string(&config)
+        .unwrap()
+        .replace("workers: 1\n", "workers: 1\ndevice: auto\n");
+    std::fs::write(&config, text.replace("iterations: 10", "iterations: 15")).unwrap();
+    run_ok(&mut train(&[]));
+    let resolved = std::fs::read_to_string(run.join("config.yaml")).unwrap();
+    assert!(resolved.contains("device: auto"), "{resolved}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

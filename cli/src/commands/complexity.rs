@@ -7,6 +7,7 @@
 //! included, which is what a GPU monitor shows during training).
 
 use crate::config::{ModelConfig, MODEL_NAMES};
+use crate::experiment::DeviceChoice;
 use crate::provenance::Provenance;
 use anyhow::{bail, Context, Result};
 use serde::Serialize;
@@ -43,9 +44,9 @@ pub struct Args {
     /// Skip the peak-memory measurement (it runs real training steps).
     #[arg(long)]
     pub no_memory: bool,
-    /// Device for the memory measurement: `cpu`, `cuda` or `auto`.
-    #[arg(long, default_value = "auto")]
-    pub device: String,
+    /// Device for the memory measurement.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub device: DeviceChoice,
 }
 
 /// Peak memory of training steps.
@@ -114,20 +115,6 @@ pub struct Report {
     pub models: Vec<ModelReport>,
 }
 
-fn device(name: &str) -> Result<Device> {
-    Ok(match name {
-        "cpu" => Device::Cpu,
-        "cuda" => {
-            if !tch::Cuda::is_available() {
-                bail!("--device cuda: CUDA is not available");
-            }
-            Device::Cuda(0)
-        }
-        "auto" => Device::cuda_if_available(),
-        other => bail!("--device: expected cpu, cuda or auto, got `{other}`"),
-    })
-}
-
 /// Builds the report.
 pub fn report(args: &Args) -> Result<Report> {
     let names: Vec<String> = if args.model.is_empty() {
@@ -135,7 +122,7 @@ pub fn report(args: &Args) -> Result<Report> {
     } else {
         args.model.clone()
     };
-    let dev = device(&args.device)?;
+    let dev = args.device.resolve()?;
     let mut models = Vec::new();
     for name in &names {
         if !MODEL_NAMES.contains(&name.as_str()) {
@@ -241,7 +228,11 @@ fn peak_memory(cfg: &ModelConfig, h: i64, w: i64, dev: Device) -> Result<Memory>
 fn peak_memory_in_child(name: &str, args: &Args) -> Result<Memory> {
     let exe = std::env::current_exe().context("locating the tptf executable")?;
     let out = std::process::Command::new(&exe)
-        .args(["complexity", "--json", "--model", name, "--device", &args.device])
+        .args(["complexity", "--json", "--model", name, "--device"])
+        .arg(
+            clap::ValueEnum::to_possible_value(&args.device)
+                .map_or_else(|| "auto".to_string(), |v| v.get_name().to_string()),
+        )
         .arg("--configs")
         .arg(&args.configs)
         .args(["--height", &args.height.to_string(), "--width", &args.width.to_string()])

@@ -49,6 +49,9 @@ pub struct Args {
     /// Test episodes per checkpoint (default: the config's `eval.episodes`).
     #[arg(long)]
     pub episodes: Option<usize>,
+    /// Device (default: the config's `device`, else cpu).
+    #[arg(long, value_enum)]
+    pub device: Option<crate::experiment::DeviceChoice>,
     /// Hide the progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -180,7 +183,8 @@ fn eval_path(dir: &Path, iteration: u64) -> PathBuf {
 
 /// Evaluates the run's checkpoints and writes the summary.
 pub fn run(args: &Args) -> Result<RunSummary> {
-    let cfg = ExperimentConfig::from_run_dir(&args.run)?;
+    let mut cfg = ExperimentConfig::from_run_dir(&args.run)?;
+    cfg.device = args.device.unwrap_or(cfg.device);
     let workers = args.workers.unwrap_or(cfg.workers);
     let episodes = args.episodes.unwrap_or(cfg.eval.episodes);
     evaluate(&cfg, workers, episodes, args.quiet)
@@ -288,7 +292,7 @@ pub fn evaluate(
                 score: Score::of(&episodes),
                 seconds,
                 episodes,
-                provenance: Some(Provenance::collect(tch::Device::Cpu)),
+                provenance: Some(Provenance::collect(cfg.device.resolve()?)),
             };
             write_atomic(&out, (serde_json::to_string_pretty(&eval)? + "\n").as_bytes())?;
             results.push(eval);
@@ -306,7 +310,7 @@ pub fn evaluate(
             all: Aggregate::of(&results),
             episodes_per_minute: (ran > 0).then(|| ran as f64 * 60.0 / ran_seconds),
             workers,
-            provenance: Provenance::collect(tch::Device::Cpu),
+            provenance: Provenance::collect(cfg.device.resolve()?),
         };
         let scores: Vec<(u64, f64, f64)> =
             summary.checkpoints.iter().map(|(it, s)| (*it, s.mean_percent, s.sd_percent)).collect();
@@ -337,7 +341,7 @@ pub fn evaluate(
         tasks: summaries,
         checkpoints,
         episodes_per_minute: (ran > 0).then(|| ran as f64 * 60.0 / ran_seconds),
-        provenance: Provenance::collect(tch::Device::Cpu),
+        provenance: Provenance::collect(cfg.device.resolve()?),
     };
     let eval_dir = run_dir.join("eval");
     let scores: Vec<(u64, f64, f64)> =

@@ -38,6 +38,9 @@ pub struct Args {
     /// Validation episodes: the train-split episodes after the run's `data.train_episodes`.
     #[arg(long, default_value_t = 5)]
     pub validation: usize,
+    /// Device (default: the config's `device`, else cpu).
+    #[arg(long, value_enum)]
+    pub device: Option<crate::experiment::DeviceChoice>,
     /// Also measure the gradient norm of every parameter block under each loss (the mean over
     /// the probed steps, batch 1; [`tptf_core::Agent::grad_norms`]).
     #[arg(long)]
@@ -140,7 +143,8 @@ fn probe_path(run_dir: &Path, iteration: u64) -> PathBuf {
 
 /// Probes every complete checkpoint of the run.
 pub fn run(args: &Args) -> Result<ProbeSummary> {
-    let cfg = ExperimentConfig::from_run_dir(&args.run)?;
+    let mut cfg = ExperimentConfig::from_run_dir(&args.run)?;
+    cfg.device = args.device.unwrap_or(cfg.device);
     probe(&cfg, args.validation, args.grad_norms, args.quiet)
 }
 
@@ -250,7 +254,7 @@ pub fn probe(
             seeds: seeds.clone(),
             means: means.clone(),
             steps,
-            provenance: Provenance::collect(tch::Device::Cpu),
+            provenance: Provenance::collect(cfg.device.resolve()?),
         };
         write_atomic(&out, (serde_json::to_string_pretty(&record)? + "\n").as_bytes())?;
         results.push((it, means));
@@ -262,7 +266,7 @@ pub fn probe(
         scale: cfg.scale,
         seeds,
         checkpoints: results,
-        provenance: Provenance::collect(tch::Device::Cpu),
+        provenance: Provenance::collect(cfg.device.resolve()?),
     };
     let path = run_dir.join("eval").join("probe.json");
     write_atomic(&path, (serde_json::to_string_pretty(&summary)? + "\n").as_bytes())?;

@@ -22,6 +22,9 @@ pub struct Args {
     /// Copy the run's small outputs (config, losses, scores, summary) here.
     #[arg(long)]
     pub results: Option<PathBuf>,
+    /// Device (default: the config's `device`, else cpu).
+    #[arg(long, value_enum)]
+    pub device: Option<crate::experiment::DeviceChoice>,
     /// Hide progress bars.
     #[arg(long)]
     pub quiet: bool,
@@ -55,7 +58,8 @@ pub struct RunReport {
 
 /// Runs every stage and prints the success rate.
 pub fn run(args: &Args) -> Result<RunReport> {
-    let cfg = ExperimentConfig::from_yaml_file(&args.config)?;
+    let mut cfg = ExperimentConfig::from_yaml_file(&args.config)?;
+    cfg.device = args.device.unwrap_or(cfg.device);
     let start = Instant::now();
     let mut demos = Vec::new();
     for job in demos::for_config(&cfg, args.quiet) {
@@ -87,7 +91,7 @@ pub fn run(args: &Args) -> Result<RunReport> {
             total_seconds: start.elapsed().as_secs_f64(),
         },
         summary,
-        provenance: Provenance::collect(tch::Device::Cpu),
+        provenance: Provenance::collect(cfg.device.resolve()?),
     };
     let run_json = serde_json::to_string_pretty(&report)? + "\n";
     write_atomic(&cfg.run_dir().join("run.json"), run_json.as_bytes())?;

@@ -38,6 +38,9 @@ pub struct Args {
     /// Experiment config (YAML).
     #[arg(long)]
     pub config: PathBuf,
+    /// Device (default: the config's `device`, else cpu).
+    #[arg(long, value_enum)]
+    pub device: Option<crate::experiment::DeviceChoice>,
     /// Hide the progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -63,6 +66,8 @@ pub fn claim_run_dir(cfg: &ExperimentConfig, run_dir: &Path) -> Result<()> {
             c.train.iterations = 0;
             c.eval = cfg.eval.clone();
             c.workers = cfg.workers;
+            // Nor is where it runs: a checkpoint resumes on any device.
+            c.device = cfg.device;
             c
         };
         if same_run(&old) != same_run(cfg) {
@@ -114,7 +119,8 @@ enum Sampler {
 
 /// Runs (or resumes) training.
 pub fn run(args: &Args) -> Result<Report> {
-    let cfg = ExperimentConfig::from_yaml_file(&args.config)?;
+    let mut cfg = ExperimentConfig::from_yaml_file(&args.config)?;
+    cfg.device = args.device.unwrap_or(cfg.device);
     train(&cfg, args.quiet)
 }
 
@@ -191,7 +197,8 @@ pub fn train(cfg: &ExperimentConfig, quiet: bool) -> Result<Report> {
         }
     };
     let header = if cfg.multi_task.is_some() { MULTI_TASK_LOSS_HEADER } else { LOSS_HEADER };
-    let mut log = open_loss_log(&run_dir.join("loss.csv"), header, start)?;
+    let device = cfg.device.resolve()?;
+    let mut log = open_loss_log(&run_dir.join("loss.csv"), header, start, device)?;
     let total = cfg.train.iterations;
     let schedule = checkpoint::schedule(total, cfg.train.interval);
     let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(total) };
@@ -285,8 +292,13 @@ fn preload(
 /// (rows written after the checkpoint a resumed run starts from). The file starts with one
 /// `#` comment line per training call that wrote it (commit, machine, first iteration), then
 /// the CSV header and rows (`numpy.loadtxt` and `pandas.read_csv(comment="#")` skip them).
-fn open_loss_log(path: &Path, header: &str, keep: u64) -> Result<std::fs::File> {
-    let p = Provenance::collect(tch::Device::Cpu);
+fn open_loss_log(
+    path: &Path,
+    header: &str,
+    keep: u64,
+    device: tch::Device,
+) -> Result<std::fs::File> {
+    let p = Provenance::collect(device);
     let mut comments = Vec::new();
     let mut rows = vec![header.to_string()];
     let columns = header.split(',').count();

@@ -43,6 +43,9 @@ pub struct Args {
     /// Output PNG (default: `<run>/viz/<task>-<seed>-iter-<N>.png`); a JSON goes beside it.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Device (default: the config's `device`, else cpu).
+    #[arg(long, value_enum)]
+    pub device: Option<crate::experiment::DeviceChoice>,
 }
 
 /// The JSON written beside a `tptf viz` PNG.
@@ -81,7 +84,8 @@ fn first_scene(worker: &mut Worker, fusion: &Fusion, task: &str, seed: u64) -> R
 
 /// Runs `tptf viz`; returns the PNG written.
 pub fn run(args: &Args) -> Result<PathBuf> {
-    let cfg = ExperimentConfig::from_run_dir(&args.run)?;
+    let mut cfg = ExperimentConfig::from_run_dir(&args.run)?;
+    cfg.device = args.device.unwrap_or(cfg.device);
     let tasks = cfg.tasks();
     let task = match &args.task {
         Some(t) if tasks.contains(t) => t.clone(),
@@ -144,7 +148,7 @@ pub fn run(args: &Args) -> Result<PathBuf> {
         action: maps.action,
         pick: (maps.pick_pixel, at(&maps.pick, maps.pick_pixel)),
         place: (place, maps.place_index.rotation, at(&maps.place, place)),
-        provenance: Provenance::collect(tch::Device::Cpu),
+        provenance: Provenance::collect(cfg.device.resolve()?),
     };
     let json = serde_json::to_string_pretty(&record)? + "\n";
     write_atomic(&out, &img.png()?)?;
