@@ -484,6 +484,41 @@ fn json_number(v: &serde_json::Value, path: &str) -> Option<f64> {
     path.split('/').fold(v.clone(), |v, k| v[k].clone()).as_f64()
 }
 
+/// A model's size and cost for the model-size figure (Table 4.4): ours as counted in the newest
+/// complexity report (paper-size models) and the thesis's Table 4.3 row.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ModelSize {
+    /// Parameters, millions (ours).
+    pub params_m: f64,
+    /// Forward GFLOPs under the thesis's convention (ours).
+    pub forward_gflops: f64,
+    /// The thesis's parameters, millions.
+    pub thesis_params_m: f64,
+    /// The thesis's forward GFLOPs.
+    pub thesis_forward_gflops: f64,
+}
+
+/// Every model's [`ModelSize`] from the newest complexity report in `dir` (empty without one).
+pub fn model_sizes(dir: &Path) -> Result<BTreeMap<String, ModelSize>> {
+    let Some((_, report)) = complexity_report(dir)? else { return Ok(BTreeMap::new()) };
+    let mut out = BTreeMap::new();
+    for m in report["models"].as_array().into_iter().flatten() {
+        let th = &m["thesis_table_4_3"];
+        let size = (|| {
+            Some(ModelSize {
+                params_m: json_number(m, "params_m")?,
+                forward_gflops: json_number(m, "thesis_convention/forward_gflops")?,
+                thesis_params_m: json_number(th, "params_m")?,
+                thesis_forward_gflops: json_number(th, "forward_gflops")?,
+            })
+        })();
+        if let (Some(name), Some(size)) = (m["model"].as_str(), size) {
+            out.insert(name.to_string(), size);
+        }
+    }
+    Ok(out)
+}
+
 /// Table 4.3 as bars (`paper/figures/table-4.3.svg`): per column, ours beside the thesis's for
 /// every model (None when there is no report).
 pub fn complexity_figure(dir: &Path) -> Result<Option<String>> {
@@ -578,14 +613,112 @@ pub fn render_complexity(dir: &Path) -> Result<Option<(String, String, String)>>
 /// one panel per demo count (Table 4.2's ablation). Each model is a solid line of our numbers
 /// (95% intervals as error bars; the label names the scales behind them) and a thin line with
 /// hollow markers of the thesis's. Other tables get no figure.
-pub fn table_figures(spec: &TableSpec, rows: &[Row]) -> Result<Vec<(String, String)>> {
-    table_figure_panels(spec, rows)
+pub fn table_figures(
+    spec: &TableSpec,
+    rows: &[Row],
+    sizes: &BTreeMap<String, ModelSize>,
+) -> Result<Vec<(String, String)>> {
+    let mut figures = table_figure_panels(spec, rows);
+    figures.extend(size_figure_panels(spec, rows, sizes));
+    figures
         .into_iter()
         .map(|(file, title, panels)| {
             let cols = if panels.len() > 4 { 3 } else { panels.len().min(2) };
             Ok((file, crate::plot::panels_svg(&title, &panels, cols)?))
         })
         .collect()
+}
+
+/// The model-size figure of a table whose rows compare models at one demo count across
+/// trainings (Table 4.4): success against parameters and against forward GFLOPs, one panel
+/// per aggregate and axis, one series per training (single-task, each κ), a point per model.
+/// The thesis's points sit at the thesis's Table 4.3 sizes; ours only for paper-scale cells,
+/// at our counted sizes (a reduced scale trains smaller models than the ones counted).
+pub fn size_figure_panels(
+    spec: &TableSpec,
+    rows: &[Row],
+    sizes: &BTreeMap<String, ModelSize>,
+) -> Vec<(String, String, Vec<crate::plot::Panel>)> {
+    use crate::plot::{Panel, Point, Series};
+    if !(spec.single_task && !spec.kappa.is_empty()) || spec.per_task || sizes.is_empty() {
+        return Vec::new();
+    }
+    let trainings: Vec<Option<u64>> =
+        std::iter::once(None).chain(spec.kappa.iter().map(|&k| Some(k))).collect();
+    let mut panels = Vec::new();
+    for &over in &spec.aggregates {
+        for (axis, ours_x, thesis_x) in [
+            (
+                "parameters (M)",
+                (|s: &ModelSize| s.params_m) as fn(&ModelSize) -> f64,
+                (|s: &ModelSize| s.thesis_params_m) as fn(&ModelSize) -> f64,
+            ),
+            (
+                "forward GFLOPs",
+                |s: &ModelSize| s.forward_gflops,
+                |s: &ModelSize| s.thesis_forward_gflops,
+            ),
+        ] {
+            let mut series = Vec::new();
+            for (k, kappa) in trainings.iter().enumerate() {
+                let name = kappa.map_or("single-task".to_string(), |k| format!("multi-task κ={k}"));
+                let of =
+                    |r: &&Row| r.kappa == *kappa && r.over == over && sizes.contains_key(&r.model);
+                let mut ours: Vec<Point> = rows
+                    .iter()
+                    .filter(of)
+                    .filter_map(|r| {
+                        let o = r.ours.as_ref().filter(|o| o.scale == Scale::Paper)?;
+                        Some(Point {
+                            x: ours_x(&sizes[&r.model]),
+                            y: o.mean,
+                            interval: Some(o.interval),
+                        })
+                    })
+                    .collect();
+                let mut thesis: Vec<Point> = rows
+                    .iter()
+                    .filter(of)
+                    .filter_map(|r| {
+                        r.thesis.map(|t| Point {
+                            x: thesis_x(&sizes[&r.model]),
+                            y: t.mean,
+                            interval: None,
+                        })
+                    })
+                    .collect();
+                for (points, reference, label) in [
+                    (&mut ours, false, format!("{name} (paper scale)")),
+                    (&mut thesis, true, format!("{name} (thesis)")),
+                ] {
+                    points.sort_by(|a, b| a.x.total_cmp(&b.x));
+                    if !points.is_empty() {
+                        series.push(Series { label, colour: k, reference, points: points.clone() });
+                    }
+                }
+            }
+            // The model at each of the thesis's sizes, staggered so that close ones stay legible.
+            let mut at: Vec<(f64, &String)> = sizes.iter().map(|(m, s)| (thesis_x(s), m)).collect();
+            at.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let notes = at
+                .iter()
+                .enumerate()
+                .map(|(i, (x, m))| (*x, 34.0 + 5.0 * (i % 2) as f64, m.to_string()))
+                .collect();
+            panels.push(Panel {
+                title: format!("{} ({})", axis, over.label()),
+                x_desc: axis.into(),
+                y_desc: format!("success across tasks, {} (%)", over.label()),
+                log_x: true,
+                reference_y: None,
+                series,
+                notes,
+            });
+        }
+    }
+    let title =
+        format!("Table {}: success against model size (the thesis's Table 4.3 sizes)", spec.table);
+    vec![(format!("table-{}-size.svg", spec.table.to_lowercase()), title, panels)]
 }
 
 /// What [`table_figures`] draws: per figure its file name, title and panels.
@@ -691,6 +824,7 @@ pub fn table_figure_panels(
                     log_x: true,
                     reference_y: None,
                     series,
+                    notes: Vec::new(),
                 }
             })
             .collect();

@@ -193,6 +193,7 @@ pub fn score_curves(path: &Path, title: &str, series: &[ScoreSeries]) -> Result<
         y_desc: "mean total reward on test episodes (%)".into(),
         log_x: false,
         reference_y: Some(80.0),
+        notes: Vec::new(),
         series: series
             .iter()
             .map(|(label, points)| Series {
@@ -249,6 +250,8 @@ pub struct Panel {
     pub reference_y: Option<f64>,
     /// The lines.
     pub series: Vec<Series>,
+    /// Text drawn at `(x, y)` (x before any log transform), e.g. the model at each size.
+    pub notes: Vec<(f64, f64, String)>,
 }
 
 /// A figure of panels on a grid of `cols` columns, each a 0–105% chart of its series (mean
@@ -343,6 +346,11 @@ where
             }))
             .map_err(|e| anyhow!("plot: {e}"))?;
     }
+    chart
+        .draw_series(panel.notes.iter().map(|(x, y, text)| {
+            Text::new(text.clone(), (fx(*x), *y), ("sans-serif", 10).into_font())
+        }))
+        .map_err(|e| anyhow!("plot: {e}"))?;
     if !panel.series.is_empty() {
         chart
             .configure_series_labels()

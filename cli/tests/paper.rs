@@ -173,11 +173,49 @@ fn table_figures_draw_our_cells_beside_the_thesiss_against_demos_and_kappa() {
         assert_eq!(xs, [1.0, 10.0, 100.0], "{table}: the thesis's κ");
     }
     // Rendered: an SVG naming both series.
-    let svg = &table_figures(&spec, &rows).unwrap()[0].1;
+    let svg = &table_figures(&spec, &rows, &Default::default()).unwrap()[0].1;
     assert!(
         svg.starts_with("<svg")
             && svg.contains("sptptf (paper scale)")
             && svg.contains("sptptf (thesis)")
     );
+    std::fs::remove_dir_all(&root).unwrap();
+}
+
+#[test]
+fn the_model_size_figure_puts_the_thesiss_points_at_the_thesiss_sizes() {
+    use tptf_cli::paper::{size_figure_panels, ModelSize};
+    let root = common::scratch("paper-size");
+    let mut results = Results::new(&root.join("grid"));
+    let spec = TableSpec::from_yaml_file(&configs().join("tables/4.4.yaml")).unwrap();
+    let rows = table_rows(&spec, &configs().join("tables"), &mut results).unwrap();
+    let size = |p: f64, g: f64| ModelSize {
+        params_m: p + 1.0,
+        forward_gflops: g + 1.0,
+        thesis_params_m: p,
+        thesis_forward_gflops: g,
+    };
+    let sizes: std::collections::BTreeMap<String, ModelSize> = [
+        ("tptf", size(23.0, 47.0)),
+        ("tptf-xs", size(10.0, 21.0)),
+        ("sptptf", size(15.0, 14.0)),
+        ("transporter", size(29.0, 139.0)),
+    ]
+    .into_iter()
+    .map(|(m, s)| (m.to_string(), s))
+    .collect();
+    let figures = size_figure_panels(&spec, &rows, &sizes);
+    assert_eq!(figures.len(), 1);
+    let (file, _, panels) = &figures[0];
+    assert_eq!(file, "table-4.4-size.svg");
+    assert_eq!(panels.len(), 4, "params and GFLOPs, for each of all and L4");
+    let params = &panels[0];
+    let single = params.series.iter().find(|s| s.label == "single-task (thesis)").unwrap();
+    assert_eq!(single.points.iter().map(|p| p.x).collect::<Vec<_>>(), [10.0, 15.0, 23.0, 29.0]);
+    assert_eq!(params.series.len(), 4, "single-task and three κ, all the thesis's: no run here");
+    assert_eq!(params.notes.len(), 4, "each model named at its size");
+    // Other tables get no size figure.
+    let spec41 = TableSpec::from_yaml_file(&configs().join("tables/4.1.yaml")).unwrap();
+    assert!(size_figure_panels(&spec41, &rows, &sizes).is_empty());
     std::fs::remove_dir_all(&root).unwrap();
 }

@@ -38,6 +38,7 @@ pub fn run(args: &Args) -> Result<()> {
          | table | what | cells with a run | files |\n|---|---|---|---|\n",
     );
     let complexity = args.results.join("complexity");
+    let sizes = paper::model_sizes(&complexity)?;
     for spec in &specs {
         let id = spec.table.to_lowercase();
         let (md, csv, tex, have, figures) = if spec.complexity {
@@ -53,7 +54,7 @@ pub fn run(args: &Args) -> Result<()> {
             let rows = paper::table_rows(spec, &tables_dir, &mut results)?;
             let have = rows.iter().filter(|r| r.ours.is_some()).count();
             let (md, csv, tex) = paper::render(spec, &rows);
-            let figures = paper::table_figures(spec, &rows)?;
+            let figures = paper::table_figures(spec, &rows, &sizes)?;
             (md, csv, tex, format!("{have} of {}", rows.len()), figures)
         };
         for (ext, text) in [("md", md), ("csv", csv), ("tex", tex)] {
