@@ -640,7 +640,7 @@ pub fn size_figure_panels(
     sizes: &BTreeMap<String, ModelSize>,
 ) -> Vec<(String, String, Vec<crate::plot::Panel>)> {
     use crate::plot::{Panel, Point, Series};
-    if !(spec.single_task && !spec.kappa.is_empty()) || spec.per_task || sizes.is_empty() {
+    if !spec.single_task || spec.kappa.is_empty() || spec.per_task || sizes.is_empty() {
         return Vec::new();
     }
     let trainings: Vec<Option<u64>> =
