@@ -42,7 +42,8 @@ pytest: setup
 
 ## The slow tests, run apart from `make test`: fault injection (workers killed at random
 ## during an evaluation and a demo collection, a full disk during an evaluation;
-## docs/faults.md) and the ten-task scene figure. About five minutes on 2 cores.
+## docs/faults.md), the ten-task scene figure and a SLURM array task requeued mid-training.
+## About ten minutes on 2 cores.
 test-slow: setup
 	$(CARGO) test -p tptf-cli -- --ignored --nocapture --test-threads 1
 

@@ -116,3 +116,146 @@ fn the_smoke_grid_through_slurm_matches_the_local_executor_episode_by_episode() 
     drop(cluster);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The poll of `squeue` for `job` until it has left the queue (or `limit` passes).
+fn wait_for_queue_to_empty(job: &str, conf: &Path, limit: std::time::Duration) {
+    let start = std::time::Instant::now();
+    loop {
+        let out = Command::new("squeue")
+            .args(["-h", "-j", job])
+            .env("SLURM_CONF", conf)
+            .output()
+            .unwrap();
+        if out.status.success() && String::from_utf8_lossy(&out.stdout).trim().is_empty() {
+            return;
+        }
+        assert!(start.elapsed() < limit, "job {job} still queued after {limit:?}");
+        std::thread::sleep(std::time::Duration::from_millis(500));
+    }
+}
+
+/// Every file of a run's `checkpoints/` with its bytes.
+fn checkpoints(run: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(run.join("checkpoints"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .map(|p| {
+            (p.file_name().unwrap().to_string_lossy().into_owned(), std::fs::read(&p).unwrap())
+        })
+        .collect();
+    files.sort();
+    files
+}
+
+/// The loss log's rows without their wall times.
+fn loss_rows(run: &Path) -> Vec<String> {
+    std::fs::read_to_string(run.join("loss.csv"))
+        .unwrap()
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(|l| l.rsplit_once(',').map_or(l, |(kept, _)| kept).to_string())
+        .collect()
+}
+
+#[test]
+#[ignore = "slow (a SLURM array task requeued in the middle of training): make test-slow"]
+fn a_requeued_array_task_resumes_from_its_checkpoint_to_the_uninterrupted_result() {
+    let dir = scratch("slurm-requeue");
+    // The smoke grid's Table 4.1, cut to one run long enough to be requeued mid-training: the
+    // Transporter on block-insertion, 100 iterations with a checkpoint every 20. Both executors
+    // give it one torch thread (the thread count changes the rounding).
+    let configs = dir.join("configs");
+    let copied =
+        Command::new("cp").arg("-r").arg(common::repo().join("configs")).arg(&configs).status();
+    assert!(copied.unwrap().success());
+    let scale = configs.join("grid/smoke.yaml");
+    let text = std::fs::read_to_string(&scale).unwrap();
+    let text = text
+        .replace("tasks: [block-insertion, place-red-in-green]", "tasks: [block-insertion]")
+        .replace("iterations: 4\ninterval: 2", "iterations: 100\ninterval: 20");
+    assert!(text.contains("iterations: 100"), "the smoke scale's schedule moved: {text}");
+    std::fs::write(&scale, text).unwrap();
+    let table = configs.join("tables/4.1.yaml");
+    let text = std::fs::read_to_string(&table).unwrap();
+    std::fs::write(
+        &table,
+        text.replace("models: [tptf, sptptf, transporter]", "models: [transporter]"),
+    )
+    .unwrap();
+    let data = dir.join("data");
+    let grid = |sub: &str, root: &Path| {
+        let mut c = tptf();
+        c.args(["grid", sub, "--scale", "smoke", "--tables", "4.1", "--configs"])
+            .arg(&configs)
+            .arg("--runs")
+            .arg(root.join("runs"))
+            .arg("--results")
+            .arg(root.join("results"))
+            .arg("--data")
+            .arg(&data);
+        c
+    };
+    let (local, slurm) = (dir.join("local"), dir.join("slurm"));
+    run_ok(grid("run", &local).args(["--executor", "local", "--jobs", "2"]));
+    let name = "smoke-transporter-block-insertion-1";
+    let reference = local.join("runs").join(name);
+    assert_eq!(checkpoints(&reference).len(), 5 * 3, "five complete checkpoints");
+
+    let cluster = Cluster::start(&dir.join("cluster"));
+    let profile = common::repo().join("configs/slurm/local.yaml");
+    let out = run_ok(
+        grid("run", &slurm)
+            .args(["--executor", "slurm", "--profile"])
+            .arg(&profile)
+            .env("SLURM_CONF", cluster.conf()),
+    );
+    assert!(out.contains("submitted 1 runs as SLURM array job"), "{out}");
+    let submissions = std::fs::read_to_string(slurm.join("runs/slurm/submissions.jsonl")).unwrap();
+    let job = serde_json::from_str::<serde_json::Value>(submissions.lines().last().unwrap())
+        .unwrap()["job"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    // Requeue the task once its first checkpoint is complete and training goes on.
+    let run = slurm.join("runs").join(name);
+    let start = std::time::Instant::now();
+    while !run.join("checkpoints/iter-000020.json").exists() {
+        assert!(
+            start.elapsed().as_secs() < 600,
+            "the array task never reached its first checkpoint"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    let requeue = Command::new("scontrol")
+        .args(["requeue", &format!("{job}_0")])
+        .env("SLURM_CONF", cluster.conf())
+        .output()
+        .unwrap();
+    assert!(requeue.status.success(), "scontrol requeue: {requeue:?}");
+    let at_requeue = loss_rows(&run).len();
+    wait_for_queue_to_empty(&job, &cluster.conf(), std::time::Duration::from_secs(900));
+    let log = std::fs::read_to_string(slurm.join("runs/logs").join(format!("{name}.log"))).unwrap();
+    assert!(log.contains("(restart 1)"), "the task did not run again:\n{log}");
+    assert!(at_requeue < 100, "requeued after training had finished ({at_requeue} rows)");
+    let mut resumed = log
+        .lines()
+        .filter_map(|l| l.split("resumed from ").nth(1)?.trim_end_matches(')').parse::<u64>().ok());
+    assert!(resumed.any(|it| it > 0), "the rerun did not resume from a checkpoint:\n{log}");
+    let status = run_ok(grid("status", &slurm).env("SLURM_CONF", cluster.conf()));
+    assert!(status.contains("1 runs: 1 done"), "{status}");
+    let (got, want) = (checkpoints(&run), checkpoints(&reference));
+    assert_eq!(
+        got.iter().map(|f| &f.0).collect::<Vec<_>>(),
+        want.iter().map(|f| &f.0).collect::<Vec<_>>()
+    );
+    for ((name, a), (_, b)) in got.iter().zip(&want) {
+        assert!(a == b, "{name} differs from the uninterrupted run's");
+    }
+    assert_eq!(
+        loss_rows(&run),
+        loss_rows(&reference),
+        "the loss log differs from the uninterrupted run's"
+    );
+    drop(cluster);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
