@@ -135,6 +135,40 @@ def _protocol(grid: Path) -> list[str]:
     return lines + [""]
 
 
+def _before_after(root: Path, grid: Path) -> list[str]:
+    """The fix's before/after at the CPU protocol's width: each `<model>-half-...-none` run
+    (raw place logits) beside the protocol run (scaled), checkpoint by checkpoint."""
+    rows = []
+    for model in MODELS:
+        before = root / f"{model}-half-block-insertion-none"
+        after = grid / f"cpu-{model}-block-insertion-10"
+        if not (before / "eval").exists() or not (after / "eval").exists():
+            continue
+        b = {e["iteration"]: e["score"]["mean_percent"] for e in _checkpoints(before)}
+        a = {e["iteration"]: e["score"]["mean_percent"] for e in _checkpoints(after)}
+        its = sorted(b)
+        rows.append(f"| {model} | none (before) | " + " | ".join(f"{b[i]:.0f}" for i in its) + " |")
+        rows.append(
+            f"| {model} | inv-sqrt-d (after) | "
+            + " | ".join(f"{a[i]:.0f}" if i in a else "-" for i in its)
+            + " |"
+        )
+    if not rows:
+        return []
+    return [
+        "",
+        "### Before and after the place-logit scale, at the protocol's width",
+        "",
+        "Test score (%) at each checkpoint of two runs identical but for `transport.logit_scale`:",
+        "`results/diagnosis/<model>-half-block-insertion-none` (750 iterations) and the protocol run",
+        "`results/grid/cpu/cpu-<model>-block-insertion-10` (its first checkpoints).",
+        "",
+        "| model | logit scale | 250 | 500 | 750 |",
+        "|---|---|---|---|---|",
+        *rows,
+    ]
+
+
 def _group(block: str) -> str:
     """The part of a model a parameter block belongs to, for the gradient table."""
     head = block.split(".")[0]
@@ -221,6 +255,7 @@ def main(argv: list[str]) -> int:
             f"{prov.get('commit', '?')}; {prov.get('cpu', '?')}, {prov.get('cores', '?')} cores, "
             f"{prov.get('torch_threads', '?')} torch threads"
         )
+    lines += _before_after(root, grid)
     lines += _grad_norms(runs)
     lines += ["", "Runs (command, commit, machine; from each `run.json`):", "", *provenance, ""]
     write_atomic(root / "summary.md", "\n".join(lines))
