@@ -295,3 +295,10 @@ fn the_cpu_grid_trains_block_insertion_exactly_as_the_committed_cpu_protocol() {
         assert_eq!(protocol, grid_cfg, "{model}");
     }
 }
+
+#[test]
+fn an_aggregates_label_is_its_serde_name() {
+    for over in [grid::Over::L4, grid::Over::All] {
+        assert_eq!(serde_yaml::to_value(over).unwrap(), over.label(), "{over:?}");
+    }
+}
