@@ -233,6 +233,7 @@ fn a_requeued_array_task_resumes_from_its_checkpoint_to_the_uninterrupted_result
         .unwrap();
     assert!(requeue.status.success(), "scontrol requeue: {requeue:?}");
     let at_requeue = loss_rows(&run).len();
+    // SLURM holds a requeued job for about two minutes (`Reason=BeginTime`) before it reruns.
     wait_for_queue_to_empty(&job, &cluster.conf(), std::time::Duration::from_secs(900));
     let log = std::fs::read_to_string(slurm.join("runs/logs").join(format!("{name}.log"))).unwrap();
     assert!(log.contains("(restart 1)"), "the task did not run again:\n{log}");
