@@ -87,7 +87,8 @@ def _protocol(grid: Path) -> list[str]:
         "episodes (`configs/cpu/protocol/`, the cpu-scale grid's block-insertion runs). Score: mean",
         "total reward in %. L4: the last four checkpoints pooled (pooled SD; the thesis's SD",
         "convention, the mean of the per-checkpoint SDs). Hours: wall time of training and of",
-        "evaluation (two workers) from `run.json`; each run had one torch thread and shared the",
+        "evaluation (two workers) from `run.json` (of the call that finished the run: a resumed",
+        "run's hours cover the iterations named); each run had one torch thread and shared the",
         "2-core machine with another run and with builds, so these are upper bounds.",
         "",
         "| model | " + " | ".join(str(i) for i in its) + " | first >= 80% | L4 | train h | eval h |",
@@ -104,10 +105,16 @@ def _protocol(grid: Path) -> list[str]:
         thesis_sd = sum(e["score"]["sd_percent"] for e in last) / len(last)
         report = json.loads((run / "run.json").read_text())
         stages = report["stages"]
+        train = stages["train"]
+        hours = f"{train['seconds'] / 3600:.2f}"
+        if train.get("resumed_from"):
+            # The last call's wall time only: say which iterations it covers.
+            first_it = train["resumed_from"] + 1
+            hours += f" (iterations {first_it}-{first_it + train['iterations'] - 1})"
         lines.append(
             f"| {model} | " + " | ".join(cells) + f" | {first if first else 'never'} | "
             f"{mean:.1f} ({pooled:.1f} pooled, {thesis_sd:.1f} thesis; n={len(rewards)}) | "
-            f"{stages['train']['seconds'] / 3600:.2f} | {stages['eval_seconds'] / 3600:.2f} |"
+            f"{hours} | {stages['eval_seconds'] / 3600:.2f} |"
         )
     lines += [
         "",
