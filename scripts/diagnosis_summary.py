@@ -263,7 +263,8 @@ def main(argv: list[str]) -> int:
             f"{prov.get('torch_threads', '?')} torch threads"
         )
     lines += _before_after(root, grid)
-    lines += _grad_norms(runs)
+    protocol = [grid / f"cpu-{m}-block-insertion-10" for m in MODELS]
+    lines += _grad_norms(runs + [r for r in protocol if (r / "eval" / "probe.json").exists()])
     lines += ["", "Runs (command, commit, machine; from each `run.json`):", "", *provenance, ""]
     write_atomic(root / "summary.md", "\n".join(lines))
     print(f"wrote {root / 'summary.md'} ({len(runs)} runs)")
