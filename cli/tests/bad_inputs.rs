@@ -5,27 +5,9 @@
 
 mod common;
 
-use common::{run_ok, scratch, synthetic_dataset, tiny_train_config, tptf, TINY_TPTF};
-use std::collections::BTreeMap;
+use common::{run_ok, scratch, snapshot, synthetic_dataset, tiny_train_config, tptf, TINY_TPTF};
 use std::path::{Path, PathBuf};
 use std::process::Command;
-
-/// Every file under `dir` with its bytes, except lock files (they record their last holder).
-fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
-    let mut out = BTreeMap::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for entry in std::fs::read_dir(&d).unwrap() {
-            let path = entry.unwrap().path();
-            if path.is_dir() {
-                stack.push(path);
-            } else if path.file_name().is_some_and(|n| n != ".lock") {
-                out.insert(path.clone(), std::fs::read(&path).unwrap());
-            }
-        }
-    }
-    out
-}
 
 /// Runs `cmd` and checks that it fails, that its error names every one of `names`, and that
 /// nothing under `dir` changed.
@@ -38,7 +20,7 @@ fn refused(case: &str, dir: &Path, cmd: &mut Command, names: &[&str]) {
         assert!(err.contains(name), "{case}: the error does not name {name:?}:\n{err}");
     }
     let after = snapshot(dir);
-    let changed: Vec<&PathBuf> = after
+    let changed: Vec<&String> = after
         .iter()
         .filter(|(p, b)| before.get(*p) != Some(*b))
         .map(|(p, _)| p)

@@ -12,8 +12,8 @@
 mod common;
 
 use common::{
-    attempts, dataset_files, json, run_ok, scratch, smoke_config, synthetic_dataset,
-    tiny_train_config, tptf, TINY_TRANSPORTER,
+    attempts, dataset_files, json, loss_rows_without_times, run_ok, scratch, smoke_config,
+    snapshot, synthetic_dataset, tiny_train_config, tptf, TINY_TRANSPORTER,
 };
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
@@ -187,39 +187,6 @@ fn tptf_with_size_limit(blocks: u64, args: &[&str], paths: &[&Path]) -> Output {
     c.output().unwrap()
 }
 
-/// Every file below `dir` (relative path) with its bytes, lock file excluded.
-fn tree(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    let mut out = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for entry in std::fs::read_dir(&d).unwrap() {
-            let path = entry.unwrap().path();
-            if path.is_dir() {
-                stack.push(path);
-            } else if path.file_name().is_some_and(|n| n != ".lock") {
-                let rel = path.strip_prefix(dir).unwrap().to_string_lossy().into_owned();
-                out.push((rel, std::fs::read(&path).unwrap()));
-            }
-        }
-    }
-    out.sort();
-    out
-}
-
-fn file_names(files: &[(String, Vec<u8>)]) -> Vec<&str> {
-    files.iter().map(|f| f.0.as_str()).collect()
-}
-
-/// The loss log's rows without their wall times (iteration, pick loss, place loss).
-fn loss_rows(run: &Path) -> Vec<String> {
-    let text = std::fs::read_to_string(run.join("loss.csv")).unwrap();
-    text.lines()
-        .filter(|l| !l.starts_with('#'))
-        .skip(1)
-        .map(|l| l.rsplit_once(',').map_or(l, |(kept, _)| kept).to_string())
-        .collect()
-}
-
 #[test]
 fn a_checkpoint_that_does_not_fit_on_disk_fails_naming_it_and_leaves_the_last_one_loadable() {
     let dir = scratch("full-disk-checkpoint");
@@ -228,18 +195,18 @@ fn a_checkpoint_that_does_not_fit_on_disk_fails_naming_it_and_leaves_the_last_on
     run_ok(tptf().args(["train", "--quiet", "--config"]).arg(&config));
     let run = dir.join("runs/run");
     let ckpt = run.join("checkpoints");
-    let finished = tree(&ckpt);
-    let reference_rows = loss_rows(&run);
+    let finished = snapshot(&ckpt);
+    let reference_rows = loss_rows_without_times(&run);
     assert_eq!(reference_rows.len(), 10);
     // Back to the state after the first checkpoint: iteration 10's files removed.
-    for (name, _) in &finished {
+    for name in finished.keys() {
         if name.starts_with("iter-000010") {
             std::fs::remove_file(ckpt.join(name)).unwrap();
         }
     }
-    let before = tree(&ckpt);
-    assert_eq!(before.len(), 3, "{:?}", file_names(&before));
-    let smallest = before.iter().filter(|f| f.0.ends_with(".safetensors")).map(|f| f.1.len());
+    let before = snapshot(&ckpt);
+    assert_eq!(before.len(), 3, "{:?}", before.keys());
+    let smallest = before.iter().filter(|(n, _)| n.ends_with(".safetensors")).map(|(_, b)| b.len());
     let blocks = smallest.min().unwrap() as u64 / 1024 - 1;
     let loss_size = std::fs::metadata(run.join("loss.csv")).unwrap().len();
     assert!(loss_size * 2 < blocks * 1024, "the limit would stop loss.csv first");
@@ -249,7 +216,11 @@ fn a_checkpoint_that_does_not_fit_on_disk_fails_naming_it_and_leaves_the_last_on
     assert!(!out.status.success(), "training past the size limit succeeded");
     assert!(stderr.contains("iter-000010"), "the error does not name the checkpoint: {stderr}");
     assert!(stderr.contains("too large"), "the error does not say why: {stderr}");
-    assert_eq!(tree(&ckpt), before, "the previous checkpoint changed or parts of the new remain");
+    assert_eq!(
+        snapshot(&ckpt),
+        before,
+        "the previous checkpoint changed or parts of the new remain"
+    );
 
     // A loss row cut short by the full disk, of an iteration before the checkpoint: dropped.
     let mut log = std::fs::OpenOptions::new().append(true).open(run.join("loss.csv")).unwrap();
@@ -258,10 +229,14 @@ fn a_checkpoint_that_does_not_fit_on_disk_fails_naming_it_and_leaves_the_last_on
     // Without the limit it resumes from iteration 5 to the same checkpoint as the first run.
     run_ok(tptf().args(["train", "--quiet", "--config"]).arg(&config));
     assert!(
-        tree(&ckpt) == finished,
+        snapshot(&ckpt) == finished,
         "the resumed run's checkpoints differ from the fault-free run's"
     );
-    assert_eq!(loss_rows(&run), reference_rows, "the loss log differs from the fault-free run's");
+    assert_eq!(
+        loss_rows_without_times(&run),
+        reference_rows,
+        "the loss log differs from the fault-free run's"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -277,14 +252,14 @@ fn a_demonstration_that_does_not_fit_on_disk_fails_naming_it_and_leaves_the_data
     };
     run_ok(tptf().args(args("1")).arg(&root));
     let data = root.join("block-insertion-train");
-    let before = tree(&data);
-    let npz = before.iter().find(|f| f.0.ends_with(".npz")).unwrap().1.len() as u64;
+    let before = snapshot(&data);
+    let npz = before.iter().find(|(n, _)| n.ends_with(".npz")).unwrap().1.len() as u64;
     let out = tptf_with_size_limit(npz / 2 / 1024, &args("2"), &[&root]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success(), "demos past the size limit succeeded");
     assert!(stderr.contains("000002.npz"), "the error does not name the episode: {stderr}");
     assert!(stderr.contains("too large"), "the error does not say why: {stderr}");
-    assert_eq!(tree(&data), before, "the dataset changed");
+    assert_eq!(snapshot(&data), before, "the dataset changed");
     run_ok(tptf().args(args("2")).arg(&root));
     assert_eq!(dataset_files(&data).len(), 2);
     std::fs::remove_dir_all(&dir).unwrap();
@@ -295,18 +270,18 @@ fn a_demonstration_that_does_not_fit_on_disk_fails_naming_it_and_leaves_the_data
 fn an_evaluation_result_that_does_not_fit_on_disk_fails_naming_it_and_changes_nothing() {
     let dir = scratch("full-disk-eval");
     let run = smoke_run(&dir, 2);
-    let finished = tree(&run.join("eval"));
+    let finished = snapshot(&run.join("eval"));
     std::fs::remove_file(run.join("eval/iter-000004.json")).unwrap();
     std::fs::remove_file(run.join("eval/summary.json")).unwrap();
-    let before = tree(&run);
+    let before = snapshot(&run);
     let out = tptf_with_size_limit(1, &["eval", "--quiet", "--run"], &[&run]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success(), "evaluation past the size limit succeeded");
     assert!(stderr.contains("iter-000004.json"), "the error does not name the result: {stderr}");
     assert!(stderr.contains("too large"), "the error does not say why: {stderr}");
-    assert_eq!(tree(&run), before, "the run directory changed");
+    assert_eq!(snapshot(&run), before, "the run directory changed");
     run_ok(tptf().args(["eval", "--quiet", "--run"]).arg(&run));
-    let again = tree(&run.join("eval"));
-    assert_eq!(file_names(&again), file_names(&finished));
+    let again = snapshot(&run.join("eval"));
+    assert!(again.keys().eq(finished.keys()));
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -455,7 +455,8 @@ fn the_device_comes_from_the_config_or_the_flag_and_a_run_resumes_on_another_dev
     run_ok(&mut train(&["--device", "auto"]));
     let log = std::fs::read_to_string(run.join("loss.csv")).unwrap();
     let expected = if tch::Cuda::is_available() { "device cuda" } else { "device cpu" };
-    assert!(log.lines().last().is_some() && log.contains(expected), "{log}");
+    let last_call = log.lines().rfind(|l| l.starts_with('#')).unwrap();
+    assert!(last_call.contains(expected), "the resumed call's device: {log}");
     // A config's `device:` field is read, and a run directory does not belong to one device.
     let text = std::fs::read_to_string(&config)
         .unwrap()

@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{json, run_ok, scratch, tptf};
+use common::{json, loss_rows_without_times, run_ok, scratch, snapshot, tptf};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -134,29 +134,6 @@ fn wait_for_queue_to_empty(job: &str, conf: &Path, limit: std::time::Duration) {
     }
 }
 
-/// Every file of a run's `checkpoints/` with its bytes.
-fn checkpoints(run: &Path) -> Vec<(String, Vec<u8>)> {
-    let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(run.join("checkpoints"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .map(|p| {
-            (p.file_name().unwrap().to_string_lossy().into_owned(), std::fs::read(&p).unwrap())
-        })
-        .collect();
-    files.sort();
-    files
-}
-
-/// The loss log's rows without their wall times.
-fn loss_rows(run: &Path) -> Vec<String> {
-    std::fs::read_to_string(run.join("loss.csv"))
-        .unwrap()
-        .lines()
-        .filter(|l| !l.starts_with('#'))
-        .map(|l| l.rsplit_once(',').map_or(l, |(kept, _)| kept).to_string())
-        .collect()
-}
-
 #[test]
 #[ignore = "slow (a SLURM array task requeued in the middle of training): make test-slow"]
 fn a_requeued_array_task_resumes_from_its_checkpoint_to_the_uninterrupted_result() {
@@ -199,7 +176,7 @@ fn a_requeued_array_task_resumes_from_its_checkpoint_to_the_uninterrupted_result
     run_ok(grid("run", &local).args(["--executor", "local", "--jobs", "2"]));
     let name = "smoke-transporter-block-insertion-1";
     let reference = local.join("runs").join(name);
-    assert_eq!(checkpoints(&reference).len(), 5 * 3, "five complete checkpoints");
+    assert_eq!(snapshot(&reference.join("checkpoints")).len(), 5 * 3, "five complete checkpoints");
 
     let cluster = Cluster::start(&dir.join("cluster"));
     let profile = common::repo().join("configs/slurm/local.yaml");
@@ -232,7 +209,7 @@ fn a_requeued_array_task_resumes_from_its_checkpoint_to_the_uninterrupted_result
         .output()
         .unwrap();
     assert!(requeue.status.success(), "scontrol requeue: {requeue:?}");
-    let at_requeue = loss_rows(&run).len();
+    let at_requeue = loss_rows_without_times(&run).len();
     // SLURM holds a requeued job for about two minutes (`Reason=BeginTime`) before it reruns.
     wait_for_queue_to_empty(&job, &cluster.conf(), std::time::Duration::from_secs(900));
     let log = std::fs::read_to_string(slurm.join("runs/logs").join(format!("{name}.log"))).unwrap();
@@ -244,17 +221,15 @@ fn a_requeued_array_task_resumes_from_its_checkpoint_to_the_uninterrupted_result
     assert!(resumed.any(|it| it > 0), "the rerun did not resume from a checkpoint:\n{log}");
     let status = run_ok(grid("status", &slurm).env("SLURM_CONF", cluster.conf()));
     assert!(status.contains("1 runs: 1 done"), "{status}");
-    let (got, want) = (checkpoints(&run), checkpoints(&reference));
-    assert_eq!(
-        got.iter().map(|f| &f.0).collect::<Vec<_>>(),
-        want.iter().map(|f| &f.0).collect::<Vec<_>>()
-    );
+    let (got, want) =
+        (snapshot(&run.join("checkpoints")), snapshot(&reference.join("checkpoints")));
+    assert_eq!(got.keys().collect::<Vec<_>>(), want.keys().collect::<Vec<_>>());
     for ((name, a), (_, b)) in got.iter().zip(&want) {
         assert!(a == b, "{name} differs from the uninterrupted run's");
     }
     assert_eq!(
-        loss_rows(&run),
-        loss_rows(&reference),
+        loss_rows_without_times(&run),
+        loss_rows_without_times(&reference),
         "the loss log differs from the uninterrupted run's"
     );
     drop(cluster);

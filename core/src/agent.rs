@@ -43,6 +43,12 @@ pub fn to_input(map: &Heightmap) -> Tensor {
     Tensor::cat(&[color, height], 0)
 }
 
+/// A map's heights as the `[H, W]` tensor (metres, CPU) that actions are decoded against.
+fn heights(map: &Heightmap) -> Tensor {
+    // [H*W] -> [H, W]
+    Tensor::from_slice(&map.height).view([map.rows as i64, map.cols as i64])
+}
+
 /// Acts on a raw `[6, H, W]` input (docs/benchmark.md §12.8): argmax pick, then argmax place
 /// for that pick, positions from `heights` (`[H, W]`, metres), yaw-only orientations.
 pub fn act_on_input(
@@ -190,9 +196,7 @@ impl Agent {
     /// and heights.
     pub fn act(&self, map: &Heightmap) -> Result<PickPlace, CoreError> {
         let obs = self.get_input(map);
-        // [H*W] -> [H, W]
-        let heights = Tensor::from_slice(&map.height).view([map.rows as i64, map.cols as i64]);
-        act_on_input(self.model.as_ref(), &self.workspace, &obs, &heights)
+        act_on_input(self.model.as_ref(), &self.workspace, &obs, &heights(map))
     }
 
     /// The pick and place distributions of one forward pass on `map`, their argmaxes and the
@@ -211,12 +215,10 @@ impl Agent {
             Vec::<f32>::try_from(t.to_device(tch::Device::Cpu)).map_err(CoreError::from)
         };
         let place_index = argmax(&logits.place);
-        // [H*W] -> [H, W]
-        let heights = Tensor::from_slice(&map.height).view([map.rows as i64, map.cols as i64]);
         let pick_index = MapIndex { rotation: 0, pixel: logits.pick_pixel };
         let action = decode_action(
             &self.workspace,
-            &heights,
+            &heights(map),
             pick_index,
             place_index,
             self.model.n_rotations(),
@@ -248,12 +250,14 @@ impl Agent {
             .into_iter()
             .filter(|(_, t)| t.requires_grad())
             .collect();
+        let zero_grads = || {
+            for (_, t) in &vars {
+                t.shallow_clone().zero_grad();
+            }
+        };
         let mut out: std::collections::BTreeMap<String, GradNorms> = Default::default();
         for which in [0, 1] {
-            for (_, t) in &vars {
-                let mut t = t.shallow_clone();
-                t.zero_grad();
-            }
+            zero_grads();
             let (pick, place) = train::losses(self.model.as_ref(), &obs, &sample.labels, true)?;
             if which == 0 { pick } else { place }.backward();
             let mut squares: std::collections::BTreeMap<String, f64> = Default::default();
@@ -273,10 +277,7 @@ impl Agent {
                 }
             }
         }
-        for (_, t) in &vars {
-            let mut t = t.shallow_clone();
-            t.zero_grad();
-        }
+        zero_grads();
         Ok(out)
     }
 

@@ -187,3 +187,33 @@ pub fn attempts(dir: &Path) -> Vec<(String, bool, f64, u64)> {
         })
         .collect()
 }
+
+/// Every file under `dir` by its path relative to `dir`, with its bytes, except lock files
+/// (they record their last holder).
+pub fn snapshot(dir: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+    let mut out = std::collections::BTreeMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for entry in std::fs::read_dir(&d).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                stack.push(path);
+            } else if path.file_name().is_some_and(|n| n != ".lock") {
+                let rel = path.strip_prefix(dir).unwrap().to_string_lossy().into_owned();
+                out.insert(rel, std::fs::read(&path).unwrap());
+            }
+        }
+    }
+    out
+}
+
+/// A run's loss-log rows without the header and their wall times (iteration, [task,] pick
+/// loss, place loss): what a resumed run must reproduce exactly.
+pub fn loss_rows_without_times(run: &Path) -> Vec<String> {
+    let text = std::fs::read_to_string(run.join("loss.csv")).unwrap();
+    text.lines()
+        .filter(|l| !l.starts_with('#'))
+        .skip(1)
+        .map(|l| l.rsplit_once(',').map_or(l, |(kept, _)| kept).to_string())
+        .collect()
+}
