@@ -1,5 +1,5 @@
 # tptf: the two commands a newcomer needs are `make quickstart` (the main job: demos, training
-# and evaluation of the Transporter on block-insertion) and `make test` (everything CI runs).
+# and evaluation of SpTpTf on block-insertion) and `make test` (everything CI runs).
 # Both bootstrap the toolchain first (`make setup`).
 SHELL := /bin/bash
 CARGO ?= cargo
@@ -8,7 +8,7 @@ PYTEST := $(VENV)/bin/python -m pytest
 TPTF := target/release/tptf
 
 .PHONY: setup build test check fmt-check clippy doc cargo-test pytest pytest-all ruff quickstart smoke \
-	throughput complexity bench clean-venv test-slow reproduce grid-reproduce paper reproduce-smoke
+	throughput complexity bench bench-parts gpu-check clean-venv test-slow reproduce grid-reproduce paper reproduce-smoke
 
 ## Create .venv with the pinned torch/numpy/pybullet and install ravens_sim (idempotent, fast).
 setup:
@@ -55,9 +55,10 @@ ruff: setup
 	$(VENV)/bin/ruff check --config ravens_bridge/python/pyproject.toml ravens_bridge/python scripts \
 	  ravens_bridge/tests/fixture.py
 
-## The main command: oracle demos for block-insertion, the Transporter trained at the CPU-sized
-## config (configs/cpu/quickstart.yaml), every checkpoint evaluated on 20 test seeds;
-## resumable; results (config, losses, scores, curves, wall times) in results/quickstart/.
+## The main command: oracle demos for block-insertion, SpTpTf trained at the CPU-sized config
+## (configs/cpu/quickstart.yaml, chosen to finish within 15 minutes on 2 cores), every
+## checkpoint evaluated on 20 test seeds; resumable; results (config, losses, scores, curves,
+## wall times) in results/quickstart/.
 quickstart: build
 	$(TPTF) run --config configs/cpu/quickstart.yaml --results results/quickstart
 
@@ -68,20 +69,38 @@ smoke: build
 ## Demo-generation and evaluation throughput with 1 and 2 simulator workers, and heightmap
 ## fusion in Rust vs numpy, into results/bridge/ (needs a trained quickstart run).
 throughput: build
-	$(VENV)/bin/python scripts/throughput.py --run runs/quickstart-transporter-block-insertion
+	$(VENV)/bin/python scripts/throughput.py --run runs/quickstart-sptptf-block-insertion
 
 ## Thesis Table 4.3 for every model, written to results/complexity/ with provenance.
 complexity: build
 	$(TPTF) complexity --out results/complexity/table-4-3-$$(hostname).json
 
+## One training iteration of every model at the paper size (320x160), in fp32 and bf16, at
+## batch 1, 4 and 8: median wall times and samples/s, with the CPU's flags in the provenance,
+## into results/bench/$(BENCH_HOST)/iterations.json. Run it on a quiet machine (it takes most
+## of an hour on 2 cores without bf16 units, where bf16 is emulated). BENCH_SCALE=cpu times
+## the CPU grid's half-width models instead.
+BENCH_SCALE ?= paper
+BENCH_HOST ?= $(shell hostname)
+BENCH_OUT ?= results/bench/$(BENCH_HOST)/iterations-$(BENCH_SCALE).json
+bench: build
+	$(TPTF) bench --scale $(BENCH_SCALE) --iterations 2 --out $(BENCH_OUT)
+
 ## Criterion benches of one training iteration per model and the Transporter's parts (CPU:
 ## about a quarter of an hour; run on a quiet machine), collected into results/bench/.
-bench: setup
+bench-parts: setup
 	$(CARGO) bench -p tptf-baselines --bench transporter
 	$(CARGO) bench -p tptf --bench tptf
 	$(CARGO) bench -p sptptf --bench sptptf
 	$(VENV)/bin/python scripts/collect_bench.py transporter_iteration transporter_parts \
-	  tptf_iteration tptf_parts sptptf_iteration --command "make bench"
+	  tptf_iteration tptf_parts sptptf_iteration --command "make bench-parts"
+
+## On a machine with a CUDA GPU: build, then per model the iteration time at batch 1, 4, 8
+## and 16 in fp32 and bf16 (results/bench/gpu/iterations.json, which `tptf grid plan
+## --scale paper` reads for its GPU-hours) and the peak GPU memory of training against Table
+## 4.3's column (results/complexity/gpu-<host>.json). A few minutes.
+gpu-check:
+	scripts/gpu_check.sh
 
 ## The thesis's tables at a scale: `make reproduce SCALE=smoke|cpu|paper [TABLES=4.1,4.2,...]
 ## [JOBS=n]`. Plans the runs the tables need (configs/tables/, configs/grid/$(SCALE).yaml), runs

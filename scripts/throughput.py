@@ -9,7 +9,7 @@
   --bench fusion) and the numpy reference's median on the same recorded observation.
 
 Run on a quiet machine: every number is wall time. Usage:
-    scripts/throughput.py --run runs/quickstart-transporter-block-insertion [--n 10]
+    scripts/throughput.py --run runs/quickstart-sptptf-block-insertion [--n 10]
 """
 
 import argparse

@@ -10,7 +10,7 @@ use tptf_cli::config::{ModelConfig, MODEL_NAMES};
 use tptf_cli::experiment::ExperimentConfig;
 use tptf_cli::grid::{self, Family, RunKey, ScaleSpec, ScaledTable, TableSpec};
 
-fn repo() -> PathBuf {
+pub(crate) fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
 }
 
@@ -189,14 +189,18 @@ fn bad_model_references_name_the_file_and_the_field() {
 }
 
 #[test]
-fn the_quickstart_resolves_to_the_config_of_its_committed_run() {
-    let cfg =
-        ExperimentConfig::from_yaml_file(&repo().join("configs/cpu/quickstart.yaml")).unwrap();
-    let committed: ExperimentConfig = serde_yaml::from_str(
-        &std::fs::read_to_string(repo().join("results/quickstart/config.yaml")).unwrap(),
-    )
-    .unwrap();
-    assert_eq!(cfg, committed);
+fn each_quickstart_resolves_to_the_config_of_its_committed_run() {
+    for (config, run) in [
+        ("configs/cpu/quickstart.yaml", "results/quickstart"),
+        ("configs/cpu/quickstart-transporter.yaml", "results/quickstart-transporter"),
+    ] {
+        let cfg = ExperimentConfig::from_yaml_file(&repo().join(config)).unwrap();
+        let committed: ExperimentConfig = serde_yaml::from_str(
+            &std::fs::read_to_string(repo().join(run).join("config.yaml")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(cfg, committed, "{config} against {run}/config.yaml");
+    }
 }
 
 #[test]

@@ -1,3 +1,4 @@
 //! Workspace integration tests.
 
 mod configs;
+mod training;

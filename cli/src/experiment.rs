@@ -41,6 +41,7 @@ use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use tptf_core::model::PickPlaceModel;
+use tptf_core::precision::Precision;
 use tptf_episode::tasks::{is_task, TASKS};
 use tptf_episode::Split;
 
@@ -133,6 +134,42 @@ pub struct ExperimentConfig {
     /// Where training and evaluation run (default cpu; `--device` overrides it).
     #[serde(default, skip_serializing_if = "DeviceChoice::is_cpu")]
     pub device: DeviceChoice,
+    /// The dtype of the convolutions and linear layers in training and evaluation: `fp32`
+    /// (default, the thesis's) or `bf16` over fp32 master weights ([`tptf_core::precision`];
+    /// `--precision` overrides it). Fast where the processor has bf16 units (AVX512-BF16, AMX,
+    /// CUDA); elsewhere it runs, slower, and says so.
+    #[serde(default, skip_serializing_if = "is_fp32")]
+    pub precision: Precision,
+}
+
+/// A precision choice of the command line (`--precision fp32|bf16`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum PrecisionArg {
+    /// Everything in fp32.
+    Fp32,
+    /// Convolutions and linear layers in bfloat16 over fp32 master weights.
+    Bf16,
+}
+
+impl From<PrecisionArg> for Precision {
+    fn from(p: PrecisionArg) -> Self {
+        match p {
+            PrecisionArg::Fp32 => Precision::Fp32,
+            PrecisionArg::Bf16 => Precision::Bf16,
+        }
+    }
+}
+
+fn is_fp32(p: &Precision) -> bool {
+    *p == Precision::Fp32
+}
+
+fn is_one(n: &usize) -> bool {
+    *n == 1
+}
+
+fn one() -> usize {
+    1
 }
 
 /// The tasks of a multi-task run and the sampler's block size (thesis §3.5, Algorithm 1).
@@ -183,6 +220,10 @@ pub struct TrainConfig {
     pub seed: u64,
     /// SE(2) augmentation of every sample (docs/benchmark.md §12.2).
     pub augment: bool,
+    /// Samples per iteration (default 1, the original's); the step follows their mean loss.
+    /// `iterations` and `interval` count steps, so a run of batch B sees B times the samples.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub batch_size: usize,
 }
 
 /// Evaluation of the checkpoints (docs/benchmark.md §11).
@@ -264,6 +305,9 @@ impl ExperimentConfig {
         if t.iterations == 0 {
             field("train.iterations", "must be >= 1".into())?;
         }
+        if t.batch_size == 0 {
+            field("train.batch_size", "must be >= 1".into())?;
+        }
         if t.interval == 0 || t.interval > t.iterations || !t.iterations.is_multiple_of(t.interval)
         {
             field(
@@ -334,6 +378,21 @@ impl ExperimentConfig {
     pub fn build_model(&self) -> Result<Box<dyn PickPlaceModel>> {
         tch::manual_seed(self.train.seed as i64);
         self.model.build(self.device.resolve()?)
+    }
+
+    /// The config's precision, after a warning on stderr where it is bf16 on a CPU without
+    /// bf16 units (it runs, emulated and slower than fp32).
+    pub fn check_precision(&self) -> Result<Precision> {
+        if self.precision == Precision::Bf16
+            && self.device.resolve()? == tch::Device::Cpu
+            && !crate::provenance::cpu_has_bf16()
+        {
+            eprintln!(
+                "warning: precision bf16 on a CPU without AVX512-BF16 or AMX: bf16 products are \
+                 emulated here and run slower than fp32"
+            );
+        }
+        Ok(self.precision)
     }
 
     /// The run directory.

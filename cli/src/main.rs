@@ -30,6 +30,8 @@ enum Command {
     Probe(commands::probe::Args),
     /// Copy a run's small outputs (run.json, config, losses, scores, curves) to a results folder.
     Export(commands::run::ExportArgs),
+    /// Training-iteration time of every model per precision and batch size (JSON report).
+    Bench(commands::bench::Args),
     /// Thesis Table 4.3: FLOPs, MACs, params, peak memory and size of every model.
     Complexity(commands::complexity::Args),
     /// Thesis tables as grids of runs: plan, run, status, collect.
@@ -83,6 +85,10 @@ fn dispatch(command: Command) -> Result<()> {
         Command::Export(args) => {
             commands::run::export(&args.run, &args.results)?;
             println!("results in {}", args.results.display());
+            Ok(())
+        }
+        Command::Bench(args) => {
+            commands::bench::run(&args)?.print();
             Ok(())
         }
         Command::Complexity(args) => commands::complexity::run(&args),

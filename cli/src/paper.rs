@@ -519,9 +519,9 @@ pub fn model_sizes(dir: &Path) -> Result<BTreeMap<String, ModelSize>> {
     Ok(out)
 }
 
-/// Table 4.3 as bars (`paper/figures/table-4.3.svg`): per column, ours beside the thesis's for
-/// every model (None when there is no report).
-pub fn complexity_figure(dir: &Path) -> Result<Option<String>> {
+/// Table 4.3 as bars (`paper/figures/table-4.3.{svg,png}`): per column, ours beside the
+/// thesis's for every model (None when there is no report).
+pub fn complexity_figure(dir: &Path) -> Result<Option<crate::plot::Figure>> {
     let Some((file, report)) = complexity_report(dir)? else { return Ok(None) };
     let models: Vec<&serde_json::Value> =
         report["models"].as_array().into_iter().flatten().collect();
@@ -549,7 +549,7 @@ pub fn complexity_figure(dir: &Path) -> Result<Option<String>> {
         "Table 4.3: complexity per model, ours (counted under the thesis's convention; {}) and the thesis's",
         file.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
     );
-    Ok(Some(crate::plot::bars_svg(&title, &names, &panels, 2)?))
+    Ok(Some(crate::plot::bars_figure(&title, &names, &panels, 2)?))
 }
 
 /// Table 4.3 from the newest complexity report in `dir`: Markdown, CSV and LaTeX (None when
@@ -609,7 +609,7 @@ pub fn render_complexity(dir: &Path) -> Result<Option<(String, String, String)>>
     Ok(Some((md, csv, tex)))
 }
 
-/// The figures of a success-rate table, as `(file name, SVG)` under `paper/figures/`:
+/// The figures of a success-rate table, as `(file stem, figure)` under `paper/figures/`:
 /// a single-task table with several demo counts as success against demonstrations (log axis),
 /// one panel per task (Table 4.1 as curves); a multi-task table with several κ as success
 /// against κ (log axis), one panel per task and one figure per demo count, or, across tasks,
@@ -620,14 +620,14 @@ pub fn table_figures(
     spec: &TableSpec,
     rows: &[Row],
     sizes: &BTreeMap<String, ModelSize>,
-) -> Result<Vec<(String, String)>> {
+) -> Result<Vec<(String, crate::plot::Figure)>> {
     let mut figures = table_figure_panels(spec, rows);
     figures.extend(size_figure_panels(spec, rows, sizes));
     figures
         .into_iter()
         .map(|(file, title, panels)| {
             let cols = if panels.len() > 4 { 3 } else { panels.len().min(2) };
-            Ok((file, crate::plot::panels_svg(&title, &panels, cols)?))
+            Ok((file, crate::plot::panels_figure(&title, &panels, cols)?))
         })
         .collect()
 }

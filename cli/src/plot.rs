@@ -1,8 +1,93 @@
-//! Training curves as SVG: the loss log (moving average) and the score of every checkpoint.
+//! The project's figures, each drawn once by `plotters` onto two backends: an SVG document and
+//! a PNG (the bitmap backend, text in the DejaVu Sans face compiled into the binary, so that a
+//! machine without fonts draws the same labels). Training curves (the loss log's moving average
+//! and the score of every checkpoint), panels of success rates, and bar charts.
 
 use anyhow::{anyhow, bail, Context, Result};
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
+use std::sync::OnceLock;
+
+/// One figure in both formats.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Figure {
+    /// The SVG document.
+    pub svg: String,
+    /// The same drawing as PNG bytes.
+    pub png: Vec<u8>,
+}
+
+impl Figure {
+    /// The figure's two files for `stem` (a path without extension, or with `.svg`):
+    /// `(stem.svg, SVG bytes)` and `(stem.png, PNG bytes)`.
+    pub fn files(&self, stem: &Path) -> [(std::path::PathBuf, Vec<u8>); 2] {
+        [
+            (stem.with_extension("svg"), self.svg.clone().into_bytes()),
+            (stem.with_extension("png"), self.png.clone()),
+        ]
+    }
+
+    /// Writes both files (see [`Figure::files`]), each atomically.
+    pub fn write(&self, stem: &Path) -> Result<()> {
+        for (path, bytes) in self.files(stem) {
+            tptf_episode::write_atomic(&path, &bytes)?;
+        }
+        Ok(())
+    }
+}
+
+/// A drawing that can be put on any `plotters` backend.
+trait Drawing {
+    /// Width and height in pixels.
+    fn size(&self) -> (u32, u32);
+    /// Draws onto `root` (already filled white).
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static;
+}
+
+/// Registers the compiled-in font under the family name every figure uses, once per process.
+fn register_font() -> Result<()> {
+    static REGISTERED: OnceLock<bool> = OnceLock::new();
+    let ok = *REGISTERED.get_or_init(|| {
+        plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular())
+            .is_ok()
+    });
+    if ok {
+        Ok(())
+    } else {
+        bail!("plot: the compiled-in DejaVu Sans font could not be parsed")
+    }
+}
+
+/// The width a figure needs for its 18-pixel title on one line (DejaVu Sans averages under
+/// 10 pixels per character at that size).
+fn title_width(title: &str) -> u32 {
+    10 * title.chars().count() as u32 + 40
+}
+
+/// Draws `drawing` as SVG and as PNG.
+fn render(drawing: &impl Drawing) -> Result<Figure> {
+    register_font()?;
+    let (w, h) = drawing.size();
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| anyhow!("plot: {e}"))?;
+        drawing.draw(&root)?;
+        root.present().map_err(|e| anyhow!("plot: {e}"))?;
+    }
+    let mut rgb = vec![255u8; w as usize * h as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| anyhow!("plot: {e}"))?;
+        drawing.draw(&root)?;
+        root.present().map_err(|e| anyhow!("plot: {e}"))?;
+    }
+    let png = crate::raster::encode_png(w as usize, h as usize, &rgb)?;
+    Ok(Figure { svg, png })
+}
 
 /// One row of `loss.csv`.
 #[derive(Debug, Clone, PartialEq)]
@@ -69,8 +154,16 @@ fn moving_average(values: &[(f64, f64)], window: usize) -> Vec<(f64, f64)> {
     out
 }
 
-/// Writes a two-panel SVG: losses (moving average over `window` iterations, log scale) and the
-/// mean ± SD score (%) of each checkpoint.
+/// The two panels of a run's training curves.
+struct TrainingCurves<'a> {
+    title: &'a str,
+    losses: &'a [LossRow],
+    scores: &'a [(u64, f64, f64)],
+    window: usize,
+}
+
+/// Writes a two-panel figure (`path` as SVG, and beside it as PNG): losses (moving average over
+/// `window` iterations, log scale) and the mean ± SD score (%) of each checkpoint.
 pub fn training_curves(
     path: &Path,
     title: &str,
@@ -78,10 +171,19 @@ pub fn training_curves(
     scores: &[(u64, f64, f64)],
     window: usize,
 ) -> Result<()> {
-    let mut svg = String::new();
+    render(&TrainingCurves { title, losses, scores, window })?.write(path)
+}
+
+impl Drawing for TrainingCurves<'_> {
+    fn size(&self) -> (u32, u32) {
+        (1000, 420)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
     {
-        let root = SVGBackend::with_string(&mut svg, (1000, 420)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| anyhow!("plot: {e}"))?;
+        let (title, losses, scores, window) = (self.title, self.losses, self.scores, self.window);
         let (left, right) = root.split_horizontally(500);
         let max_it = losses.last().map(|r| r.iteration).unwrap_or(1).max(1) as f64;
         let pick: Vec<(f64, f64)> = losses.iter().map(|r| (r.iteration as f64, r.pick)).collect();
@@ -142,9 +244,8 @@ pub fn training_curves(
                 PathElement::new(vec![(x, (m - sd).max(0.0)), (x, (m + sd).min(100.0))], BLACK)
             }))
             .map_err(|e| anyhow!("plot: {e}"))?;
-        root.present().map_err(|e| anyhow!("plot: {e}"))?;
+        Ok(())
     }
-    Ok(tptf_episode::write_atomic(path, svg.as_bytes())?)
 }
 
 /// `curves.svg` of a run titled `title`: its loss log (only the iterations of task `only`,
@@ -184,8 +285,8 @@ pub fn model_colour(model: &str) -> usize {
 /// One series of [`score_curves`]: a label and `(iteration, mean %, low %, high %)` points.
 pub type ScoreSeries = (String, Vec<(u64, f64, f64, f64)>);
 
-/// Writes an SVG of test score against training iteration, one line per series with its
-/// interval as error bars, and an 80% reference line.
+/// Writes a figure (`path` as SVG, and beside it as PNG) of test score against training
+/// iteration, one line per series with its interval as error bars, and an 80% reference line.
 pub fn score_curves(path: &Path, title: &str, series: &[ScoreSeries]) -> Result<()> {
     let panel = Panel {
         title: String::new(),
@@ -207,8 +308,7 @@ pub fn score_curves(path: &Path, title: &str, series: &[ScoreSeries]) -> Result<
             })
             .collect(),
     };
-    let svg = panels_svg(title, &[panel], 1)?;
-    Ok(tptf_episode::write_atomic(path, svg.as_bytes())?)
+    panels_figure(title, &[panel], 1)?.write(path)
 }
 
 /// One point of a [`Series`]: x, y and an optional interval for y.
@@ -235,7 +335,7 @@ pub struct Series {
     pub points: Vec<Point>,
 }
 
-/// One chart of a [`panels_svg`] figure.
+/// One chart of a [`panels_figure`] figure.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Panel {
     /// Caption.
@@ -255,24 +355,39 @@ pub struct Panel {
 }
 
 /// A figure of panels on a grid of `cols` columns, each a 0–105% chart of its series (mean
-/// with error bars; reference series hollow), as an SVG document. Every plotting function of
-/// the crate goes through it or [`bars_svg`].
-pub fn panels_svg(title: &str, panels: &[Panel], cols: usize) -> Result<String> {
-    let cols = cols.clamp(1, panels.len().max(1));
-    let rows = panels.len().div_ceil(cols).max(1);
-    let (w, h) = (360 * cols as u32 + 20, 300 * rows as u32 + 50);
-    let mut svg = String::new();
+/// with error bars; reference series hollow). Every plotting function of the crate goes
+/// through it or [`bars_figure`].
+pub fn panels_figure(title: &str, panels: &[Panel], cols: usize) -> Result<Figure> {
+    render(&Panels { title, panels, cols: cols.clamp(1, panels.len().max(1)) })
+}
+
+/// The drawing behind [`panels_figure`].
+struct Panels<'a> {
+    title: &'a str,
+    panels: &'a [Panel],
+    cols: usize,
+}
+
+impl Drawing for Panels<'_> {
+    fn size(&self) -> (u32, u32) {
+        let rows = self.panels.len().div_ceil(self.cols).max(1);
+        (
+            (360 * self.cols as u32 + 20).max(720).max(title_width(self.title)),
+            300 * rows as u32 + 50,
+        )
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
     {
-        let root = SVGBackend::with_string(&mut svg, (w.max(720), h)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| anyhow!("plot: {e}"))?;
-        let root = root.titled(title, ("sans-serif", 18)).map_err(|e| anyhow!("plot: {e}"))?;
-        let areas = root.split_evenly((rows, cols));
-        for (panel, area) in panels.iter().zip(&areas) {
+        let rows = self.panels.len().div_ceil(self.cols).max(1);
+        let root = root.titled(self.title, ("sans-serif", 18)).map_err(|e| anyhow!("plot: {e}"))?;
+        for (panel, area) in self.panels.iter().zip(&root.split_evenly((rows, self.cols))) {
             draw_panel(area, panel)?;
         }
-        root.present().map_err(|e| anyhow!("plot: {e}"))?;
+        Ok(())
     }
-    Ok(svg)
 }
 
 fn draw_panel<DB: DrawingBackend>(
@@ -364,7 +479,7 @@ where
     Ok(())
 }
 
-/// One group of bars of a [`bars_svg`] panel: a label per bar set and one value per category.
+/// One group of bars of a [`bars_figure`] panel: a label per bar set and one value per category.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Bars {
     /// Legend entry ("ours", "thesis").
@@ -374,21 +489,37 @@ pub struct Bars {
 }
 
 /// A figure of bar panels, one per `(title, bar sets)`: the categories (models) along x, one
-/// bar per set side by side, as an SVG document.
-pub fn bars_svg(
+/// bar per set side by side.
+pub fn bars_figure(
     title: &str,
     categories: &[String],
     panels: &[(String, Vec<Bars>)],
     cols: usize,
-) -> Result<String> {
-    let cols = cols.clamp(1, panels.len().max(1));
-    let rows = panels.len().div_ceil(cols).max(1);
-    let mut svg = String::new();
+) -> Result<Figure> {
+    render(&BarPanels { title, categories, panels, cols: cols.clamp(1, panels.len().max(1)) })
+}
+
+/// The drawing behind [`bars_figure`].
+struct BarPanels<'a> {
+    title: &'a str,
+    categories: &'a [String],
+    panels: &'a [(String, Vec<Bars>)],
+    cols: usize,
+}
+
+impl Drawing for BarPanels<'_> {
+    fn size(&self) -> (u32, u32) {
+        let rows = self.panels.len().div_ceil(self.cols).max(1);
+        ((420 * self.cols as u32 + 20).max(title_width(self.title)), 300 * rows as u32 + 50)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
     {
-        let size = (420 * cols as u32 + 20, 300 * rows as u32 + 50);
-        let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| anyhow!("plot: {e}"))?;
-        let root = root.titled(title, ("sans-serif", 18)).map_err(|e| anyhow!("plot: {e}"))?;
+        let (categories, panels, cols) = (self.categories, self.panels, self.cols);
+        let rows = panels.len().div_ceil(cols).max(1);
+        let root = root.titled(self.title, ("sans-serif", 18)).map_err(|e| anyhow!("plot: {e}"))?;
         for ((caption, sets), area) in panels.iter().zip(&root.split_evenly((rows, cols))) {
             let top =
                 sets.iter().flat_map(|s| s.values.iter().flatten()).fold(0f64, |a, &v| a.max(v));
@@ -440,7 +571,6 @@ pub fn bars_svg(
                 .draw()
                 .map_err(|e| anyhow!("plot: {e}"))?;
         }
-        root.present().map_err(|e| anyhow!("plot: {e}"))?;
+        Ok(())
     }
-    Ok(svg)
 }

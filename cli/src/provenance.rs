@@ -55,6 +55,12 @@ pub fn cpu() -> (String, Vec<String>) {
     (model, flags)
 }
 
+/// Whether the CPU has bfloat16 arithmetic units (AVX512-BF16 or AMX-BF16 among its flags),
+/// which make [`tptf_core::precision::Precision::Bf16`] faster than fp32 there.
+pub fn cpu_has_bf16() -> bool {
+    cpu().1.iter().any(|f| f == "avx512_bf16" || f == "amx_bf16")
+}
+
 impl Provenance {
     /// Collects provenance for a result computed on `device`.
     pub fn collect(device: tch::Device) -> Self {

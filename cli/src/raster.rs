@@ -107,16 +107,21 @@ impl Panels {
 
     /// The image as PNG bytes.
     pub fn png(&self) -> Result<Vec<u8>> {
-        let mut bytes = Vec::new();
-        {
-            let mut enc = png::Encoder::new(&mut bytes, self.width as u32, self.rows as u32);
-            enc.set_color(png::ColorType::Rgb);
-            enc.set_depth(png::BitDepth::Eight);
-            let mut writer = enc.write_header().context("encoding PNG")?;
-            writer.write_image_data(&self.rgb).context("encoding PNG")?;
-        }
-        Ok(bytes)
+        encode_png(self.width, self.rows, &self.rgb)
     }
+}
+
+/// Encodes `width × height` 8-bit RGB pixels (row-major) as PNG bytes.
+pub fn encode_png(width: usize, height: usize, rgb: &[u8]) -> Result<Vec<u8>> {
+    let mut bytes = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut bytes, width as u32, height as u32);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut writer = enc.write_header().context("encoding PNG")?;
+        writer.write_image_data(rgb).context("encoding PNG")?;
+    }
+    Ok(bytes)
 }
 
 /// Standard base64 (RFC 4648, with padding), for PNGs embedded in SVG figures.

@@ -4,9 +4,13 @@
 //!
 //! The golden file `cli/tests/fixtures/golden.json` records the CPU it was made on (model name
 //! and a digest of its flags). On that CPU every loss, checkpoint byte and chosen action must
-//! match exactly; on another CPU libtorch may pick other kernels, so losses, tensor sums and logit
-//! sums are compared to a relative 1e-3 and the argmaxes are left out (a near-tie could flip
-//! them). Regenerate with `TPTF_BLESS=1 cargo test -p tptf-cli --test golden`
+//! match exactly. On another CPU libtorch picks other kernels (AVX2 against AVX-512), whose
+//! roundings training amplifies: Adam's first steps move a weight by about the learning rate
+//! whatever its gradient's size, so noise-level gradients of opposite sign diverge at once,
+//! and by iteration 5 the checkpoints differ by up to a percent (seen between the blessing
+//! Xeon and an AMD EPYC). There the logit sums of the recorded actions and the losses of the
+//! first [`CROSS_CPU_ITERATIONS`] iterations are compared to a relative 1e-3; checkpoints,
+//! later losses and argmaxes (a near-tie could flip them) are left out. Regenerate with `TPTF_BLESS=1 cargo test -p tptf-cli --test golden`
 //! only for a deliberate change of behaviour, and say so in the commit.
 
 mod common;
@@ -24,6 +28,9 @@ use tptf_core::Agent;
 use tptf_episode::{Episode, AGENT};
 
 const REL_TOL: f64 = 1e-3;
+
+/// Iterations whose losses are compared on a CPU other than the blessing one.
+const CROSS_CPU_ITERATIONS: usize = 3;
 
 fn fixtures() -> PathBuf {
     PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures"))
@@ -178,8 +185,19 @@ fn diff(want: &Value, got: &Value, path: &str, exact: bool, out: &mut Vec<String
             let keys: std::collections::BTreeSet<_> = a.keys().chain(b.keys()).collect();
             for k in keys {
                 let (x, y) = (a.get(k).unwrap_or(&Value::Null), b.get(k).unwrap_or(&Value::Null));
-                // Bytes, and argmaxes that a near-tie could flip, only on the blessing CPU.
-                if !exact && matches!(k.as_str(), "sha256" | "action" | "pick_pixel") {
+                // Bytes, argmaxes that a near-tie could flip, and training past its first
+                // iterations, only on the blessing CPU.
+                if !exact
+                    && matches!(k.as_str(), "sha256" | "action" | "pick_pixel" | "checkpoints")
+                {
+                    continue;
+                }
+                if let (false, "losses", Value::Array(a), Value::Array(b)) =
+                    (exact, k.as_str(), x, y)
+                {
+                    let n = CROSS_CPU_ITERATIONS;
+                    let (a, b) = (&a[..n.min(a.len())], &b[..n.min(b.len())]);
+                    diff(&json!(a), &json!(b), &format!("{path}.{k}"), exact, out);
                     continue;
                 }
                 diff(x, y, &format!("{path}.{k}"), exact, out);

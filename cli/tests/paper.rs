@@ -172,13 +172,24 @@ fn table_figures_draw_our_cells_beside_the_thesiss_against_demos_and_kappa() {
         let xs: Vec<f64> = figures[0].2[0].series[0].points.iter().map(|p| p.x).collect();
         assert_eq!(xs, [1.0, 10.0, 100.0], "{table}: the thesis's κ");
     }
-    // Rendered: an SVG naming both series.
-    let svg = &table_figures(&spec, &rows, &Default::default()).unwrap()[0].1;
+    // Rendered: an SVG naming both series, and the same drawing as a PNG of its size.
+    let figure = &table_figures(&spec, &rows, &Default::default()).unwrap()[0].1;
+    let svg = &figure.svg;
     assert!(
         svg.starts_with("<svg")
             && svg.contains("sptptf (paper scale)")
             && svg.contains("sptptf (thesis)")
     );
+    let decoder = png::Decoder::new(std::io::Cursor::new(figure.png.clone()));
+    let mut reader = decoder.read_info().expect("the PNG decodes");
+    let mut pixels = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut pixels).unwrap();
+    let size = format!("width=\"{}\" height=\"{}\"", info.width, info.height);
+    assert!(svg.contains(&size), "the PNG is {size}, as the SVG");
+    // Drawn, not blank: axes, lines and (the compiled-in font's) text darken a few percent.
+    let dark = pixels.chunks(3).filter(|p| p.iter().all(|&c| c < 100)).count();
+    let share = dark as f64 / (info.width * info.height) as f64;
+    assert!(share > 0.005 && share < 0.5, "{share} of the PNG's pixels are dark");
     std::fs::remove_dir_all(&root).unwrap();
 }
 

@@ -8,7 +8,7 @@
 scale: paper
 description: |
   paper: the thesis's protocol, 40 000 iterations, checkpoint every 1 000, 100 test episodes;
-  step times measured on a 2-core CPU (criterion), not on a GPU
+  step times from results/bench/gpu/ where a GPU was measured, else a 2-core CPU's (criterion)
 iterations: 40000
 interval: 1000
 eval_episodes: 100
@@ -18,10 +18,12 @@ learning_rate: 1.0e-4
 seed: 0
 workers: 2
 cost:
+  # GPU step times, where `make gpu-check` has run on a CUDA machine; until then the CPU's.
+  step_iterations: results/bench/gpu/iterations.json
   step_bench: results/bench/2026-12-13-vm/summary.json
   bench_names:
     transporter: transporter_iteration/fast
     tptf: tptf_iteration/tptf
     tptf-xs: tptf_iteration/tptf-xs
     sptptf: sptptf_iteration/sptptf
-  episode_runs: results/quickstart
+  episode_runs: results/quickstart-transporter

@@ -5,18 +5,22 @@
 //! * [`to_input`]: a fused [`Heightmap`] → the `[6, H, W]` input `[R, G, B, H, H, H]`;
 //! * [`Agent::get_sample`]: a training sample of an episode (a uniform step, then the SE(2)
 //!   augmentation when asked);
-//! * [`Agent::train_step`]: one Adam step on the pick and place cross-entropies;
+//! * [`Agent::train_step`]: one Adam step on the pick and place cross-entropies
+//!   ([`Agent::train_batch`]: on their mean over several samples);
 //! * [`Agent::act`]: the argmax pick, then the argmax place for that pick, decoded to poses on
 //!   the current heightmap;
 //! * [`Agent::probe`]: how far the argmaxes land from an expert's labels, pick and place apart;
 //! * [`Agent::heatmaps`]: the pick and place distributions behind [`Agent::act`]'s action;
 //! * [`Agent::grad_norms`]: the gradient norm of each block under each loss, at batch 1.
+//!
+//! Every forward pass runs in the agent's [`Precision`] ([`Agent::with_precision`]).
 
 use crate::augment::{augment, sample_step, Sample};
 use crate::checkpoint::{self, CheckpointPaths, CheckpointState};
 use crate::decode::{argmax, decode_action, MapIndex};
 use crate::model::PickPlaceModel;
 use crate::optim::Adam;
+use crate::precision::{autocast, Precision};
 use crate::rng::Rng;
 use crate::train::{self, StepLosses};
 use crate::CoreError;
@@ -128,12 +132,25 @@ pub struct Agent {
     model: Box<dyn PickPlaceModel>,
     workspace: Workspace,
     optimizer: Option<Adam>,
+    precision: Precision,
 }
 
 impl Agent {
     /// An agent that acts with `model` on `workspace` (no optimiser).
     pub fn new(model: Box<dyn PickPlaceModel>, workspace: Workspace) -> Self {
-        Self { model, workspace, optimizer: None }
+        Self { model, workspace, optimizer: None, precision: Precision::Fp32 }
+    }
+
+    /// The same agent computing its forward passes in `precision` (fp32 master weights either
+    /// way, [`crate::precision`]).
+    pub fn with_precision(mut self, precision: Precision) -> Self {
+        self.precision = precision;
+        self
+    }
+
+    /// The precision of the agent's forward passes.
+    pub fn precision(&self) -> Precision {
+        self.precision
     }
 
     /// The same agent with an Adam optimiser at learning rate `lr` (docs/benchmark.md §12.7).
@@ -181,11 +198,20 @@ impl Agent {
     /// One Adam step on `sample`'s pick and place losses; fails if the agent has no optimiser
     /// or a loss is not finite.
     pub fn train_step(&mut self, sample: &Sample) -> Result<StepLosses, CoreError> {
-        let obs = self.get_input(&sample.map);
+        self.train_batch(std::slice::from_ref(sample))
+    }
+
+    /// One Adam step on the mean pick and place losses of `samples` (a batch; one sample is
+    /// exactly [`Agent::train_step`]); returns the mean losses. Fails if the agent has no
+    /// optimiser, the batch is empty or a loss is not finite.
+    pub fn train_batch(&mut self, samples: &[Sample]) -> Result<StepLosses, CoreError> {
+        let _precision = autocast(self.precision);
+        let batch: Vec<(Tensor, &crate::decode::Labels)> =
+            samples.iter().map(|s| (self.get_input(&s.map), &s.labels)).collect();
         let opt = self.optimizer.as_mut().ok_or_else(|| {
             CoreError::config("agent", "train_step needs an optimiser (Agent::with_optimizer)")
         })?;
-        let losses = train::train_step(self.model.as_ref(), opt, &obs, &sample.labels)?;
+        let losses = train::train_batch_step(self.model.as_ref(), opt, &batch)?;
         if !(losses.pick.is_finite() && losses.place.is_finite()) {
             return Err(CoreError::NonFinite { pick: losses.pick, place: losses.place });
         }
@@ -195,6 +221,7 @@ impl Agent {
     /// Acts on a fused map (docs/benchmark.md §12.8): [`act_on_input`] with the map's input
     /// and heights.
     pub fn act(&self, map: &Heightmap) -> Result<PickPlace, CoreError> {
+        let _precision = autocast(self.precision);
         let obs = self.get_input(map);
         act_on_input(self.model.as_ref(), &self.workspace, &obs, &heights(map))
     }
@@ -203,6 +230,7 @@ impl Agent {
     /// action they decode to: what [`Agent::act`] does, with the maps kept.
     pub fn heatmaps(&self, map: &Heightmap) -> Result<Heatmaps, CoreError> {
         let _guard = tch::no_grad_guard();
+        let _precision = autocast(self.precision);
         let obs = self.get_input(map);
         let logits = self.model.forward_t(&obs, None, false)?;
         // [1, H, W] -> [H*W]
@@ -242,6 +270,7 @@ impl Agent {
         &self,
         sample: &Sample,
     ) -> Result<std::collections::BTreeMap<String, GradNorms>, CoreError> {
+        let _precision = autocast(self.precision);
         let obs = self.get_input(&sample.map);
         let vars: Vec<(String, Tensor)> = self
             .model
@@ -284,6 +313,7 @@ impl Agent {
     /// Compares the agent's argmaxes with `sample`'s labels ([`Probe`]).
     pub fn probe(&self, sample: &Sample) -> Result<Probe, CoreError> {
         let _guard = tch::no_grad_guard();
+        let _precision = autocast(self.precision);
         let obs = self.get_input(&sample.map);
         let labels = &sample.labels;
         let logits = self.model.forward_t(&obs, Some(labels.pick), false)?;

@@ -7,6 +7,7 @@
 //! position because `i + u < H_key` there (no wrap-around). Its backward pass is much cheaper
 //! than `conv2d`'s for 65×65 kernels.
 
+use crate::precision;
 use crate::CoreError;
 use tch::Tensor;
 
@@ -52,10 +53,14 @@ pub fn correlate(
     Ok(match method {
         CorrelationMethod::Conv => {
             // A non-contiguous key makes conv2d's backward pass ~60x slower on CPU.
+            // In fp32 under any precision: these are the place logits, whose raw sums reach the
+            // hundreds, where bf16's 8 significant bits would round them by whole units.
+            let (key, kernels) = (precision::full(key), precision::full(kernels));
             key.contiguous().conv2d::<Tensor>(&kernels.contiguous(), None, 1, 0, 1, 1)
         }
         CorrelationMethod::Fft => {
             // [1, C, H, W/2+1] and [R, C, H, W/2+1] complex spectra (kernels zero-padded to H×W)
+            let (key, kernels) = (precision::full(key), precision::full(kernels));
             let kf = key.fft_rfft2(Some([h, w].as_slice()), [-2, -1], "backward");
             let wf = kernels.fft_rfft2(Some([h, w].as_slice()), [-2, -1], "backward");
             // Σ_c K_c · conj(W_rc): [R, C, H, W/2+1] -> [R, H, W/2+1]

@@ -151,8 +151,13 @@ pub fn rotated_windows(
         .view([n, window.height, window.width, 2])
         .to_device(image.device())
         .to_kind(image.kind());
-    // [C, H, W] -> [N, C, H, W] (a broadcast view, no copy)
+    // [C, H, W] -> [N, C, H, W] (a broadcast view, no copy); a bf16 image is sampled in fp32,
+    // whose coordinates keep sub-pixel precision (bf16 ones would be off by up to a pixel)
     let input = image.unsqueeze(0).expand([n, c, h, w], false);
+    if input.kind() == tch::Kind::BFloat16 {
+        let full = crate::precision::full(&input);
+        return Ok(full.grid_sampler_2d(&grid.to_kind(tch::Kind::Float), interp.code(), 0, true));
+    }
     Ok(input.grid_sampler_2d(&grid, interp.code(), 0, true))
 }
 

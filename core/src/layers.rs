@@ -6,6 +6,7 @@
 //! `Shape { n: B, c: C, h: H, w: W }`, so the same counter serves convolutions and tokens.
 
 use crate::complexity::ConvSpec;
+use crate::precision::{self, Precision};
 use tch::{nn, Tensor};
 
 /// Weight initialisation of a [`Conv2d`].
@@ -53,8 +54,21 @@ impl Conv2d {
 }
 
 impl nn::Module for Conv2d {
+    /// The convolution, in the thread's [`crate::precision`] (bf16: input, kernel and bias cast,
+    /// output bf16).
     fn forward(&self, xs: &Tensor) -> Tensor {
-        xs.apply(&self.conv)
+        if precision::current() == Precision::Fp32 {
+            return xs.apply(&self.conv);
+        }
+        let s = self.spec;
+        precision::cast(xs).conv2d(
+            &precision::cast(&self.conv.ws),
+            self.conv.bs.as_ref().map(precision::cast).as_ref(),
+            [s.stride, s.stride],
+            [s.padding, s.padding],
+            [1, 1],
+            s.groups,
+        )
     }
 }
 
@@ -90,8 +104,14 @@ impl Linear {
 }
 
 impl nn::Module for Linear {
+    /// The product, in the thread's [`crate::precision`] (bf16: input, weight and bias cast,
+    /// output bf16).
     fn forward(&self, xs: &Tensor) -> Tensor {
-        xs.apply(&self.linear)
+        if precision::current() == Precision::Fp32 {
+            return xs.apply(&self.linear);
+        }
+        let bias = self.linear.bs.as_ref().map(precision::cast);
+        precision::cast(xs).linear(&precision::cast(&self.linear.ws), bias.as_ref())
     }
 }
 
@@ -111,7 +131,8 @@ impl LayerNorm {
 }
 
 impl nn::Module for LayerNorm {
+    /// The normalisation, always in fp32 (a bf16 input is widened first, as autocast does).
     fn forward(&self, xs: &Tensor) -> Tensor {
-        xs.apply(&self.norm)
+        precision::full(xs).apply(&self.norm)
     }
 }

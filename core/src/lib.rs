@@ -39,6 +39,7 @@ pub mod layers;
 pub mod loss;
 pub mod model;
 pub mod optim;
+pub mod precision;
 pub mod preprocess;
 pub mod rng;
 pub mod sampler;

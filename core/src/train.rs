@@ -58,3 +58,31 @@ pub fn train_step(
     opt.backward_step(&(&pick + &place));
     Ok(StepLosses { pick: pick.double_value(&[]), place: place.double_value(&[]) })
 }
+
+/// One Adam step on the mean loss of a batch of labelled observations: each sample's forward
+/// and backward pass in turn, `(pick + place) / B` accumulating into the gradients, then one
+/// update (the gradient of the mean; the models take one observation, so the batch is not one
+/// tensor). A batch of one is exactly [`train_step`]. Returns the mean losses.
+pub fn train_batch_step(
+    model: &dyn PickPlaceModel,
+    opt: &mut Adam,
+    batch: &[(Tensor, &Labels)],
+) -> Result<StepLosses, CoreError> {
+    match batch {
+        [] => Err(CoreError::config("train", "a training batch needs at least one sample")),
+        [(obs, labels)] => train_step(model, opt, obs, labels),
+        _ => {
+            let n = batch.len() as f64;
+            opt.zero_grad();
+            let mut mean = StepLosses { pick: 0.0, place: 0.0 };
+            for (obs, labels) in batch {
+                let (pick, place) = losses(model, obs, labels, true)?;
+                ((&pick + &place) / n).backward();
+                mean.pick += pick.double_value(&[]) / n;
+                mean.place += place.double_value(&[]) / n;
+            }
+            opt.update();
+            Ok(mean)
+        }
+    }
+}

@@ -64,8 +64,9 @@ impl TokenMixer for SpectralMixer {
 impl Module for SpectralMixer {
     fn forward(&self, xs: &Tensor) -> Tensor {
         let dims = [1i64, 2, 3];
-        // eq. 3.8: [B, r, c, C] real -> [B, r, c, C] complex
-        let spectrum = xs.fft_fftn(None::<&[i64]>, dims.as_slice(), "backward");
+        // eq. 3.8: [B, r, c, C] real -> [B, r, c, C] complex (the FFT always in fp32)
+        let spectrum =
+            tptf_core::precision::full(xs).fft_fftn(None::<&[i64]>, dims.as_slice(), "backward");
         // eq. 3.9: Hadamard product with H [r, c, C], broadcast over the batch
         let z = spectrum * self.filter();
         // eq. 3.10: [B, r, c, C] complex -> real part [B, r, c, C]

@@ -52,6 +52,9 @@ pub struct Args {
     /// Device (default: the config's `device`, else cpu).
     #[arg(long, value_enum)]
     pub device: Option<crate::experiment::DeviceChoice>,
+    /// Precision (default: the config's `precision`, else fp32).
+    #[arg(long, value_enum)]
+    pub precision: Option<crate::experiment::PrecisionArg>,
     /// Hide the progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -185,6 +188,7 @@ fn eval_path(dir: &Path, iteration: u64) -> PathBuf {
 pub fn run(args: &Args) -> Result<RunSummary> {
     let mut cfg = ExperimentConfig::from_run_dir(&args.run)?;
     cfg.device = args.device.unwrap_or(cfg.device);
+    cfg.precision = args.precision.map_or(cfg.precision, Into::into);
     let workers = args.workers.unwrap_or(cfg.workers);
     let episodes = args.episodes.unwrap_or(cfg.eval.episodes);
     evaluate(&cfg, workers, episodes, args.quiet)
@@ -219,7 +223,7 @@ pub fn evaluate(
     if iterations.is_empty() {
         bail!("{} has no complete checkpoint; run `tptf train` first", run_dir.display());
     }
-    let mut agent = Agent::new(cfg.build_model()?, AGENT);
+    let mut agent = Agent::new(cfg.build_model()?, AGENT).with_precision(cfg.check_precision()?);
     let fusion = Fusion::agent();
     let pool = Pool::from_env(workers);
     let (mut ran, mut ran_seconds) = (0usize, 0.0f64);

@@ -209,6 +209,23 @@ fn bench_step(path: &Path, name: &str, model: &str) -> Option<(f64, String)> {
     ))
 }
 
+/// Seconds per training iteration from a `tptf bench` report: the model's fp32 row at batch 1.
+fn bench_report_step(path: &Path, model: &str) -> Option<(f64, String)> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+    let row = v["rows"].as_array()?.iter().find(|r| {
+        r["model"] == model && r["precision"] == "fp32" && r["batch"].as_u64() == Some(1)
+    })?;
+    let s = row["median_s"].as_f64()?;
+    let p = &v["provenance"];
+    let on = format!(
+        "device {}, {}",
+        p["device"].as_str().unwrap_or("unknown"),
+        p["cpu"].as_str().unwrap_or("unknown CPU")
+    );
+    Some((s, format!("{model}: {s:.3} s/iteration, tptf bench in {} ({on})", path.display())))
+}
+
 /// Seconds per evaluation episode of an exported run (its `eval/iter-*.json` wall times).
 fn measured_episode(template: &str, model: &str) -> Option<(f64, String)> {
     let dir = PathBuf::from(template.replace("{model}", model)).join("eval");
@@ -259,10 +276,15 @@ pub fn make_plan(g: &Grid) -> Plan {
             .entry(key.model.clone())
             .or_insert_with(|| {
                 let c = cost?;
-                let found = match (&c.step_bench, &c.step_runs) {
-                    (Some(path), _) => bench_step(path, c.bench_names.get(&key.model)?, &key.model),
-                    (None, Some(t)) => measured_step(t, &key.model),
-                    (None, None) => None,
+                let from_report =
+                    c.step_iterations.as_ref().and_then(|p| bench_report_step(p, &key.model));
+                let found = match (from_report, &c.step_bench, &c.step_runs) {
+                    (Some(found), _, _) => Some(found),
+                    (None, Some(path), _) => {
+                        bench_step(path, c.bench_names.get(&key.model)?, &key.model)
+                    }
+                    (None, None, Some(t)) => measured_step(t, &key.model),
+                    (None, None, None) => None,
                 };
                 found.map(|(s, why)| {
                     basis.push(why);
@@ -348,6 +370,15 @@ fn plan(g: &Grid, json: bool) -> Result<()> {
     }
     if p.cost_basis.is_empty() {
         println!("  no measured times named in configs/grid/ for this scale");
+    }
+    if let Some(path) = g.scale.cost.as_ref().and_then(|c| c.step_iterations.as_ref()) {
+        if !path.exists() {
+            println!(
+                "  not yet measured: {} (cost.step_iterations; `make gpu-check` writes it on a \
+                 CUDA machine), so the step times above are the fallback's",
+                path.display()
+            );
+        }
     }
     Ok(())
 }

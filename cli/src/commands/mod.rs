@@ -1,5 +1,6 @@
 //! One module per subcommand.
 
+pub mod bench;
 pub mod complexity;
 pub mod dataset;
 pub mod demos;

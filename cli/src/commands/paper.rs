@@ -45,7 +45,7 @@ pub fn run(args: &Args) -> Result<()> {
             match paper::render_complexity(&complexity)? {
                 Some((md, csv, tex)) => {
                     let bars = paper::complexity_figure(&complexity)?
-                        .map(|svg| (format!("table-{id}.svg"), svg));
+                        .map(|figure| (format!("table-{id}.svg"), figure));
                     (md, csv, tex, "all models".to_string(), bars.into_iter().collect())
                 }
                 None => continue,
@@ -62,9 +62,13 @@ pub fn run(args: &Args) -> Result<()> {
         }
         let mut links =
             format!("[md](table-{id}.md), [csv](table-{id}.csv), [tex](table-{id}.tex)");
-        for (name, svg) in figures {
-            links.push_str(&format!(", [figure](figures/{name})"));
-            outputs.push((args.out.join("figures").join(name), svg.into_bytes()));
+        for (name, figure) in figures {
+            let png = Path::new(&name).with_extension("png");
+            links.push_str(&format!(
+                ", [figure](figures/{name}) ([png](figures/{}))",
+                png.display()
+            ));
+            outputs.extend(figure.files(&args.out.join("figures").join(name)));
         }
         index.push_str(&format!("| {} | {} | {have} | {links} |\n", spec.table, spec.title));
     }
@@ -76,7 +80,13 @@ pub fn run(args: &Args) -> Result<()> {
         );
         for f in &figures {
             let rel = f.strip_prefix(&args.out).unwrap_or(f);
-            index.push_str(&format!("* [{}]({})\n", rel.display(), rel.display()));
+            let png = rel.with_extension("png");
+            index.push_str(&format!(
+                "* [{}]({}) ([png]({}))\n",
+                rel.display(),
+                rel.display(),
+                png.display()
+            ));
         }
     }
     let viz = viz_figures(&args.results.join("viz"))?;

@@ -186,7 +186,7 @@ pub fn probe(
     if iterations.is_empty() {
         bail!("{} has no complete checkpoint; run `tptf train` first", run_dir.display());
     }
-    let mut agent = Agent::new(cfg.build_model()?, AGENT);
+    let mut agent = Agent::new(cfg.build_model()?, AGENT).with_precision(cfg.check_precision()?);
     let n_rotations = agent.model().n_rotations();
     let mut samples = Vec::new();
     for &seed in &seeds {

@@ -25,6 +25,9 @@ pub struct Args {
     /// Device (default: the config's `device`, else cpu).
     #[arg(long, value_enum)]
     pub device: Option<crate::experiment::DeviceChoice>,
+    /// Precision (default: the config's `precision`, else fp32).
+    #[arg(long, value_enum)]
+    pub precision: Option<crate::experiment::PrecisionArg>,
     /// Hide progress bars.
     #[arg(long)]
     pub quiet: bool,
@@ -60,6 +63,7 @@ pub struct RunReport {
 pub fn run(args: &Args) -> Result<RunReport> {
     let mut cfg = ExperimentConfig::from_yaml_file(&args.config)?;
     cfg.device = args.device.unwrap_or(cfg.device);
+    cfg.precision = args.precision.map_or(cfg.precision, Into::into);
     let start = Instant::now();
     let mut demos = Vec::new();
     for job in demos::for_config(&cfg, args.quiet) {
@@ -115,8 +119,9 @@ pub struct ExportArgs {
 
 /// Copies the small outputs of a run directory into `dir`: `run.json` (stages, summary and
 /// provenance of the `tptf run` call), `config.yaml`, `loss.csv`, `eval/*.json` (and a
-/// multi-task run's `eval/<task>/*.json` and `curves.svg`) and `curves.svg`. A loss log without provenance comments (written before training recorded
-/// them) gets one naming `run.json` and its commit.
+/// multi-task run's `eval/<task>/*.json` and curves) and the curves (`curves.svg`, and
+/// `curves.png` where the run has one). A loss log without provenance comments (written before
+/// training recorded them) gets one naming `run.json` and its commit.
 pub fn export(run_dir: &Path, dir: &Path) -> Result<()> {
     let read =
         |from: &Path| std::fs::read(from).with_context(|| format!("reading {}", from.display()));
@@ -139,11 +144,23 @@ pub fn export(run_dir: &Path, dir: &Path) -> Result<()> {
     write_atomic(&dir.join("loss.csv"), &losses)?;
     let eval_dir = run_dir.join("eval");
     copy_eval_files(&eval_dir, &dir.join("eval"))?;
-    Ok(write_atomic(&dir.join("curves.svg"), &read(&eval_dir.join("curves.svg"))?)?)
+    write_atomic(&dir.join("curves.svg"), &read(&eval_dir.join("curves.svg"))?)?;
+    copy_curves_png(&eval_dir, dir)
+}
+
+/// Copies `from/curves.png` into `to`, where it exists (runs evaluated before figures had a
+/// PNG have only the SVG).
+fn copy_curves_png(from: &Path, to: &Path) -> Result<()> {
+    let png = from.join("curves.png");
+    if png.exists() {
+        let bytes = std::fs::read(&png).with_context(|| format!("reading {}", png.display()))?;
+        write_atomic(&to.join("curves.png"), &bytes)?;
+    }
+    Ok(())
 }
 
 /// Copies the JSON files of `from` into `to`, and those of each subdirectory (a multi-task
-/// run's tasks) with its `curves.svg`.
+/// run's tasks) with its curves.
 fn copy_eval_files(from: &Path, to: &Path) -> Result<()> {
     let listing = std::fs::read_dir(from).with_context(|| format!("listing {}", from.display()))?;
     for entry in listing {
@@ -156,6 +173,7 @@ fn copy_eval_files(from: &Path, to: &Path) -> Result<()> {
                 let bytes = std::fs::read(&curves)
                     .with_context(|| format!("reading {}", curves.display()))?;
                 write_atomic(&to.join(name).join("curves.svg"), &bytes)?;
+                copy_curves_png(&path, &to.join(name))?;
             }
         } else if path.extension().is_some_and(|e| e == "json") {
             let bytes =

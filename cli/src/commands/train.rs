@@ -41,6 +41,9 @@ pub struct Args {
     /// Device (default: the config's `device`, else cpu).
     #[arg(long, value_enum)]
     pub device: Option<crate::experiment::DeviceChoice>,
+    /// Precision (default: the config's `precision`, else fp32).
+    #[arg(long, value_enum)]
+    pub precision: Option<crate::experiment::PrecisionArg>,
     /// Hide the progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -121,6 +124,7 @@ enum Sampler {
 pub fn run(args: &Args) -> Result<Report> {
     let mut cfg = ExperimentConfig::from_yaml_file(&args.config)?;
     cfg.device = args.device.unwrap_or(cfg.device);
+    cfg.precision = args.precision.map_or(cfg.precision, Into::into);
     train(&cfg, args.quiet)
 }
 
@@ -146,7 +150,9 @@ pub fn train(cfg: &ExperimentConfig, quiet: bool) -> Result<Report> {
         }
         datasets.push(dataset);
     }
-    let mut agent = Agent::new(cfg.build_model()?, AGENT).with_optimizer(cfg.train.learning_rate);
+    let mut agent = Agent::new(cfg.build_model()?, AGENT)
+        .with_optimizer(cfg.train.learning_rate)
+        .with_precision(cfg.check_precision()?);
     let fresh = checkpoint::complete(&run_dir)?.is_empty();
     let mut cache: HashMap<(usize, u64), Episode> = HashMap::new();
     let mut fresh_start = None;
@@ -198,7 +204,8 @@ pub fn train(cfg: &ExperimentConfig, quiet: bool) -> Result<Report> {
     };
     let header = if cfg.multi_task.is_some() { MULTI_TASK_LOSS_HEADER } else { LOSS_HEADER };
     let device = cfg.device.resolve()?;
-    let mut log = open_loss_log(&run_dir.join("loss.csv"), header, start, device)?;
+    let mut log =
+        open_loss_log(&run_dir.join("loss.csv"), header, start, device, agent.precision())?;
     let total = cfg.train.iterations;
     let schedule = checkpoint::schedule(total, cfg.train.interval);
     let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(total) };
@@ -214,26 +221,38 @@ pub fn train(cfg: &ExperimentConfig, quiet: bool) -> Result<Report> {
     let (mut pick_sum, mut place_sum, mut since) = (0.0, 0.0, 0u64);
     for it in start + 1..=total {
         let t = Instant::now();
-        let (task, seed) = match &mut sampler {
-            Sampler::Single(demos) => (0, single_task_draw(demos, &mut rng)),
-            Sampler::Multi(s) => {
-                let draw = s.next(&mut rng);
-                (draw.task, draw.seed)
-            }
-        };
-        let episode = match cache.entry((task, seed)) {
-            std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
-            std::collections::hash_map::Entry::Vacant(e) => e.insert(datasets[task].load(seed)?),
-        };
-        let sample = agent.get_sample(episode, cfg.train.augment, &mut rng)?;
-        let losses = agent.train_step(&sample).with_context(|| format!("iteration {it}"))?;
+        // A batch of `batch_size` draws, each episode then its sample, in the order a batch of
+        // one has always drawn them.
+        let mut samples = Vec::with_capacity(cfg.train.batch_size);
+        let mut batch_tasks = Vec::with_capacity(cfg.train.batch_size);
+        for _ in 0..cfg.train.batch_size {
+            let (task, seed) = match &mut sampler {
+                Sampler::Single(demos) => (0, single_task_draw(demos, &mut rng)),
+                Sampler::Multi(s) => {
+                    let draw = s.next(&mut rng);
+                    (draw.task, draw.seed)
+                }
+            };
+            let episode = match cache.entry((task, seed)) {
+                std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
+                std::collections::hash_map::Entry::Vacant(e) => {
+                    e.insert(datasets[task].load(seed)?)
+                }
+            };
+            samples.push(agent.get_sample(episode, cfg.train.augment, &mut rng)?);
+            batch_tasks.push(task);
+        }
+        let task = batch_tasks[0];
+        let one_task = batch_tasks.iter().all(|&t| t == task);
+        let losses = agent.train_batch(&samples).with_context(|| format!("iteration {it}"))?;
         let seconds = t.elapsed().as_secs_f64();
         match &sampler {
             Sampler::Single(_) => {
                 writeln!(log, "{it},{},{},{seconds:.4}", losses.pick, losses.place)
             }
             Sampler::Multi(_) => {
-                let name = &tasks[task];
+                // A batch drawn across a block boundary of S(Φ, κ) holds several tasks.
+                let name = if one_task { tasks[task].as_str() } else { "mixed" };
                 writeln!(log, "{it},{name},{},{},{seconds:.4}", losses.pick, losses.place)
             }
         }
@@ -243,7 +262,8 @@ pub fn train(cfg: &ExperimentConfig, quiet: bool) -> Result<Report> {
         place_sum += losses.place;
         since += 1;
         bar.set_position(it);
-        let on = if tasks.len() > 1 { format!("{} ", tasks[task]) } else { String::new() };
+        let on =
+            if tasks.len() > 1 && one_task { format!("{} ", tasks[task]) } else { String::new() };
         bar.set_message(format!("{on}pick {:.3} place {:.3}", losses.pick, losses.place));
         if schedule.binary_search(&it).is_ok() {
             let (demos, multi_task) = match &sampler {
@@ -297,6 +317,7 @@ fn open_loss_log(
     header: &str,
     keep: u64,
     device: tch::Device,
+    precision: tptf_core::precision::Precision,
 ) -> Result<std::fs::File> {
     let p = Provenance::collect(device);
     let mut comments = Vec::new();
@@ -321,8 +342,15 @@ fn open_loss_log(
     }
     comments.push(format!(
         "# tptf train from iteration {keep}: commit {}, host {}, cpu {} ({} cores, {} torch \
-         threads), device {}, {}; config: config.yaml",
-        p.commit, p.hostname, p.cpu, p.cores, p.torch_threads, p.device, p.utc
+         threads), device {}, precision {}, {}; config: config.yaml",
+        p.commit,
+        p.hostname,
+        p.cpu,
+        p.cores,
+        p.torch_threads,
+        p.device,
+        precision.name(),
+        p.utc
     ));
     comments.extend(rows);
     write_atomic(path, (comments.join("\n") + "\n").as_bytes())?;

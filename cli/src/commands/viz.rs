@@ -118,7 +118,7 @@ pub fn run(args: &Args) -> Result<PathBuf> {
             .last()
             .with_context(|| format!("{} has no complete checkpoint", args.run.display()))?,
     };
-    let mut agent = Agent::new(cfg.build_model()?, AGENT);
+    let mut agent = Agent::new(cfg.build_model()?, AGENT).with_precision(cfg.check_precision()?);
     agent.load_weights(&CheckpointPaths::new(&args.run, iteration))?;
     let mut worker = Worker::spawn(&WorkerConfig::from_env())?;
     let map = first_scene(&mut worker, &Fusion::agent(), &task, seed)?;

@@ -171,6 +171,11 @@ pub struct ScaleSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CostSource {
+    /// Seconds per training iteration: a `tptf bench` report (its fp32, batch-1 row of each
+    /// model), used where the file exists; the sources below otherwise. The paper scale names
+    /// the GPU report `make gpu-check` writes.
+    #[serde(default)]
+    pub step_iterations: Option<PathBuf>,
     /// Seconds per training iteration: an exported run per model (`{model}` is replaced), whose
     /// `loss.csv` median iteration time is used.
     #[serde(default)]
@@ -389,6 +394,27 @@ pub fn multi_task_tasks(tables: &[ScaledTable], scale: &ScaleSpec) -> Vec<String
 
 /// The experiment config of `run` at `scale`: runs under `runs_dir`, data under `data_root`,
 /// models resolved from `configs/models/` (with the scale's overrides).
+/// The model `model` as the grid trains it at `scale`: the paper preset of
+/// `configs/models/<model>.yaml` with the scale's overrides (any run's; they share it).
+pub fn model_at_scale(
+    scale: &ScaleSpec,
+    model: &str,
+    configs: &Path,
+) -> Result<crate::config::ModelConfig> {
+    if !crate::config::MODEL_NAMES.contains(&model) {
+        bail!("unknown model {model:?}; valid: {}", crate::config::MODEL_NAMES.join(", "));
+    }
+    let demos = scale.demos.as_ref().and_then(|d| d.first().copied()).unwrap_or(1);
+    let key = RunKey {
+        model: model.to_string(),
+        family: Family::SingleTask { task: "block-insertion".into() },
+        demos,
+    };
+    let runs = (Path::new("runs"), Path::new("data"));
+    Ok(experiment(&key, scale, &[], configs, runs.0, runs.1)?.model)
+}
+
+/// The experiment config of one run of the grid.
 pub fn experiment(
     run: &RunKey,
     scale: &ScaleSpec,

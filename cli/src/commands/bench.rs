@@ -1,0 +1,213 @@
+//! `tptf bench`: the wall time of one training iteration of every model, for each precision
+//! and batch size, on synthetic observations at the input size, as the grid trains them at a
+//! scale (`configs/grid/<scale>.yaml`; paper: the thesis's sizes). One warm-up iteration, then
+//! the median of the timed ones. The report (with the CPU's flags, the device and the torch
+//! threads in its provenance) is rewritten after every row, so an interrupted bench keeps what
+//! it measured; `tptf grid plan` reads a GPU report as the paper scale's step time.
+
+use crate::experiment::{DeviceChoice, PrecisionArg};
+use crate::grid::{self, ScaleSpec};
+use crate::provenance::Provenance;
+use anyhow::{bail, Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use tptf_core::decode::Labels;
+use tptf_core::precision::{autocast, Precision};
+use tptf_core::testing::observation;
+use tptf_core::train;
+use tptf_episode::{write_atomic, Pixel};
+
+/// Arguments of `tptf bench`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct Args {
+    /// The scale whose model sizes are timed (`configs/grid/<scale>.yaml`).
+    #[arg(long, default_value = "paper")]
+    pub scale: String,
+    /// Models (comma-separated; default all).
+    #[arg(long, value_delimiter = ',')]
+    pub models: Vec<String>,
+    /// Precisions (comma-separated).
+    #[arg(long, value_delimiter = ',', value_enum, default_values = ["fp32", "bf16"])]
+    pub precision: Vec<PrecisionArg>,
+    /// Batch sizes (comma-separated).
+    #[arg(long, value_delimiter = ',', default_values_t = [1usize, 4, 8])]
+    pub batch: Vec<usize>,
+    /// Timed iterations per row, after one warm-up iteration.
+    #[arg(long, default_value_t = 3)]
+    pub iterations: usize,
+    /// Observation height (rows).
+    #[arg(long, default_value_t = 320)]
+    pub height: i64,
+    /// Observation width (columns).
+    #[arg(long, default_value_t = 160)]
+    pub width: i64,
+    /// Device.
+    #[arg(long, value_enum, default_value = "cpu")]
+    pub device: DeviceChoice,
+    /// Directory holding `grid/` and `models/`.
+    #[arg(long, default_value = "configs")]
+    pub configs: PathBuf,
+    /// The report (JSON), rewritten atomically after every row.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// One model, precision and batch size.
+#[derive(Debug, Clone, Serialize)]
+pub struct Row {
+    /// Model name.
+    pub model: String,
+    /// `fp32` or `bf16`.
+    pub precision: &'static str,
+    /// Samples per iteration.
+    pub batch: usize,
+    /// Wall time of each timed iteration, seconds.
+    pub seconds: Vec<f64>,
+    /// Their median.
+    pub median_s: f64,
+    /// `batch / median_s`.
+    pub samples_per_s: f64,
+}
+
+/// The report of `tptf bench`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    /// What was timed.
+    pub what: String,
+    /// The scale whose model sizes were timed.
+    pub scale: String,
+    /// Observation rows.
+    pub height: i64,
+    /// Observation columns.
+    pub width: i64,
+    /// Whether the CPU has bf16 units (AVX512-BF16 or AMX); bf16 is emulated without them.
+    pub cpu_bf16: bool,
+    /// Every row measured so far.
+    pub rows: Vec<Row>,
+    /// Where and how.
+    pub provenance: Provenance,
+}
+
+fn median(values: &[f64]) -> f64 {
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        (v[n / 2 - 1] + v[n / 2]) / 2.0
+    }
+}
+
+/// The model configs the grid trains at `scale`.
+fn scale_models(
+    configs: &Path,
+    scale: &str,
+    only: &[String],
+) -> Result<Vec<crate::config::ModelConfig>> {
+    let path = configs.join("grid").join(format!("{scale}.yaml"));
+    let spec = ScaleSpec::from_yaml_file(&path)?;
+    let all: Vec<String> = crate::config::MODEL_NAMES.iter().map(|m| m.to_string()).collect();
+    let names = if only.is_empty() { &all } else { only };
+    names
+        .iter()
+        .map(|m| {
+            grid::model_at_scale(&spec, m, configs)
+                .with_context(|| format!("--models: {m} at {}", path.display()))
+        })
+        .collect()
+}
+
+/// Times every row and writes the report.
+pub fn run(args: &Args) -> Result<Report> {
+    if args.iterations == 0 || args.batch.contains(&0) {
+        bail!("--iterations and every --batch must be >= 1");
+    }
+    let device = args.device.resolve()?;
+    let models = scale_models(&args.configs, &args.scale, &args.models)?;
+    let (h, w) = (args.height, args.width);
+    let largest = args.batch.iter().copied().max().unwrap_or(1);
+    let observations: Vec<tch::Tensor> =
+        (0..largest as i64).map(|k| observation(h, w, k).to_device(device)).collect();
+    let mut report = Report {
+        what: format!(
+            "one training iteration (forward, backward, Adam) on synthetic {h}x{w} observations, \
+             {} timed after one warm-up; models as the {} grid trains them",
+            args.iterations, args.scale
+        ),
+        scale: args.scale.clone(),
+        height: h,
+        width: w,
+        cpu_bf16: crate::provenance::cpu_has_bf16(),
+        rows: Vec::new(),
+        provenance: Provenance::collect(device),
+    };
+    let total = models.len() * args.precision.len() * args.batch.len();
+    let bar = ProgressBar::new(total as u64);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "bench [{elapsed_precise}] {bar:30} {pos}/{len} rows (ETA {eta}) {msg}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    for cfg in &models {
+        for &p in &args.precision {
+            let precision = Precision::from(p);
+            for &b in &args.batch {
+                bar.set_message(format!("{} {} B={b}", cfg.name(), precision.name()));
+                tch::manual_seed(0);
+                let model = cfg.build(device)?;
+                let mut opt = train::adam(model.var_store(), 1e-4)?;
+                let labels: Vec<Labels> = (0..b as i64)
+                    .map(|k| Labels {
+                        pick: Pixel::new(h / 2 - k, w / 2 + k),
+                        place: Pixel::new(h / 3 + k, w / 3),
+                        rotation: k % model.n_rotations(),
+                    })
+                    .collect();
+                let batch: Vec<(tch::Tensor, &Labels)> =
+                    observations.iter().zip(&labels).map(|(o, l)| (o.shallow_clone(), l)).collect();
+                let _precision = autocast(precision);
+                let mut seconds = Vec::with_capacity(args.iterations);
+                for i in 0..=args.iterations {
+                    let t = Instant::now();
+                    train::train_batch_step(model.as_ref(), &mut opt, &batch)?;
+                    if i > 0 {
+                        seconds.push(t.elapsed().as_secs_f64());
+                    }
+                }
+                let median_s = median(&seconds);
+                report.rows.push(Row {
+                    model: cfg.name().to_string(),
+                    precision: precision.name(),
+                    batch: b,
+                    seconds,
+                    median_s,
+                    samples_per_s: b as f64 / median_s,
+                });
+                write_atomic(&args.out, serde_json::to_string_pretty(&report)?.as_bytes())?;
+                bar.inc(1);
+            }
+        }
+    }
+    bar.finish_and_clear();
+    Ok(report)
+}
+
+impl Report {
+    /// Prints the rows as a table.
+    pub fn print(&self) {
+        println!(
+            "{:<12} {:>5} {:>6} {:>12} {:>10}",
+            "model", "prec", "batch", "s/iteration", "samples/s"
+        );
+        for r in &self.rows {
+            println!(
+                "{:<12} {:>5} {:>6} {:>12.3} {:>10.2}",
+                r.model, r.precision, r.batch, r.median_s, r.samples_per_s
+            );
+        }
+    }
+}

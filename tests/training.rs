@@ -1,0 +1,166 @@
+//! Training steps of every model at the smoke grid's sizes: a batch of one is the single-sample
+//! step, a batch follows its mean loss, and bf16 stays close to fp32 over fp32 master weights.
+
+use crate::configs::repo;
+use tch::{Kind, Tensor};
+use tptf_cli::config::MODEL_NAMES;
+use tptf_cli::grid::{self, ScaleSpec};
+use tptf_core::decode::Labels;
+use tptf_core::model::PickPlaceModel;
+use tptf_core::precision::{autocast, Precision};
+use tptf_core::testing::{observation, seeded};
+use tptf_core::train;
+use tptf_episode::Pixel;
+
+/// Builds a fresh model, the same weights on every call.
+type Build = Box<dyn Fn() -> Box<dyn PickPlaceModel>>;
+
+/// The four models at the smoke grid's sizes, each built with the same seed.
+fn smoke_models() -> Vec<(String, Build)> {
+    let configs = repo().join("configs");
+    let scale = ScaleSpec::from_yaml_file(&configs.join("grid/smoke.yaml")).unwrap();
+    MODEL_NAMES
+        .iter()
+        .map(|&name| {
+            let model = grid::model_at_scale(&scale, name, &configs).unwrap();
+            // The transformers' input size is part of their config: 64×32 keeps these fast.
+            let mut value = serde_yaml::to_value(&model).unwrap();
+            if let Some(backbone) = value.get_mut("backbone") {
+                backbone["height"] = 64.into();
+                backbone["width"] = 32.into();
+            }
+            let model: tptf_cli::config::ModelConfig = serde_yaml::from_value(value).unwrap();
+            let build: Build =
+                Box::new(move || seeded(0, || model.build(tch::Device::Cpu)).unwrap());
+            (name.to_string(), build)
+        })
+        .collect()
+}
+
+fn labels(k: i64) -> Labels {
+    Labels { pick: Pixel::new(10 + k, 5 + k), place: Pixel::new(40 - k, 20 - k), rotation: k }
+}
+
+/// Every trainable variable of a model, by name.
+fn weights(model: &dyn PickPlaceModel) -> Vec<(String, Tensor)> {
+    let mut vars: Vec<(String, Tensor)> =
+        model.var_store().variables().into_iter().map(|(n, t)| (n, t.detach().copy())).collect();
+    vars.sort_by(|a, b| a.0.cmp(&b.0));
+    vars
+}
+
+fn max_abs_difference(a: &[(String, Tensor)], b: &[(String, Tensor)]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|((_, x), (_, y))| (x - y).abs().max().double_value(&[]))
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn a_batch_of_one_is_bit_identical_to_the_single_sample_step() {
+    let obs = observation(64, 32, 1);
+    for (name, build) in smoke_models() {
+        let (a, b) = (build(), build());
+        let mut opt_a = train::adam(a.var_store(), 1e-3).unwrap();
+        let mut opt_b = train::adam(b.var_store(), 1e-3).unwrap();
+        let la = train::train_step(a.as_ref(), &mut opt_a, &obs, &labels(1)).unwrap();
+        let lb =
+            train::train_batch_step(b.as_ref(), &mut opt_b, &[(obs.shallow_clone(), &labels(1))])
+                .unwrap();
+        assert_eq!(la, lb, "{name}: losses");
+        for ((n, x), (_, y)) in weights(a.as_ref()).iter().zip(&weights(b.as_ref())) {
+            assert!(x.equal(y), "{name}: {n} differs after one step");
+        }
+    }
+}
+
+#[test]
+fn a_batch_step_follows_the_mean_loss_of_its_samples() {
+    let (o1, o2) = (observation(64, 32, 2), observation(64, 32, 3));
+    let (l1, l2) = (labels(0), labels(2));
+    for (name, build) in smoke_models() {
+        // The batch step.
+        let batched = build();
+        let mut opt = train::adam(batched.var_store(), 1e-3).unwrap();
+        let mean = train::train_batch_step(
+            batched.as_ref(),
+            &mut opt,
+            &[(o1.shallow_clone(), &l1), (o2.shallow_clone(), &l2)],
+        )
+        .unwrap();
+        // The reference: each sample's gradient on its own, averaged, then one Adam update.
+        let reference = build();
+        let mut ref_opt = train::adam(reference.var_store(), 1e-3).unwrap();
+        let vars: Vec<Tensor> = weights(reference.as_ref())
+            .iter()
+            .map(|(n, _)| reference.var_store().variables()[n].shallow_clone())
+            .collect();
+        let mut grads: Vec<Tensor> = vars.iter().map(Tensor::zeros_like).collect();
+        let mut losses = Vec::new();
+        for (obs, l) in [(&o1, &l1), (&o2, &l2)] {
+            ref_opt.zero_grad();
+            let (pick, place) = train::losses(reference.as_ref(), obs, l, true).unwrap();
+            (&pick + &place).backward();
+            losses.push((pick.double_value(&[]), place.double_value(&[])));
+            for (g, v) in grads.iter_mut().zip(&vars) {
+                if v.grad().defined() {
+                    *g = &*g + v.grad() * 0.5;
+                }
+            }
+        }
+        tch::no_grad(|| {
+            for (g, v) in grads.iter().zip(&vars) {
+                if v.grad().defined() {
+                    v.grad().copy_(g);
+                }
+            }
+        });
+        ref_opt.update();
+        let expect_pick = (losses[0].0 + losses[1].0) / 2.0;
+        let expect_place = (losses[0].1 + losses[1].1) / 2.0;
+        assert!((mean.pick - expect_pick).abs() < 1e-5, "{name}: mean pick loss");
+        assert!((mean.place - expect_place).abs() < 1e-5, "{name}: mean place loss");
+        let d = max_abs_difference(&weights(batched.as_ref()), &weights(reference.as_ref()));
+        assert!(d < 1e-6, "{name}: the batch step is {d} from the mean-gradient step");
+        // And it is not the step of either sample alone.
+        let single = build();
+        let mut opt = train::adam(single.var_store(), 1e-3).unwrap();
+        train::train_step(single.as_ref(), &mut opt, &o1, &l1).unwrap();
+        let d = max_abs_difference(&weights(batched.as_ref()), &weights(single.as_ref()));
+        assert!(d > 1e-5, "{name}: a batch of two must not step like its first sample");
+    }
+}
+
+/// The tolerance of a bf16 loss against fp32's, relative. bf16 keeps 8 significant bits (0.4%
+/// per rounding); the TpTf family's losses move by well under 1% here, the Transporter's place
+/// loss by 2.2%: its raw correlation logits reach the hundreds, so 0.4% of a logit is most of
+/// a unit of loss. The correlation itself is summed in fp32 (`tptf_core::correlate`).
+const BF16_LOSS_TOLERANCE: f64 = 0.05;
+
+#[test]
+fn a_bf16_step_stays_within_five_percent_of_fp32_over_fp32_master_weights() {
+    let obs = observation(64, 32, 4);
+    for (name, build) in smoke_models() {
+        let (a, b) = (build(), build());
+        let mut opt_a = train::adam(a.var_store(), 1e-3).unwrap();
+        let mut opt_b = train::adam(b.var_store(), 1e-3).unwrap();
+        let fp32 = train::train_step(a.as_ref(), &mut opt_a, &obs, &labels(1)).unwrap();
+        let bf16 = {
+            let _bf16 = autocast(Precision::Bf16);
+            train::train_step(b.as_ref(), &mut opt_b, &obs, &labels(1)).unwrap()
+        };
+        for (what, x, y) in [("pick", fp32.pick, bf16.pick), ("place", fp32.place, bf16.place)] {
+            let rel = (x - y).abs() / x.abs();
+            assert!(rel < BF16_LOSS_TOLERANCE, "{name}: bf16 {what} loss {y} against fp32 {x}");
+        }
+        assert_ne!(fp32, bf16, "{name}: the bf16 step must compute in bf16");
+        for (n, t) in weights(b.as_ref()) {
+            assert_eq!(t.kind(), Kind::Float, "{name}: master weight {n} must stay fp32");
+        }
+        assert_eq!(
+            tptf_core::precision::current(),
+            Precision::Fp32,
+            "{name}: dropping the guard restores fp32"
+        );
+    }
+}
