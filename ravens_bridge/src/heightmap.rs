@@ -141,7 +141,7 @@ impl Fusion {
         let cells = self.rows * self.cols;
         let mut best_z = vec![f64::NEG_INFINITY; cells];
         let mut best_px = vec![EMPTY; cells];
-        self.bin(rays, depth, 0..rays.pixels, &mut best_z, &mut best_px);
+        self.bin(rays, depth, &mut best_z, &mut best_px);
         let mut map = Heightmap {
             rows: self.rows,
             cols: self.cols,
@@ -166,59 +166,20 @@ impl Fusion {
         check_len("depths", total, depths.len())?;
         let cells = self.rows * self.cols;
         let z0 = self.bounds.z[0];
-        // Binning on scoped threads, one per core: thread t bins the t-th contiguous part of
-        // every camera's pixels; the parts are then merged in pixel order (a later part wins
-        // ties, as a later pixel does), so the winners are exactly one thread's.
-        let parts = std::thread::available_parallelism().map_or(1, |n| n.get()).clamp(1, 8);
-        let mut cameras = Vec::with_capacity(self.rays.len());
-        let mut offset = 0;
-        for rays in &self.rays {
-            let color = &colors[3 * offset..3 * (offset + rays.pixels)];
-            cameras.push((rays, color, &depths[offset..offset + rays.pixels]));
-            offset += rays.pixels;
-        }
-        let bin_part = |part: usize| -> Vec<(Vec<f64>, Vec<usize>)> {
-            cameras
-                .iter()
-                .map(|(rays, _, depth)| {
-                    let n = rays.pixels;
-                    let range = n * part / parts..n * (part + 1) / parts;
-                    let mut best_z = vec![f64::NEG_INFINITY; cells];
-                    let mut best_px = vec![EMPTY; cells];
-                    self.bin(rays, depth, range, &mut best_z, &mut best_px);
-                    (best_z, best_px)
-                })
-                .collect()
-        };
-        let mut binned: Vec<Vec<(Vec<f64>, Vec<usize>)>> = if parts == 1 {
-            vec![bin_part(0)]
-        } else {
-            std::thread::scope(|scope| {
-                let handles: Vec<_> =
-                    (1..parts).map(|part| scope.spawn(move || bin_part(part))).collect();
-                let mut all = vec![bin_part(0)];
-                for h in handles {
-                    all.push(h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)));
-                }
-                all
-            })
-        };
-        let mut first = binned.remove(0);
-        for later in &binned {
-            for ((best_z, best_px), (z2, px2)) in first.iter_mut().zip(later) {
-                for cell in 0..cells {
-                    if px2[cell] != EMPTY && z2[cell] >= best_z[cell] {
-                        best_z[cell] = z2[cell];
-                        best_px[cell] = px2[cell];
-                    }
-                }
-            }
-        }
+        let mut best_z = vec![f64::NEG_INFINITY; cells];
+        let mut best_px = vec![EMPTY; cells];
         let mut height = vec![0.0f32; cells];
         let mut sums = vec![0u32; cells * 3];
         let mut counts = vec![0u32; cells];
-        for ((_, color, _), (best_z, best_px)) in cameras.iter().zip(&first) {
-            for (cell, (&z, &px)) in best_z.iter().zip(best_px).enumerate() {
+        let mut offset = 0;
+        for rays in &self.rays {
+            let color = &colors[3 * offset..3 * (offset + rays.pixels)];
+            let depth = &depths[offset..offset + rays.pixels];
+            offset += rays.pixels;
+            best_z.fill(f64::NEG_INFINITY);
+            best_px.fill(EMPTY);
+            self.bin(rays, depth, &mut best_z, &mut best_px);
+            for (cell, (&z, &px)) in best_z.iter().zip(&best_px).enumerate() {
                 if px == EMPTY {
                     // Height 0 (never above the running maximum) and black, i.e. missing.
                     continue;
@@ -249,26 +210,16 @@ impl Fusion {
         Ok(Heightmap { rows: self.rows, cols: self.cols, color, height })
     }
 
-    /// docs/benchmark.md §4.1 steps 1–5 for one camera's pixels in `range`: for each cell, the
-    /// highest kept point's z and pixel index (the later pixel wins ties). `best_z` must hold
-    /// −∞ and `best_px` [`EMPTY`].
-    fn bin(
-        &self,
-        rays: &Rays,
-        depth: &[f32],
-        range: std::ops::Range<usize>,
-        best_z: &mut [f64],
-        best_px: &mut [usize],
-    ) {
+    /// docs/benchmark.md §4.1 steps 1–5 for one camera: for each cell, the highest kept point's z and pixel
+    /// index (the later pixel wins ties). `best_z` must hold −∞ and `best_px` [`EMPTY`].
+    fn bin(&self, rays: &Rays, depth: &[f32], best_z: &mut [f64], best_px: &mut [usize]) {
         if self.rows == 0 || self.cols == 0 {
             return;
         }
         let Workspace { x: [x0, x1], y: [y0, y1], z: [z0, z1], pixel_size: s } = self.bounds;
         let [ox, oy, oz] = rays.origin;
         let (max_u, max_v) = (self.rows as i64 - 1, self.cols as i64 - 1);
-        let start = range.start;
-        let pixels = rays.dirs[range.clone()].iter().zip(&depth[range]);
-        for (px, (dir, &d)) in (start..).zip(pixels) {
+        for (px, (dir, &d)) in rays.dirs.iter().zip(depth).enumerate() {
             let d = f64::from(d);
             let x = dir[0] * d + ox;
             let y = dir[1] * d + oy;
