@@ -69,3 +69,77 @@ fn complexity_json_lists_all_four_models_within_3_percent_of_table_4_3() {
         assert!(true_step["forward_gmacs"].as_f64() > thesis["forward_gmacs"].as_f64());
     }
 }
+
+#[test]
+fn bench_times_every_precision_and_batch_and_the_paper_plan_reads_its_report() {
+    let dir = std::env::temp_dir().join(format!("tptf-bench-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let report = dir.join("gpu/iterations.json");
+    let out = tptf()
+        .args(["bench", "--scale", "smoke", "--models", "sptptf", "--precision", "fp32,bf16"])
+        .args(["--batch", "1,2", "--iterations", "1", "--out"])
+        .arg(&report)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+    let rows: Vec<(String, u64)> = v["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| (r["precision"].as_str().unwrap().to_string(), r["batch"].as_u64().unwrap()))
+        .collect();
+    // Without bf16 units a bf16 batch would only repeat batch 1's emulated passes: skipped.
+    let native = v["cpu_bf16"].as_bool().unwrap();
+    let mut want = vec![("fp32", 1), ("fp32", 2), ("bf16", 1)];
+    if native {
+        want.push(("bf16", 2));
+    } else {
+        let skipped = v["skipped"].as_array().unwrap();
+        assert!(skipped.len() == 1 && skipped[0].as_str().unwrap().contains("bf16 batch 2"));
+    }
+    let want: Vec<(String, u64)> = want.into_iter().map(|(p, b)| (p.to_string(), b)).collect();
+    assert_eq!(rows, want);
+    for r in v["rows"].as_array().unwrap() {
+        let (median, batch) = (r["median_s"].as_f64().unwrap(), r["batch"].as_f64().unwrap());
+        assert!(
+            median > 0.0 && (r["samples_per_s"].as_f64().unwrap() - batch / median).abs() < 1e-9
+        );
+    }
+    assert!(v["provenance"]["cpu_flags"].as_array().is_some_and(|f| !f.is_empty()));
+
+    // A scale whose cost names this report takes its fp32 batch-1 row as the step time.
+    let configs = dir.join("configs");
+    for sub in ["grid", "tables", "models"] {
+        std::fs::create_dir_all(configs.join(sub)).unwrap();
+        let from =
+            std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../configs")).join(sub);
+        for e in std::fs::read_dir(from).unwrap() {
+            let e = e.unwrap();
+            std::fs::copy(e.path(), configs.join(sub).join(e.file_name())).unwrap();
+        }
+    }
+    let paper = configs.join("grid/paper.yaml");
+    let text = std::fs::read_to_string(&paper).unwrap().replace(
+        "step_iterations: results/bench/gpu/iterations.json",
+        &format!("step_iterations: {}", report.display()),
+    );
+    std::fs::write(&paper, text).unwrap();
+    let out = tptf()
+        .args(["grid", "plan", "--scale", "paper", "--tables", "4.1", "--json", "--configs"])
+        .arg(&configs)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let plan: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let basis: Vec<&str> =
+        plan["cost_basis"].as_array().unwrap().iter().filter_map(|b| b.as_str()).collect();
+    let from_report = format!("tptf bench in {}", report.display());
+    assert!(
+        basis.iter().any(|b| b.starts_with("sptptf:") && b.contains(&from_report)),
+        "{basis:?}"
+    );
+    // The other models have no row in it: their step times fall back to the CPU criterion's.
+    assert!(basis.iter().any(|b| b.starts_with("tptf:") && b.contains("criterion")), "{basis:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

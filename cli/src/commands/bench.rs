@@ -1,7 +1,8 @@
 //! `tptf bench`: the wall time of one training iteration of every model, for each precision
 //! and batch size, on synthetic observations at the input size, as the grid trains them at a
 //! scale (`configs/grid/<scale>.yaml`; paper: the thesis's sizes). One warm-up iteration, then
-//! the median of the timed ones. The report (with the CPU's flags, the device and the torch
+//! the median of the timed ones. On a CPU without bf16 units, bf16 is timed at batch 1 only
+//! (emulated, and a batch runs its samples in turn; the report says so). The report (with the CPU's flags, the device and the torch
 //! threads in its provenance) is rewritten after every row, so an interrupted bench keeps what
 //! it measured; `tptf grid plan` reads a GPU report as the paper scale's step time.
 
@@ -86,6 +87,8 @@ pub struct Report {
     pub cpu_bf16: bool,
     /// Every row measured so far.
     pub rows: Vec<Row>,
+    /// Rows not measured, and why.
+    pub skipped: Vec<String>,
     /// Where and how.
     pub provenance: Provenance,
 }
@@ -142,8 +145,10 @@ pub fn run(args: &Args) -> Result<Report> {
         width: w,
         cpu_bf16: crate::provenance::cpu_has_bf16(),
         rows: Vec::new(),
+        skipped: Vec::new(),
         provenance: Provenance::collect(device),
     };
+    let emulated_bf16 = device == tch::Device::Cpu && !report.cpu_bf16;
     let total = models.len() * args.precision.len() * args.batch.len();
     let bar = ProgressBar::new(total as u64);
     bar.set_style(
@@ -156,6 +161,17 @@ pub fn run(args: &Args) -> Result<Report> {
         for &p in &args.precision {
             let precision = Precision::from(p);
             for &b in &args.batch {
+                if emulated_bf16 && precision == Precision::Bf16 && b > 1 {
+                    // The samples of a batch run one after another: B times batch 1's time.
+                    report.skipped.push(format!(
+                        "{} bf16 batch {b}: bf16 is emulated on this CPU (no AVX512-BF16 or \
+                         AMX) and a batch runs its samples in turn, so it costs {b} times \
+                         bf16 batch 1",
+                        cfg.name()
+                    ));
+                    bar.inc(1);
+                    continue;
+                }
                 bar.set_message(format!("{} {} B={b}", cfg.name(), precision.name()));
                 tch::manual_seed(0);
                 let model = cfg.build(device)?;
