@@ -75,11 +75,12 @@ throughput: build
 complexity: build
 	$(TPTF) complexity --out results/complexity/table-4-3-$$(hostname).json
 
-## One training iteration of every model at the paper size (320x160), in fp32 and bf16, at
-## batch 1, 4 and 8: median wall times and samples/s, with the CPU's flags in the provenance,
-## into results/bench/$(BENCH_HOST)/iterations.json. Run it on a quiet machine (it takes most
-## of an hour on 2 cores without bf16 units, where bf16 is emulated). BENCH_SCALE=cpu times
-## the CPU grid's half-width models instead.
+## One training iteration of every model at the 320x160 input, in fp32 and bf16, at batch 1,
+## 4 and 8 (bf16 at batch 1 only on a CPU without bf16 units, where it is emulated): median
+## wall times and samples/s, with the CPU's flags in the provenance, into
+## results/bench/$(BENCH_HOST)/iterations-$(BENCH_SCALE).json. Run it on a quiet machine.
+## BENCH_SCALE=paper (default) times the paper-size models, BENCH_SCALE=cpu the CPU grid's
+## half-width ones (about ten minutes on a 2-core AMD EPYC without bf16 units).
 BENCH_SCALE ?= paper
 BENCH_HOST ?= $(shell hostname)
 BENCH_OUT ?= results/bench/$(BENCH_HOST)/iterations-$(BENCH_SCALE).json

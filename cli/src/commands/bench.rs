@@ -209,6 +209,8 @@ pub fn run(args: &Args) -> Result<Report> {
         }
     }
     bar.finish_and_clear();
+    // Rows skipped after the last measured one are recorded too.
+    write_atomic(&args.out, serde_json::to_string_pretty(&report)?.as_bytes())?;
     Ok(report)
 }
 
