@@ -110,13 +110,14 @@ fn bench_times_every_precision_and_batch_and_the_paper_plan_reads_its_report() {
 
     // A scale whose cost names this report takes its fp32 batch-1 row as the step time.
     let configs = dir.join("configs");
-    for sub in ["grid", "tables", "models"] {
+    let repo_configs = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../configs"));
+    for sub in ["grid", "tables", "tables/thesis", "models"] {
         std::fs::create_dir_all(configs.join(sub)).unwrap();
-        let from =
-            std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../configs")).join(sub);
-        for e in std::fs::read_dir(from).unwrap() {
-            let e = e.unwrap();
-            std::fs::copy(e.path(), configs.join(sub).join(e.file_name())).unwrap();
+        for e in std::fs::read_dir(repo_configs.join(sub)).unwrap() {
+            let path = e.unwrap().path();
+            if path.is_file() {
+                std::fs::copy(&path, configs.join(sub).join(path.file_name().unwrap())).unwrap();
+            }
         }
     }
     let paper = configs.join("grid/paper.yaml");
