@@ -80,7 +80,7 @@ complexity: build
 ## wall times and samples/s, with the CPU's flags in the provenance, into
 ## results/bench/$(BENCH_HOST)/iterations-$(BENCH_SCALE).json. Run it on a quiet machine.
 ## BENCH_SCALE=paper (default) times the paper-size models, BENCH_SCALE=cpu the CPU grid's
-## half-width ones (about ten minutes on a 2-core AMD EPYC without bf16 units).
+## half-width ones (results/bench/vm/iterations-cpu.json; its row times add up to the cost).
 BENCH_SCALE ?= paper
 BENCH_HOST ?= $(shell hostname)
 BENCH_OUT ?= results/bench/$(BENCH_HOST)/iterations-$(BENCH_SCALE).json
