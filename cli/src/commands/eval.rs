@@ -260,6 +260,11 @@ pub fn evaluate(
             pool.run(
                 jobs,
                 |worker, job| {
+                    // The policy runs on one torch thread (this pool thread's own OpenMP
+                    // setting): idle OpenMP threads spin, and on a small machine they took the
+                    // cores the simulator workers need. One thread also makes the actions
+                    // independent of the number of workers.
+                    tch::set_num_threads(1);
                     run_policy_episode(worker, &fusion, job, |map| {
                         let agent = shared.lock().unwrap_or_else(|p| p.into_inner());
                         agent.act(map).map_err(|e| BridgeError::Job(e.to_string()))
