@@ -380,6 +380,16 @@ impl ExperimentConfig {
         self.model.build(self.device.resolve()?)
     }
 
+    /// Applies the command line's `--device` and `--precision`, where given.
+    pub fn apply_overrides(
+        &mut self,
+        device: Option<DeviceChoice>,
+        precision: Option<PrecisionArg>,
+    ) {
+        self.device = device.unwrap_or(self.device);
+        self.precision = precision.map_or(self.precision, Into::into);
+    }
+
     /// The config's precision, after a warning on stderr where it is bf16 on a CPU without
     /// bf16 units (it runs, emulated and slower than fp32).
     pub fn check_precision(&self) -> Result<Precision> {

@@ -126,6 +126,9 @@ pub fn rotated_windows(
     window: Window,
     interp: Interp,
 ) -> Result<Tensor, CoreError> {
+    // A bf16 image is sampled in fp32: the grid takes the image's kind, and bf16 coordinates
+    // would be off by up to a pixel.
+    let image = &crate::precision::full(image);
     let size = image.size();
     let [c, h, w] = size[..] else {
         return Err(CoreError::Shape { what: "image", expected: "[C, H, W]".into(), got: size });
@@ -151,13 +154,8 @@ pub fn rotated_windows(
         .view([n, window.height, window.width, 2])
         .to_device(image.device())
         .to_kind(image.kind());
-    // [C, H, W] -> [N, C, H, W] (a broadcast view, no copy); a bf16 image is sampled in fp32,
-    // whose coordinates keep sub-pixel precision (bf16 ones would be off by up to a pixel)
+    // [C, H, W] -> [N, C, H, W] (a broadcast view, no copy)
     let input = image.unsqueeze(0).expand([n, c, h, w], false);
-    if input.kind() == tch::Kind::BFloat16 {
-        let full = crate::precision::full(&input);
-        return Ok(full.grid_sampler_2d(&grid.to_kind(tch::Kind::Float), interp.code(), 0, true));
-    }
     Ok(input.grid_sampler_2d(&grid, interp.code(), 0, true))
 }
 

@@ -184,11 +184,24 @@ fn eval_path(dir: &Path, iteration: u64) -> PathBuf {
     dir.join(format!("iter-{iteration:06}.json"))
 }
 
+/// Torch threads of the policy's forward pass in an evaluation, set on each pool thread (its own
+/// OpenMP setting): idle OpenMP threads spin, and on a small machine they took the cores the
+/// simulator workers need. One thread also makes the actions independent of the number of
+/// workers.
+const POLICY_THREADS: i32 = 1;
+
+/// Provenance of an evaluation result: the torch threads are the policy's, not the main
+/// thread's.
+fn eval_provenance(cfg: &ExperimentConfig) -> Result<Provenance> {
+    let mut p = Provenance::collect(cfg.device.resolve()?);
+    p.torch_threads = POLICY_THREADS;
+    Ok(p)
+}
+
 /// Evaluates the run's checkpoints and writes the summary.
 pub fn run(args: &Args) -> Result<RunSummary> {
     let mut cfg = ExperimentConfig::from_run_dir(&args.run)?;
-    cfg.device = args.device.unwrap_or(cfg.device);
-    cfg.precision = args.precision.map_or(cfg.precision, Into::into);
+    cfg.apply_overrides(args.device, args.precision);
     let workers = args.workers.unwrap_or(cfg.workers);
     let episodes = args.episodes.unwrap_or(cfg.eval.episodes);
     evaluate(&cfg, workers, episodes, args.quiet)
@@ -260,11 +273,7 @@ pub fn evaluate(
             pool.run(
                 jobs,
                 |worker, job| {
-                    // The policy runs on one torch thread (this pool thread's own OpenMP
-                    // setting): idle OpenMP threads spin, and on a small machine they took the
-                    // cores the simulator workers need. One thread also makes the actions
-                    // independent of the number of workers.
-                    tch::set_num_threads(1);
+                    tch::set_num_threads(POLICY_THREADS);
                     run_policy_episode(worker, &fusion, job, |map| {
                         let agent = shared.lock().unwrap_or_else(|p| p.into_inner());
                         agent.act(map).map_err(|e| BridgeError::Job(e.to_string()))
@@ -301,7 +310,7 @@ pub fn evaluate(
                 score: Score::of(&episodes),
                 seconds,
                 episodes,
-                provenance: Some(Provenance::collect(cfg.device.resolve()?)),
+                provenance: Some(eval_provenance(cfg)?),
             };
             write_atomic(&out, (serde_json::to_string_pretty(&eval)? + "\n").as_bytes())?;
             results.push(eval);
@@ -319,7 +328,7 @@ pub fn evaluate(
             all: Aggregate::of(&results),
             episodes_per_minute: (ran > 0).then(|| ran as f64 * 60.0 / ran_seconds),
             workers,
-            provenance: Provenance::collect(cfg.device.resolve()?),
+            provenance: eval_provenance(cfg)?,
         };
         let scores: Vec<(u64, f64, f64)> =
             summary.checkpoints.iter().map(|(it, s)| (*it, s.mean_percent, s.sd_percent)).collect();
@@ -350,7 +359,7 @@ pub fn evaluate(
         tasks: summaries,
         checkpoints,
         episodes_per_minute: (ran > 0).then(|| ran as f64 * 60.0 / ran_seconds),
-        provenance: Provenance::collect(cfg.device.resolve()?),
+        provenance: eval_provenance(cfg)?,
     };
     let eval_dir = run_dir.join("eval");
     let scores: Vec<(u64, f64, f64)> =
