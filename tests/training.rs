@@ -7,6 +7,7 @@ use tptf_cli::config::MODEL_NAMES;
 use tptf_cli::grid::{self, ScaleSpec};
 use tptf_core::decode::Labels;
 use tptf_core::model::PickPlaceModel;
+use tptf_core::optim::Adam;
 use tptf_core::precision::{autocast, Precision};
 use tptf_core::testing::{observation, seeded};
 use tptf_core::train;
@@ -49,6 +50,13 @@ fn weights(model: &dyn PickPlaceModel) -> Vec<(String, Tensor)> {
     vars
 }
 
+/// A freshly built model and Adam over it (lr 1e-3).
+fn trainable(build: &Build) -> (Box<dyn PickPlaceModel>, Adam) {
+    let model = build();
+    let opt = train::adam(model.var_store(), 1e-3).unwrap();
+    (model, opt)
+}
+
 fn max_abs_difference(a: &[(String, Tensor)], b: &[(String, Tensor)]) -> f64 {
     a.iter()
         .zip(b)
@@ -60,9 +68,7 @@ fn max_abs_difference(a: &[(String, Tensor)], b: &[(String, Tensor)]) -> f64 {
 fn a_batch_of_one_is_bit_identical_to_the_single_sample_step() {
     let obs = observation(64, 32, 1);
     for (name, build) in smoke_models() {
-        let (a, b) = (build(), build());
-        let mut opt_a = train::adam(a.var_store(), 1e-3).unwrap();
-        let mut opt_b = train::adam(b.var_store(), 1e-3).unwrap();
+        let ((a, mut opt_a), (b, mut opt_b)) = (trainable(&build), trainable(&build));
         let la = train::train_step(a.as_ref(), &mut opt_a, &obs, &labels(1)).unwrap();
         let lb =
             train::train_batch_step(b.as_ref(), &mut opt_b, &[(obs.shallow_clone(), &labels(1))])
@@ -80,8 +86,7 @@ fn a_batch_step_follows_the_mean_loss_of_its_samples() {
     let (l1, l2) = (labels(0), labels(2));
     for (name, build) in smoke_models() {
         // The batch step.
-        let batched = build();
-        let mut opt = train::adam(batched.var_store(), 1e-3).unwrap();
+        let (batched, mut opt) = trainable(&build);
         let mean = train::train_batch_step(
             batched.as_ref(),
             &mut opt,
@@ -89,12 +94,8 @@ fn a_batch_step_follows_the_mean_loss_of_its_samples() {
         )
         .unwrap();
         // The reference: each sample's gradient on its own, averaged, then one Adam update.
-        let reference = build();
-        let mut ref_opt = train::adam(reference.var_store(), 1e-3).unwrap();
-        let vars: Vec<Tensor> = weights(reference.as_ref())
-            .iter()
-            .map(|(n, _)| reference.var_store().variables()[n].shallow_clone())
-            .collect();
+        let (reference, mut ref_opt) = trainable(&build);
+        let vars: Vec<Tensor> = reference.var_store().variables().into_values().collect();
         let mut grads: Vec<Tensor> = vars.iter().map(Tensor::zeros_like).collect();
         let mut losses = Vec::new();
         for (obs, l) in [(&o1, &l1), (&o2, &l2)] {
@@ -123,8 +124,7 @@ fn a_batch_step_follows_the_mean_loss_of_its_samples() {
         let d = max_abs_difference(&weights(batched.as_ref()), &weights(reference.as_ref()));
         assert!(d < 1e-6, "{name}: the batch step is {d} from the mean-gradient step");
         // And it is not the step of either sample alone.
-        let single = build();
-        let mut opt = train::adam(single.var_store(), 1e-3).unwrap();
+        let (single, mut opt) = trainable(&build);
         train::train_step(single.as_ref(), &mut opt, &o1, &l1).unwrap();
         let d = max_abs_difference(&weights(batched.as_ref()), &weights(single.as_ref()));
         assert!(d > 1e-5, "{name}: a batch of two must not step like its first sample");
@@ -141,9 +141,7 @@ const BF16_LOSS_TOLERANCE: f64 = 0.05;
 fn a_bf16_step_stays_within_five_percent_of_fp32_over_fp32_master_weights() {
     let obs = observation(64, 32, 4);
     for (name, build) in smoke_models() {
-        let (a, b) = (build(), build());
-        let mut opt_a = train::adam(a.var_store(), 1e-3).unwrap();
-        let mut opt_b = train::adam(b.var_store(), 1e-3).unwrap();
+        let ((a, mut opt_a), (b, mut opt_b)) = (trainable(&build), trainable(&build));
         let fp32 = train::train_step(a.as_ref(), &mut opt_a, &obs, &labels(1)).unwrap();
         let bf16 = {
             let _bf16 = autocast(Precision::Bf16);

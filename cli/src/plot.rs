@@ -21,19 +21,17 @@ pub struct Figure {
 impl Figure {
     /// The figure's two files for `stem` (a path without extension, or with `.svg`):
     /// `(stem.svg, SVG bytes)` and `(stem.png, PNG bytes)`.
-    pub fn files(&self, stem: &Path) -> [(std::path::PathBuf, Vec<u8>); 2] {
+    pub fn into_files(self, stem: &Path) -> [(std::path::PathBuf, Vec<u8>); 2] {
         [
-            (stem.with_extension("svg"), self.svg.clone().into_bytes()),
-            (stem.with_extension("png"), self.png.clone()),
+            (stem.with_extension("svg"), self.svg.into_bytes()),
+            (stem.with_extension("png"), self.png),
         ]
     }
 
-    /// Writes both files (see [`Figure::files`]), each atomically.
+    /// Writes both files (see [`Figure::into_files`]), each atomically.
     pub fn write(&self, stem: &Path) -> Result<()> {
-        for (path, bytes) in self.files(stem) {
-            tptf_episode::write_atomic(&path, &bytes)?;
-        }
-        Ok(())
+        tptf_episode::write_atomic(&stem.with_extension("svg"), self.svg.as_bytes())?;
+        Ok(tptf_episode::write_atomic(&stem.with_extension("png"), &self.png)?)
     }
 }
 

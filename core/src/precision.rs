@@ -74,8 +74,9 @@ pub fn current() -> Precision {
 /// `x` in the current precision's kind for a layer's product: unchanged under fp32 (whatever
 /// its kind, f64 included) and for tensors that are not floating-point.
 pub fn cast(x: &Tensor) -> Tensor {
-    let kind = current().kind();
-    if current() == Precision::Fp32 || x.kind() == kind || !x.is_floating_point() {
+    let precision = current();
+    let kind = precision.kind();
+    if precision == Precision::Fp32 || x.kind() == kind || !x.is_floating_point() {
         x.shallow_clone()
     } else {
         x.to_kind(kind)

@@ -278,14 +278,11 @@ pub fn make_plan(g: &Grid) -> Plan {
                 let c = cost?;
                 let from_report =
                     c.step_iterations.as_ref().and_then(|p| bench_report_step(p, &key.model));
-                let found = match (from_report, &c.step_bench, &c.step_runs) {
-                    (Some(found), _, _) => Some(found),
-                    (None, Some(path), _) => {
-                        bench_step(path, c.bench_names.get(&key.model)?, &key.model)
-                    }
-                    (None, None, Some(t)) => measured_step(t, &key.model),
-                    (None, None, None) => None,
-                };
+                let found = from_report.or_else(|| match (&c.step_bench, &c.step_runs) {
+                    (Some(path), _) => bench_step(path, c.bench_names.get(&key.model)?, &key.model),
+                    (None, Some(t)) => measured_step(t, &key.model),
+                    (None, None) => None,
+                });
                 found.map(|(s, why)| {
                     basis.push(why);
                     s

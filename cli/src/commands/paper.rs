@@ -68,7 +68,7 @@ pub fn run(args: &Args) -> Result<()> {
                 ", [figure](figures/{name}) ([png](figures/{}))",
                 png.display()
             ));
-            outputs.extend(figure.files(&args.out.join("figures").join(name)));
+            outputs.extend(figure.into_files(&args.out.join("figures").join(name)));
         }
         index.push_str(&format!("| {} | {} | {have} | {links} |\n", spec.table, spec.title));
     }

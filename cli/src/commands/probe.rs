@@ -144,7 +144,7 @@ fn probe_path(run_dir: &Path, iteration: u64) -> PathBuf {
 /// Probes every complete checkpoint of the run.
 pub fn run(args: &Args) -> Result<ProbeSummary> {
     let mut cfg = ExperimentConfig::from_run_dir(&args.run)?;
-    cfg.device = args.device.unwrap_or(cfg.device);
+    cfg.apply_overrides(args.device, None);
     probe(&cfg, args.validation, args.grad_norms, args.quiet)
 }
 

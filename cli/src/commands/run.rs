@@ -62,8 +62,7 @@ pub struct RunReport {
 /// Runs every stage and prints the success rate.
 pub fn run(args: &Args) -> Result<RunReport> {
     let mut cfg = ExperimentConfig::from_yaml_file(&args.config)?;
-    cfg.device = args.device.unwrap_or(cfg.device);
-    cfg.precision = args.precision.map_or(cfg.precision, Into::into);
+    cfg.apply_overrides(args.device, args.precision);
     let start = Instant::now();
     let mut demos = Vec::new();
     for job in demos::for_config(&cfg, args.quiet) {
@@ -145,16 +144,17 @@ pub fn export(run_dir: &Path, dir: &Path) -> Result<()> {
     let eval_dir = run_dir.join("eval");
     copy_eval_files(&eval_dir, &dir.join("eval"))?;
     write_atomic(&dir.join("curves.svg"), &read(&eval_dir.join("curves.svg"))?)?;
-    copy_curves_png(&eval_dir, dir)
+    // Runs evaluated before figures had a PNG have only the SVG.
+    copy_if_present(&eval_dir, dir, "curves.png")
 }
 
-/// Copies `from/curves.png` into `to`, where it exists (runs evaluated before figures had a
-/// PNG have only the SVG).
-fn copy_curves_png(from: &Path, to: &Path) -> Result<()> {
-    let png = from.join("curves.png");
-    if png.exists() {
-        let bytes = std::fs::read(&png).with_context(|| format!("reading {}", png.display()))?;
-        write_atomic(&to.join("curves.png"), &bytes)?;
+/// Copies `from/file` into `to/file`, where it exists.
+fn copy_if_present(from: &Path, to: &Path, file: &str) -> Result<()> {
+    let source = from.join(file);
+    if source.exists() {
+        let bytes =
+            std::fs::read(&source).with_context(|| format!("reading {}", source.display()))?;
+        write_atomic(&to.join(file), &bytes)?;
     }
     Ok(())
 }
@@ -168,12 +168,8 @@ fn copy_eval_files(from: &Path, to: &Path) -> Result<()> {
         let Some(name) = path.file_name() else { continue };
         if path.is_dir() {
             copy_eval_files(&path, &to.join(name))?;
-            let curves = path.join("curves.svg");
-            if curves.exists() {
-                let bytes = std::fs::read(&curves)
-                    .with_context(|| format!("reading {}", curves.display()))?;
-                write_atomic(&to.join(name).join("curves.svg"), &bytes)?;
-                copy_curves_png(&path, &to.join(name))?;
+            for curves in ["curves.svg", "curves.png"] {
+                copy_if_present(&path, &to.join(name), curves)?;
             }
         } else if path.extension().is_some_and(|e| e == "json") {
             let bytes =

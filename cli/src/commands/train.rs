@@ -123,8 +123,7 @@ enum Sampler {
 /// Runs (or resumes) training.
 pub fn run(args: &Args) -> Result<Report> {
     let mut cfg = ExperimentConfig::from_yaml_file(&args.config)?;
-    cfg.device = args.device.unwrap_or(cfg.device);
-    cfg.precision = args.precision.map_or(cfg.precision, Into::into);
+    cfg.apply_overrides(args.device, args.precision);
     train(&cfg, args.quiet)
 }
 

@@ -85,7 +85,7 @@ fn first_scene(worker: &mut Worker, fusion: &Fusion, task: &str, seed: u64) -> R
 /// Runs `tptf viz`; returns the PNG written.
 pub fn run(args: &Args) -> Result<PathBuf> {
     let mut cfg = ExperimentConfig::from_run_dir(&args.run)?;
-    cfg.device = args.device.unwrap_or(cfg.device);
+    cfg.apply_overrides(args.device, None);
     let tasks = cfg.tasks();
     let task = match &args.task {
         Some(t) if tasks.contains(t) => t.clone(),
