@@ -7,7 +7,7 @@ VENV := .venv
 PYTEST := $(VENV)/bin/python -m pytest
 TPTF := target/release/tptf
 
-.PHONY: setup build test check fmt-check clippy doc cargo-test pytest pytest-all ruff quickstart smoke \
+.PHONY: hotpath setup build test check fmt-check clippy doc cargo-test pytest pytest-all ruff quickstart smoke \
 	throughput complexity bench bench-parts gpu-check clean-venv test-slow reproduce grid-reproduce paper reproduce-smoke
 
 ## Create .venv with the pinned torch/numpy/pybullet and install ravens_sim (idempotent, fast).
@@ -86,6 +86,16 @@ BENCH_HOST ?= $(shell hostname)
 BENCH_OUT ?= results/bench/$(BENCH_HOST)/iterations-$(BENCH_SCALE).json
 bench: build
 	$(TPTF) bench --scale $(BENCH_SCALE) --iterations 2 --out $(BENCH_OUT)
+
+## The Transporter's paper-size fp32 step against an eager PyTorch implementation of the same
+## network and against this machine's floor (true-step FLOPs over the measured fp32 rate):
+## results/bench/$(BENCH_HOST)/transporter-hotpath.json. Quiet machine; about five minutes.
+HOTPATH_DIR ?= results/bench/$(BENCH_HOST)
+hotpath: build
+	$(TPTF) bench --scale paper --models transporter --precision fp32 --batch 1 --iterations 4 \
+	  --out $(HOTPATH_DIR)/transporter-paper.json
+	$(VENV)/bin/python scripts/transporter_hotpath.py --ours $(HOTPATH_DIR)/transporter-paper.json \
+	  --out $(HOTPATH_DIR)/transporter-hotpath.json
 
 ## Criterion benches of one training iteration per model and the Transporter's parts (CPU:
 ## about a quarter of an hour; run on a quiet machine), collected into results/bench/.

@@ -30,6 +30,11 @@ ORIGINAL = {
 }
 
 
+# The original Ravens code's oracle episodes, run alone (nothing else on the machine) on a
+# 2-core VM of this project's kind, in wall seconds per episode: the figures issue 13 quotes
+# (stack-block-pyramid, palletizing-boxes) and the fact sheet's block-insertion (about 7 s).
+ORIGINAL_ALONE = {"block-insertion": 7.0, "stack-block-pyramid": 15.1, "palletizing-boxes": 58.4}
+
 # Where a task's time columns come from a separate quiet-machine run (timing/<task>.json),
 # because its 50-seed sweep shared the machine with other work.
 TIMING_NOTE = []
@@ -119,6 +124,45 @@ def origin(report: dict) -> dict:
     return {"command": report["command"], "commit": report["commit"], **report["machine"]}
 
 
+def alone_section() -> list[str]:
+    """The `alone/<renderer>-<task>.json` runs (one process, quiet machine) against the original.
+
+    Returns:
+        Markdown lines (none when the directory holds no report).
+    """
+    rows = []
+    for path in sorted((DIR / "alone").glob("*.json")):
+        d = json.loads(path.read_text())
+        s, t = d["summary"], d["summary"]["mean_time_per_episode"]
+        task, where = d["scale"]["task"], origin(d)
+        original = ORIGINAL_ALONE.get(task)
+        ratio = f"{t['total'] / original:.3f}" if original else "-"
+        rows.append(
+            f"| {task} | {d['scale']['renderer']} | {sum(e['success'] for e in d['episodes'])}/"
+            f"{s['episodes']} | {s['mean_steps']:.2f} | {t['total']:.2f} "
+            f"| {t['total'] / s['mean_steps']:.2f} | {t['physics']:.2f} / {t['ik']:.2f} / "
+            f"{t['render_agent']:.2f} / {t['render_oracle']:.2f} / {t['other']:.2f} "
+            f"| {original if original else '-'} | {ratio} | {where['cpu']}, {where['commit'][:7]} |")
+    if not rows:
+        return []
+    return [
+        "## Alone, against the original's time",
+        "",
+        "One oracle process on an otherwise idle 2-core machine, the first 10 test seeds",
+        "(`python -m ravens_sim oracle --task T --split test --n 10 --renderer R --json",
+        "results/ravens/oracle/alone/R-T.json`). `original` is the original Ravens code's wall time",
+        "per episode, also alone on a machine of this kind (block-insertion: the fact sheet's",
+        "about 7 s); `ratio` is ours over it. Episodes in which the oracle fails take more steps,",
+        "so s/step is given too. Breakdown: physics / IK / agent cameras / oracle renders / other.",
+        "",
+        "| task | renderer | success | mean steps | s/episode | s/step | breakdown | original "
+        "s/episode | ratio | machine, commit |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+        *rows,
+        "",
+    ]
+
+
 def main():
     """Read the reports, write summary.md atomically and print it."""
     rows, commits = [], set()
@@ -186,6 +230,7 @@ def main():
             *renderer_rows,
             "",
         ])
+    TIMING_NOTE.extend(alone_section())
     for p in sorted(DIR.glob("*.json")):
         machine = origin(json.loads(p.read_text()))
     text = "\n".join([

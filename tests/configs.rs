@@ -301,6 +301,26 @@ fn the_cpu_grid_trains_block_insertion_exactly_as_the_committed_cpu_protocol() {
 }
 
 #[test]
+fn a_grid_runs_every_model_of_one_setting_before_the_next_setting() {
+    let keys: Vec<RunKey> = grid_of("cpu", "all").into_iter().map(|(k, _)| k).collect();
+    let models = ["sptptf", "tptf", "tptf-xs", "transporter"];
+    assert_eq!(keys.len() % models.len(), 0);
+    for setting in keys.chunks(models.len()) {
+        let names: Vec<&str> = setting.iter().map(|k| k.model.as_str()).collect();
+        assert_eq!(names, models, "one setting, every model in turn");
+        assert!(setting
+            .iter()
+            .all(|k| k.family == setting[0].family && k.demos == setting[0].demos));
+    }
+    let families: Vec<&Family> = keys.iter().step_by(models.len()).map(|k| &k.family).collect();
+    let single = families.iter().take_while(|f| matches!(f, Family::SingleTask { .. })).count();
+    assert_eq!(single, 4, "single-task settings come first: {families:?}");
+    assert_eq!(
+        families[single..],
+        [&Family::MultiTask { kappa: 1 }, &Family::MultiTask { kappa: 100 }]
+    );
+}
+#[test]
 fn an_aggregates_label_is_its_serde_name() {
     for over in [grid::Over::L4, grid::Over::All] {
         assert_eq!(serde_yaml::to_value(over).unwrap(), over.label(), "{over:?}");

@@ -90,6 +90,24 @@ pub fn read_thesis_csv(path: &Path) -> Result<BTreeMap<CellKey, ThesisValue>> {
     Ok(out)
 }
 
+/// Every thesis CSV of `dir` (`configs/tables/thesis/`) in one map; a cell printed in several
+/// tables keeps the first file's number (file names in order).
+pub fn read_all_thesis_csvs(dir: &Path) -> Result<BTreeMap<CellKey, ThesisValue>> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .with_context(|| format!("listing {}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "csv"))
+        .collect();
+    files.sort();
+    let mut all = BTreeMap::new();
+    for f in files {
+        for (k, v) in read_thesis_csv(&f)? {
+            all.entry(k).or_insert(v);
+        }
+    }
+    Ok(all)
+}
+
 /// Our number for a cell.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Ours {
@@ -209,7 +227,7 @@ impl Results {
     }
 
     /// The aggregate of `task` in `run` at `scale`, if that run exported its scores.
-    fn aggregate(
+    pub fn aggregate_at(
         &mut self,
         scale: Scale,
         run: &RunKey,
@@ -236,7 +254,7 @@ impl Results {
         for scale in SCALES {
             match task {
                 Some(t) => {
-                    if let Some(a) = self.aggregate(scale, run, t, over)? {
+                    if let Some(a) = self.aggregate_at(scale, run, t, over)? {
                         return Ok(Some(Ours::task(&a, scale)));
                     }
                 }
@@ -252,7 +270,7 @@ impl Results {
                             },
                             Family::MultiTask { .. } => run.clone(),
                         };
-                        if let Some(a) = self.aggregate(scale, &key, t, over)? {
+                        if let Some(a) = self.aggregate_at(scale, &key, t, over)? {
                             per_task.push(a);
                         }
                     }

@@ -31,12 +31,25 @@ fn episode(seed: u64, percent: f64) -> EpisodeResult {
 /// Writes an exported single-task run of `model` on `task` at the paper scale whose
 /// checkpoints are given as (iteration, episode rewards in percent).
 fn fake_run(root: &Path, model: &str, task: &str, demos: usize, checkpoints: &[(u64, Vec<f64>)]) {
-    let scale = ScaleSpec::from_yaml_file(&configs().join("grid/paper.yaml")).unwrap();
+    fake_run_at(root, "paper", model, task, demos, checkpoints);
+}
+
+/// [`fake_run`] at the scale of `configs/grid/<scale>.yaml`.
+fn fake_run_at(
+    root: &Path,
+    scale_name: &str,
+    model: &str,
+    task: &str,
+    demos: usize,
+    checkpoints: &[(u64, Vec<f64>)],
+) {
+    let scale =
+        ScaleSpec::from_yaml_file(&configs().join(format!("grid/{scale_name}.yaml"))).unwrap();
     let key =
         RunKey { model: model.into(), family: Family::SingleTask { task: task.into() }, demos };
     let cfg = grid::experiment(&key, &scale, &[], &configs(), Path::new("runs"), Path::new("data"))
         .unwrap();
-    let dir = root.join("grid/paper").join(&cfg.name);
+    let dir = root.join("grid").join(scale_name).join(&cfg.name);
     write_atomic(&dir.join("config.yaml"), serde_yaml::to_string(&cfg).unwrap().as_bytes())
         .unwrap();
     for (it, rewards) in checkpoints {
@@ -229,4 +242,46 @@ fn the_model_size_figure_puts_the_thesiss_points_at_the_thesiss_sizes() {
     let spec41 = TableSpec::from_yaml_file(&configs().join("tables/4.1.yaml")).unwrap();
     assert!(size_figure_panels(&spec41, &rows, &sizes).is_empty());
     std::fs::remove_dir_all(&root).unwrap();
+}
+
+#[test]
+fn a_claim_is_pending_until_its_runs_exist_and_then_decided_by_its_interval() {
+    let root = common::scratch("paper-claims");
+    let scale = ScaleSpec::from_yaml_file(&configs().join("grid/cpu.yaml")).unwrap();
+    let tasks = scale.tasks.clone().unwrap();
+    // Single-task only, every task: TpTf 90% against the Transporter's 85% (20 episodes at
+    // each of the last four checkpoints, rewards 0 or 100); TpTf-xs far below TpTf.
+    let share =
+        |p: usize| -> Vec<f64> { (0..20).map(|i| if i < p { 100.0 } else { 0.0 }).collect() };
+    let checkpoints = |p: usize| -> Vec<(u64, Vec<f64>)> {
+        [1250, 1500, 1750, 2000].iter().map(|&it| (it, share(p))).collect()
+    };
+    for task in &tasks {
+        fake_run_at(&root, "cpu", "tptf", task, 10, &checkpoints(18));
+        fake_run_at(&root, "cpu", "transporter", task, 10, &checkpoints(17));
+        fake_run_at(&root, "cpu", "tptf-xs", task, 10, &checkpoints(8));
+        fake_run_at(&root, "cpu", "sptptf", task, 10, &checkpoints(18));
+    }
+    let thesis = tptf_cli::paper::read_all_thesis_csvs(&configs().join("tables/thesis")).unwrap();
+    let sizes = std::collections::BTreeMap::new();
+    let ctx = tptf_cli::claims::Context { scale: &scale, thesis: &thesis, sizes: &sizes };
+    let mut results = Results::new(&root.join("grid"));
+    let doc = tptf_cli::claims::document(&mut results, &ctx).unwrap().expect("cpu runs exist");
+    let verdict = |id: &str| -> String {
+        let line = doc.lines().find(|l| l.starts_with(&format!("| {id}. "))).unwrap();
+        line.rsplit("**").nth(1).unwrap().to_string()
+    };
+    // 90 - 85 = +5 points, interval about ±5.1: above -5, so TpTf matches.
+    assert_eq!(verdict("1"), "holds", "{doc}");
+    // Multi-task claims, and those over every setting, wait for the multi-task runs.
+    for id in ["2", "3", "4", "5"] {
+        assert_eq!(verdict(id), "pending", "claim {id}");
+    }
+    // The single-task line of claim 5 is decided already: 40 - 90 is far below -5.
+    let xs = doc.split("## 5.").nth(1).unwrap();
+    assert!(xs.contains("| single-task, 10 demos | 4 | 40.0 | 90.0 | -50.0"), "{xs}");
+    assert!(xs.lines().any(|l| l.starts_with("| single-task") && l.ends_with("| does not hold |")));
+    // The thesis's own cross-task numbers sit beside ours, labelled.
+    assert!(doc.contains("| tptf | single-task, 10 demos | 4 of 4 | 90.0 (30.0)"), "{doc}");
+    assert!(doc.contains("thesis L4 (ten tasks)"));
 }

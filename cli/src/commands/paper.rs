@@ -2,6 +2,7 @@
 //! `paper/` as Markdown, CSV and LaTeX, with an index (`paper/README.md`); nothing is run
 //! ([`crate::paper`] for how each number is computed).
 
+use crate::claims;
 use crate::grid;
 use crate::paper::{self, Results};
 use anyhow::{Context, Result};
@@ -71,6 +72,29 @@ pub fn run(args: &Args) -> Result<()> {
             outputs.extend(figure.into_files(&args.out.join("figures").join(name)));
         }
         index.push_str(&format!("| {} | {} | {have} | {links} |\n", spec.table, spec.title));
+    }
+    // The thesis's claims, decided at each scale below the paper's that has runs, and at the
+    // paper scale itself.
+    let thesis = paper::read_all_thesis_csvs(&tables_dir.join("thesis"))?;
+    let mut claim_docs = Vec::new();
+    for scale in ["cpu", "paper"] {
+        let path = args.configs.join("grid").join(format!("{scale}.yaml"));
+        let spec = grid::ScaleSpec::from_yaml_file(&path)?;
+        let ctx = claims::Context { scale: &spec, thesis: &thesis, sizes: &sizes };
+        if let Some(doc) = claims::document(&mut results, &ctx)? {
+            let name = format!("{scale}-scale.md");
+            outputs.push((args.out.join(&name), doc.into_bytes()));
+            claim_docs.push(name);
+        }
+    }
+    if !claim_docs.is_empty() {
+        index.push_str(
+            "\nThe thesis's five claims, each marked holds / does not hold / undecided / pending \
+             from the intervals of the runs at one scale: ",
+        );
+        let links: Vec<String> = claim_docs.iter().map(|n| format!("[{n}]({n})")).collect();
+        index.push_str(&links.join(", "));
+        index.push_str(".\n");
     }
     let figures = paper::learning_curves(&args.results.join("grid"), &args.out)?;
     if !figures.is_empty() {

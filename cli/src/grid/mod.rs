@@ -375,10 +375,13 @@ pub fn load_tables(dir: &Path, which: &str) -> Result<Vec<TableSpec>> {
         .collect()
 }
 
-/// The distinct runs of `tables` at `scale`, each with the tasks its multi-task runs use.
+/// The distinct runs of `tables` at `scale`, in the order the executors start them: by demo
+/// count, then single-task runs task by task and multi-task runs κ by κ, then model, so that
+/// every model of one setting finishes before the next setting starts and a grid stopped
+/// half-way holds whole comparisons.
 pub fn plan(tables: &[ScaledTable]) -> Vec<RunKey> {
     let mut runs: Vec<RunKey> = tables.iter().flat_map(ScaledTable::runs).collect();
-    runs.sort();
+    runs.sort_by(|a, b| (a.demos, &a.family, &a.model).cmp(&(b.demos, &b.family, &b.model)));
     runs.dedup();
     runs
 }

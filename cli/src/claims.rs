@@ -1,0 +1,572 @@
+//! The thesis's five claims checked against one scale's exported runs
+//! (`paper/<scale>-scale.md`, written by `tptf paper`; thesis §4.2–4.4, Tables 4.1–4.4):
+//!
+//! 1. TpTf matches or beats the Transporter single-task (Table 4.1);
+//! 2. TpTf beats the Transporter multi-task, by more than single-task (Tables 4.2, 4.4);
+//! 3. smaller κ is better than larger κ (Table 4.2's κ rows);
+//! 4. SpTpTf is competitive with the Transporter at a fraction of the FLOPs (Tables 4.3, 4.4);
+//! 5. TpTf-xs loses little against TpTf (Table 4.4).
+//!
+//! Every comparison is a difference of cross-task means of the last-checkpoints aggregate
+//! (L4) over the tasks *both* sides have, at one demo count, with a 95% interval
+//! `d ± 1.96 · √(se_a² + se_b²)`; the standard error of a cross-task mean is
+//! `√(Σ SD_i² / n_i) / m`, the one behind the tables' intervals ([`crate::paper`]). The two
+//! sides are treated as independent although they share their test seeds, so the intervals
+//! are wider than a paired test's would be.
+//!
+//! A claim is decided only when every run it needs has been exported; until then it is
+//! pending. The rules:
+//!
+//! * "beats" (2, 3): holds when the interval lies above 0; does not hold when it lies at or
+//!   below 0; undecided when it contains 0 with room on both sides;
+//! * "matches", "competitive", "loses little" (1, 4, 5): non-inferiority with a margin δ
+//!   ([`MATCH_MARGIN`], [`COMPETITIVE_MARGIN`]): holds when the interval lies above −δ; does
+//!   not hold when it lies below −δ; undecided otherwise.
+//!
+//! A claim over several settings (training modes, κ, demo counts) holds when it holds in every
+//! one, does not hold when it fails in any, and is undecided otherwise.
+
+use crate::experiment::Scale;
+use crate::grid::{Family, Over, RunKey, ScaleSpec};
+use crate::paper::{ModelSize, Results, ThesisValue};
+use anyhow::Result;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+
+/// Non-inferiority margin of "matches" and "loses little" (claims 1 and 5), percentage points.
+pub const MATCH_MARGIN: f64 = 5.0;
+/// Non-inferiority margin of "competitive" (claim 4), percentage points.
+pub const COMPETITIVE_MARGIN: f64 = 10.0;
+/// The 95% normal quantile.
+const Z95: f64 = 1.96;
+
+/// What the results say about a claim.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Verdict {
+    /// The interval supports it.
+    Holds,
+    /// The interval contradicts it.
+    DoesNotHold,
+    /// The interval allows both.
+    Undecided,
+    /// A run it needs has not been exported yet.
+    Pending,
+}
+
+impl Verdict {
+    /// The word the document prints.
+    pub fn label(self) -> &'static str {
+        match self {
+            Verdict::Holds => "holds",
+            Verdict::DoesNotHold => "does not hold",
+            Verdict::Undecided => "undecided",
+            Verdict::Pending => "pending",
+        }
+    }
+
+    /// Several settings' verdicts as one: pending if any is, then does-not-hold if any
+    /// setting contradicts the claim, holds if all support it, else undecided.
+    pub fn all(verdicts: impl IntoIterator<Item = Verdict>) -> Verdict {
+        let v: Vec<Verdict> = verdicts.into_iter().collect();
+        if v.is_empty() || v.contains(&Verdict::Pending) {
+            Verdict::Pending
+        } else if v.contains(&Verdict::DoesNotHold) {
+            Verdict::DoesNotHold
+        } else if v.iter().all(|&x| x == Verdict::Holds) {
+            Verdict::Holds
+        } else {
+            Verdict::Undecided
+        }
+    }
+}
+
+/// A cross-task mean with its standard error, percent.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Estimate {
+    /// The mean over tasks of the task means.
+    pub mean: f64,
+    /// Its standard error.
+    pub se: f64,
+    /// Tasks averaged.
+    pub tasks: usize,
+}
+
+impl Estimate {
+    /// `self − other`, independent errors.
+    pub fn minus(&self, other: &Estimate) -> Estimate {
+        Estimate {
+            mean: self.mean - other.mean,
+            se: self.se.hypot(other.se),
+            tasks: self.tasks.min(other.tasks),
+        }
+    }
+
+    /// The 95% interval.
+    pub fn interval(&self) -> (f64, f64) {
+        (self.mean - Z95 * self.se, self.mean + Z95 * self.se)
+    }
+
+    /// The "beats" rule on a difference.
+    pub fn beats(&self) -> Verdict {
+        let (lo, hi) = self.interval();
+        if lo > 0.0 {
+            Verdict::Holds
+        } else if hi <= 0.0 {
+            Verdict::DoesNotHold
+        } else {
+            Verdict::Undecided
+        }
+    }
+
+    /// The non-inferiority rule on a difference, margin `delta`.
+    pub fn within(&self, delta: f64) -> Verdict {
+        let (lo, hi) = self.interval();
+        if lo > -delta {
+            Verdict::Holds
+        } else if hi < -delta {
+            Verdict::DoesNotHold
+        } else {
+            Verdict::Undecided
+        }
+    }
+
+    fn text(&self) -> String {
+        let (lo, hi) = self.interval();
+        format!("{:+.1} [{:+.1}, {:+.1}]", self.mean, lo, hi)
+    }
+}
+
+/// One training setting of a scale: demos, and κ for multi-task (None: single-task).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Setting {
+    demos: usize,
+    kappa: Option<u64>,
+}
+
+impl Setting {
+    fn label(&self) -> String {
+        match self.kappa {
+            None => format!("single-task, {} demos", self.demos),
+            Some(k) => format!("multi-task κ = {k}, {} demos", self.demos),
+        }
+    }
+
+    fn family(&self, task: &str) -> Family {
+        match self.kappa {
+            None => Family::SingleTask { task: task.to_string() },
+            Some(kappa) => Family::MultiTask { kappa },
+        }
+    }
+}
+
+/// A comparison `a − b`: each side's cross-task mean, the difference (all over the tasks both
+/// sides have; None where there is none), and whether every task of the scale had both.
+struct Compared {
+    a: Option<Estimate>,
+    b: Option<Estimate>,
+    diff: Option<Estimate>,
+    complete: bool,
+}
+
+/// Reads the cells the claims compare, at one scale.
+struct Cells<'a> {
+    results: &'a mut Results,
+    scale: Scale,
+    tasks: Vec<String>,
+}
+
+impl Cells<'_> {
+    /// Per task, the L4 aggregate of `model` in `setting` (None where no run exported it).
+    fn per_task(
+        &mut self,
+        model: &str,
+        setting: Setting,
+        over: Over,
+    ) -> Result<Vec<Option<crate::scores::Aggregate>>> {
+        let mut out = Vec::new();
+        for task in self.tasks.clone() {
+            let key = RunKey {
+                model: model.to_string(),
+                family: setting.family(&task),
+                demos: setting.demos,
+            };
+            out.push(self.results.aggregate_at(self.scale, &key, &task, over)?);
+        }
+        Ok(out)
+    }
+
+    /// `a − b` over the tasks both have, and whether every task had both.
+    fn difference(&mut self, a: &str, b: &str, setting: Setting) -> Result<Compared> {
+        let (xa, xb) = (self.per_task(a, setting, Over::L4)?, self.per_task(b, setting, Over::L4)?);
+        let both: Vec<_> =
+            xa.iter().zip(&xb).filter_map(|(x, y)| Some((x.as_ref()?, y.as_ref()?))).collect();
+        let complete = both.len() == self.tasks.len();
+        if both.is_empty() {
+            return Ok(Compared { a: None, b: None, diff: None, complete: false });
+        }
+        let ea = estimate(both.iter().map(|(x, _)| *x));
+        let eb = estimate(both.iter().map(|(_, y)| *y));
+        Ok(Compared { a: Some(ea), b: Some(eb), diff: Some(ea.minus(&eb)), complete })
+    }
+}
+
+/// The cross-task mean of per-task aggregates with its standard error.
+pub fn estimate<'a>(per_task: impl IntoIterator<Item = &'a crate::scores::Aggregate>) -> Estimate {
+    let all: Vec<&crate::scores::Aggregate> = per_task.into_iter().collect();
+    let m = all.len().max(1) as f64;
+    let mean = all.iter().map(|a| a.mean_percent).sum::<f64>() / m;
+    let var: f64 = all.iter().map(|a| a.sd_percent.powi(2) / a.episodes.max(1) as f64).sum();
+    Estimate { mean, se: var.sqrt() / m, tasks: all.len() }
+}
+
+/// One comparison row of a claim.
+struct Line {
+    setting: String,
+    a: Option<Estimate>,
+    b: Option<Estimate>,
+    diff: Option<Estimate>,
+    verdict: Verdict,
+}
+
+fn line_row(l: &Line) -> String {
+    let cell = |e: &Option<Estimate>| e.map_or("-".to_string(), |e| format!("{:.1}", e.mean));
+    format!(
+        "| {} | {} | {} | {} | {} | {} |\n",
+        l.setting,
+        l.diff.map_or("0".to_string(), |d| d.tasks.to_string()),
+        cell(&l.a),
+        cell(&l.b),
+        l.diff.map_or("-".to_string(), |d| d.text()),
+        l.verdict.label()
+    )
+}
+
+/// A pairwise claim (1, 4, 5): `a − b` in every setting, by `rule`.
+fn pairwise(
+    cells: &mut Cells<'_>,
+    a: &str,
+    b: &str,
+    settings: &[Setting],
+    rule: impl Fn(&Estimate) -> Verdict,
+) -> Result<Vec<Line>> {
+    let mut lines = Vec::new();
+    for &s in settings {
+        let Compared { a: ea, b: eb, diff: d, complete } = cells.difference(a, b, s)?;
+        let verdict = match (&d, complete) {
+            (Some(d), true) => rule(d),
+            _ => Verdict::Pending,
+        };
+        lines.push(Line { setting: s.label(), a: ea, b: eb, diff: d, verdict });
+    }
+    Ok(lines)
+}
+
+/// Everything the document needs besides the results.
+pub struct Context<'a> {
+    /// The scale file (tasks, demos, κ).
+    pub scale: &'a ScaleSpec,
+    /// The thesis's numbers of every table, merged.
+    pub thesis: &'a BTreeMap<crate::paper::CellKey, ThesisValue>,
+    /// Paper-size model sizes (Table 4.3).
+    pub sizes: &'a BTreeMap<String, ModelSize>,
+}
+
+/// The models the claims name, in the document's order.
+const MODELS: [&str; 4] = ["tptf", "tptf-xs", "sptptf", "transporter"];
+
+/// `paper/<scale>-scale.md` with the verdict of each claim (None: no run at this scale).
+pub fn document(results: &mut Results, ctx: &Context<'_>) -> Result<Option<String>> {
+    let scale = ctx.scale.scale;
+    let tasks = ctx.scale.tasks.clone().unwrap_or_default();
+    let demos = ctx.scale.demos.clone().unwrap_or_default();
+    let kappas = ctx.scale.kappa.clone().unwrap_or_default();
+    if tasks.is_empty() || demos.is_empty() {
+        return Ok(None);
+    }
+    let mut cells = Cells { results, scale, tasks: tasks.clone() };
+    let single: Vec<Setting> = demos.iter().map(|&d| Setting { demos: d, kappa: None }).collect();
+    let multi: Vec<Setting> = demos
+        .iter()
+        .flat_map(|&d| kappas.iter().map(move |&k| Setting { demos: d, kappa: Some(k) }))
+        .collect();
+    let every: Vec<Setting> = single.iter().chain(&multi).copied().collect();
+
+    // The Table 4.4-style summary: every model and setting, L4 and all checkpoints.
+    let mut summary = String::new();
+    let mut any_run = false;
+    summary.push_str(
+        "| model | setting | tasks | L4: mean (SD) [95% CI] | all: mean (SD) [95% CI] | thesis \
+         L4 (ten tasks) | thesis all (ten tasks) |\n|---|---|---|---|---|---|---|\n",
+    );
+    for model in MODELS {
+        for s in &every {
+            let mut text = Vec::new();
+            let mut n = 0;
+            for over in [Over::L4, Over::All] {
+                let per: Vec<_> = cells.per_task(model, *s, over)?.into_iter().flatten().collect();
+                n = per.len();
+                if per.is_empty() {
+                    text.push("missing".to_string());
+                    continue;
+                }
+                any_run = true;
+                let e = estimate(per.iter());
+                let sd = crate::scores::CrossTask::of(per.iter()).sd_thesis_percent;
+                let (lo, hi) = e.interval();
+                text.push(format!(
+                    "{:.1} ({sd:.1}) [{:.1}, {:.1}]",
+                    e.mean,
+                    lo.max(0.0),
+                    hi.min(100.0)
+                ));
+            }
+            let thesis = |over| {
+                ctx.thesis
+                    .get(&(model.to_string(), "all".to_string(), s.demos, s.kappa, over))
+                    .map_or("-".to_string(), |t| match t.sd {
+                        Some(sd) => format!("{:.1} ({sd:.1})", t.mean),
+                        None => format!("{:.1}", t.mean),
+                    })
+            };
+            summary.push_str(&format!(
+                "| {model} | {} | {n} of {} | {} | {} | {} | {} |\n",
+                s.label(),
+                tasks.len(),
+                text[0],
+                text[1],
+                thesis(Over::L4),
+                thesis(Over::All)
+            ));
+        }
+    }
+    if !any_run {
+        return Ok(None);
+    }
+
+    let mut claims: Vec<(String, String, Verdict, String)> = Vec::new();
+    let header =
+        "| setting | tasks | A | B | A − B [95% CI] | verdict |\n|---|---|---|---|---|---|\n";
+
+    // 1. TpTf matches or beats the Transporter single-task.
+    let lines = pairwise(&mut cells, "tptf", "transporter", &single, |d| d.within(MATCH_MARGIN))?;
+    let v = Verdict::all(lines.iter().map(|l| l.verdict));
+    let mut body = format!(
+        "A = TpTf, B = Transporter; non-inferiority, margin {MATCH_MARGIN} points.\n\n{header}"
+    );
+    lines.iter().for_each(|l| body.push_str(&line_row(l)));
+    claims.push((
+        "1".into(),
+        "TpTf matches or beats the Transporter single-task (Table 4.1)".into(),
+        v,
+        body,
+    ));
+
+    // 2. TpTf beats the Transporter multi-task, by more than single-task.
+    let mut body = format!(
+        "A = TpTf, B = Transporter. Holds when, for every κ, TpTf's margin multi-task is above \
+         0 and above its single-task margin (both intervals above 0).\n\n{header}"
+    );
+    let mut verdicts = Vec::new();
+    for &m in &multi {
+        let Compared { a: ea, b: eb, diff: dm, complete: cm } =
+            cells.difference("tptf", "transporter", m)?;
+        let Compared { diff: ds, complete: cs, .. } =
+            cells.difference("tptf", "transporter", Setting { kappa: None, ..m })?;
+        let vm = match (&dm, cm) {
+            (Some(d), true) => d.beats(),
+            _ => Verdict::Pending,
+        };
+        body.push_str(&line_row(&Line { setting: m.label(), a: ea, b: eb, diff: dm, verdict: vm }));
+        let gap = match (dm, ds) {
+            (Some(dm), Some(ds)) => Some(dm.minus(&ds)),
+            _ => None,
+        };
+        let vg = match (&gap, cm && cs) {
+            (Some(g), true) => g.beats(),
+            _ => Verdict::Pending,
+        };
+        body.push_str(&format!(
+            "| margin multi-task κ = {} minus single-task | {} | - | - | {} | {} |\n",
+            m.kappa.unwrap_or_default(),
+            gap.map_or("0".to_string(), |g| g.tasks.to_string()),
+            gap.map_or("-".to_string(), |g| g.text()),
+            vg.label()
+        ));
+        verdicts.extend([vm, vg]);
+    }
+    claims.push((
+        "2".into(),
+        "TpTf beats the Transporter multi-task, by more than single-task (Tables 4.2, 4.4)".into(),
+        Verdict::all(verdicts),
+        body,
+    ));
+
+    // 3. Smaller κ is better than larger κ, for every model.
+    let mut body = String::new();
+    let mut verdicts = Vec::new();
+    if let (Some(&small), Some(&large)) = (kappas.iter().min(), kappas.iter().max()) {
+        body.push_str(&format!(
+            "A = κ = {small}, B = κ = {large}, per model (the same model on both sides).\n\n\
+             | model | setting | tasks | A | B | A − B [95% CI] | verdict |\n\
+             |---|---|---|---|---|---|---|\n"
+        ));
+        for model in MODELS {
+            for &d in &demos {
+                let sa = Setting { demos: d, kappa: Some(small) };
+                let sb = Setting { demos: d, kappa: Some(large) };
+                let xa = cells.per_task(model, sa, Over::L4)?;
+                let xb = cells.per_task(model, sb, Over::L4)?;
+                let complete = xa.iter().chain(&xb).all(Option::is_some);
+                let (ea, eb) = (estimate(xa.iter().flatten()), estimate(xb.iter().flatten()));
+                let have = ea.tasks > 0 && eb.tasks > 0;
+                let diff = have.then(|| ea.minus(&eb));
+                let v = match (&diff, complete) {
+                    (Some(d), true) => d.beats(),
+                    _ => Verdict::Pending,
+                };
+                verdicts.push(v);
+                let row = line_row(&Line {
+                    setting: format!("{d} demos"),
+                    a: have.then_some(ea),
+                    b: have.then_some(eb),
+                    diff,
+                    verdict: v,
+                });
+                body.push_str(&format!("| {model} {row}"));
+            }
+        }
+    } else {
+        body.push_str("This scale trains no multi-task runs.\n");
+    }
+    claims.push((
+        "3".into(),
+        "Smaller κ is better than larger κ (Table 4.2)".into(),
+        Verdict::all(verdicts),
+        body,
+    ));
+
+    // 4. SpTpTf is competitive with the Transporter at a fraction of the FLOPs.
+    let lines =
+        pairwise(&mut cells, "sptptf", "transporter", &every, |d| d.within(COMPETITIVE_MARGIN))?;
+    let mut body = format!(
+        "A = SpTpTf, B = Transporter; non-inferiority, margin {COMPETITIVE_MARGIN} points, in every \
+         setting.\n\n{header}"
+    );
+    lines.iter().for_each(|l| body.push_str(&line_row(l)));
+    if let (Some(sp), Some(tr)) = (ctx.sizes.get("sptptf"), ctx.sizes.get("transporter")) {
+        body.push_str(&format!(
+            "\nForward GFLOPs at the paper size (Table 4.3's convention, `results/complexity/`): \
+             SpTpTf {:.1}, Transporter {:.1}, a fraction of {:.3} (the thesis's Table 4.3: \
+             {:.1} and {:.1}, {:.3}).\n",
+            sp.forward_gflops,
+            tr.forward_gflops,
+            sp.forward_gflops / tr.forward_gflops,
+            sp.thesis_forward_gflops,
+            tr.thesis_forward_gflops,
+            sp.thesis_forward_gflops / tr.thesis_forward_gflops
+        ));
+    }
+    claims.push((
+        "4".into(),
+        "SpTpTf is competitive with the Transporter at a fraction of the FLOPs (Tables 4.3, 4.4)"
+            .into(),
+        Verdict::all(lines.iter().map(|l| l.verdict)),
+        body,
+    ));
+
+    // 5. TpTf-xs loses little against TpTf.
+    let lines = pairwise(&mut cells, "tptf-xs", "tptf", &every, |d| d.within(MATCH_MARGIN))?;
+    let mut body = format!(
+        "A = TpTf-xs, B = TpTf; non-inferiority, margin {MATCH_MARGIN} points, in every \
+         setting.\n\n{header}"
+    );
+    lines.iter().for_each(|l| body.push_str(&line_row(l)));
+    claims.push((
+        "5".into(),
+        "TpTf-xs loses little against TpTf (Table 4.4)".into(),
+        Verdict::all(lines.iter().map(|l| l.verdict)),
+        body,
+    ));
+
+    let mut out = String::new();
+    let label = scale.label();
+    let _ = write!(
+        out,
+        "# The thesis's claims at the {label} scale\n\n\
+         Generated by `tptf paper` from `results/grid/{label}/` (nothing typed by hand). Scale: \
+         {}\n\n\
+         Every number is ours, from runs at the {label} scale, except the columns and \
+         sentences marked as the thesis's (its ten tasks at the paper scale). A comparison is \
+         a difference of cross-task means of the last {} checkpoints (L4) over the tasks both \
+         sides have, with a 95% interval from the pooled episodes (both sides treated as \
+         independent, although they share their test seeds). Rules: a \"beats\" claim holds \
+         when the interval lies above 0 and does not hold when it lies at or below 0; a \
+         \"matches\" or \"loses little\" claim holds when the interval lies above −{MATCH_MARGIN} \
+         points and does not hold when it lies below it (\"competitive\": −{COMPETITIVE_MARGIN}); \
+         anything else is undecided, and a claim whose runs are not all exported is pending. A \
+         claim over several settings holds only when it holds in every one.\n\n\
+         | claim | verdict at the {label} scale |\n|---|---|\n",
+        ctx.scale.description.trim().replace('\n', " "),
+        ctx.scale.last
+    );
+    for (id, title, v, _) in &claims {
+        let _ = writeln!(out, "| {id}. {title} | **{}** |", v.label());
+    }
+    let _ = write!(
+        out,
+        "\n## Across tasks (a Table 4.4-style summary)\n\nMean (SD: the thesis's convention, the \
+         mean of the per-task SDs) and 95% interval of the cross-task mean, percent.\n\n{summary}"
+    );
+    for (id, title, v, body) in &claims {
+        let _ = write!(out, "\n## {id}. {title}: {}\n\n{body}", v.label());
+    }
+    let _ = write!(
+        out,
+        "\nPer-task cells: `table-4.1.md` and `table-a.2.md` (single-task), `table-4.2.md` and \
+         `table-a.3.md` (multi-task), every cell labelled with its scale.\n"
+    );
+    Ok(Some(out))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn diff(mean: f64, se: f64) -> Estimate {
+        Estimate { mean, se, tasks: 4 }
+    }
+
+    #[test]
+    fn beats_needs_the_whole_interval_above_zero_and_fails_at_or_below_it() {
+        assert_eq!(diff(5.0, 1.0).beats(), Verdict::Holds);
+        assert_eq!(diff(1.0, 1.0).beats(), Verdict::Undecided);
+        assert_eq!(diff(0.0, 0.0).beats(), Verdict::DoesNotHold, "saturated: no difference");
+        assert_eq!(diff(-5.0, 1.0).beats(), Verdict::DoesNotHold);
+    }
+
+    #[test]
+    fn non_inferiority_compares_the_interval_with_minus_the_margin() {
+        assert_eq!(diff(-2.0, 1.0).within(5.0), Verdict::Holds);
+        assert_eq!(diff(-5.0, 1.0).within(5.0), Verdict::Undecided);
+        assert_eq!(diff(-9.0, 1.0).within(5.0), Verdict::DoesNotHold);
+        assert_eq!(diff(0.0, 0.0).within(5.0), Verdict::Holds);
+    }
+
+    #[test]
+    fn a_claim_over_settings_needs_every_setting_and_fails_on_any_contradiction() {
+        use Verdict::*;
+        assert_eq!(Verdict::all([Holds, Holds]), Holds);
+        assert_eq!(Verdict::all([Holds, Undecided]), Undecided);
+        assert_eq!(Verdict::all([Holds, DoesNotHold, Undecided]), DoesNotHold);
+        assert_eq!(Verdict::all([DoesNotHold, Pending]), Pending);
+        assert_eq!(Verdict::all([]), Pending);
+    }
+
+    #[test]
+    fn a_difference_adds_the_errors_in_quadrature() {
+        let d = diff(80.0, 3.0).minus(&diff(70.0, 4.0));
+        assert_eq!((d.mean, d.se), (10.0, 5.0));
+        let (lo, hi) = d.interval();
+        assert!((lo - 0.2).abs() < 1e-9 && (hi - 19.8).abs() < 1e-9);
+    }
+}
