@@ -7,7 +7,7 @@ VENV := .venv
 PYTEST := $(VENV)/bin/python -m pytest
 TPTF := target/release/tptf
 
-.PHONY: hotpath setup build test check fmt-check clippy doc cargo-test pytest pytest-all ruff quickstart smoke \
+.PHONY: ablation-head-stages hotpath setup build test check fmt-check clippy doc cargo-test pytest pytest-all ruff quickstart smoke \
 	throughput complexity bench bench-parts gpu-check clean-venv test-slow reproduce grid-reproduce paper reproduce-smoke
 
 ## Create .venv with the pinned torch/numpy/pybullet and install ravens_sim (idempotent, fast).
@@ -134,6 +134,16 @@ grid-reproduce:
 	$(TPTF) grid run $(GRID) --executor local --jobs $(JOBS)
 	$(TPTF) grid collect $(GRID)
 	$(TPTF) paper --results $(PAPER_RESULTS) --out $(PAPER_OUT)
+
+## Issue 14's head-stage ablation: TpTf with two patch-expansion stages on block-insertion and
+## align-box-corner under the CPU protocol (configs/cpu/ablation/), exported beside the grid's
+## one-stage runs for `tptf paper` (paper/cpu-scale.md); resumable, about 1.3 h per task.
+ABLATION_TASKS ?= block-insertion align-box-corner
+ablation-head-stages: build
+	for t in $(ABLATION_TASKS); do \
+	  $(TPTF) run --config configs/cpu/ablation/tptf-head-stages-2-$$t.yaml \
+	    --results results/ablation/head-stages-2/cpu/cpu-tptf-$$t-10 || exit 1; \
+	done
 
 ## One table: `make table-4.1 SCALE=cpu` (the same as `make reproduce TABLES=4.1`).
 table-%:

@@ -326,3 +326,32 @@ fn an_aggregates_label_is_its_serde_name() {
         assert_eq!(serde_yaml::to_value(over).unwrap(), over.label(), "{over:?}");
     }
 }
+
+#[test]
+fn each_head_stage_ablation_is_its_grid_run_with_two_expansion_stages() {
+    use tptf_cli::config::ModelConfig;
+    for task in ["block-insertion", "align-box-corner"] {
+        let (_, grid_cfg) = grid_of("cpu", "4.1")
+            .into_iter()
+            .find(|(k, _)| {
+                k.model == "tptf" && k.family == Family::SingleTask { task: task.into() }
+            })
+            .unwrap();
+        let path = repo().join(format!("configs/cpu/ablation/tptf-head-stages-2-{task}.yaml"));
+        let mut ablation = ExperimentConfig::from_yaml_file(&path).unwrap();
+        let ModelConfig::Tptf(model) = &mut ablation.model else { panic!("{task}: not tptf") };
+        assert_eq!(model.backbone.head_stages, 2, "{task}");
+        assert_eq!(model.backbone.upsample_factor(), 2, "{task}: 8-pixel patches, two stages");
+        assert_eq!(model.backbone.blocks_at_stage(0), 1, "{task}: the first stage keeps its block");
+        assert_eq!(
+            model.backbone.blocks_at_stage(1),
+            0,
+            "{task}: the second is an expansion alone"
+        );
+        model.backbone.head_stages = 1;
+        model.backbone.head_block_stages = None;
+        assert_eq!(ablation.name, format!("cpu-tptf-head-stages-2-{task}-10"));
+        ablation.name = grid_cfg.name.clone();
+        assert_eq!(ablation, grid_cfg, "{task}: only the head stages differ");
+    }
+}

@@ -29,6 +29,7 @@
 use crate::experiment::Scale;
 use crate::grid::{Family, Over, RunKey, ScaleSpec};
 use crate::paper::{ModelSize, Results, ThesisValue};
+use crate::plot::{Figure, Panel, Point, Series};
 use anyhow::Result;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -241,6 +242,50 @@ fn line_row(l: &Line) -> String {
     )
 }
 
+/// A claim's panel: both sides' cross-task means with their 95% intervals, one x position per
+/// setting of `lines` (numbered, named under the axis), coloured as the models they are.
+fn panel(title: &str, a: (&str, &str), b: (&str, &str), lines: &[Line]) -> Panel {
+    let points = |pick: fn(&Line) -> Option<Estimate>| -> Vec<Point> {
+        lines
+            .iter()
+            .enumerate()
+            .filter_map(|(i, l)| {
+                let e = pick(l)?;
+                let (lo, hi) = e.interval();
+                Some(Point {
+                    x: (i + 1) as f64,
+                    y: e.mean,
+                    interval: Some((lo.max(0.0), hi.min(100.0))),
+                })
+            })
+            .collect()
+    };
+    let series = |(label, model): (&str, &str), pts: Vec<Point>| Series {
+        label: label.to_string(),
+        colour: crate::plot::model_colour(model),
+        reference: false,
+        points: pts,
+    };
+    Panel {
+        title: title.to_string(),
+        x_desc: "setting".into(),
+        y_desc: "L4 mean across tasks (%)".into(),
+        log_x: false,
+        reference_y: None,
+        series: vec![series(a, points(|l| l.a)), series(b, points(|l| l.b))],
+        notes: lines
+            .iter()
+            .enumerate()
+            .map(|(i, l)| ((i + 1) as f64 - 0.3, 4.0, short(&l.setting)))
+            .collect(),
+    }
+}
+
+/// A setting's label short enough to sit under its point.
+fn short(setting: &str) -> String {
+    setting.replace("multi-task ", "").replace("single-task", "single").replace(" demos", "d")
+}
+
 /// A pairwise claim (1, 4, 5): `a − b` in every setting, by `rule`.
 fn pairwise(
     cells: &mut Cells<'_>,
@@ -274,8 +319,84 @@ pub struct Context<'a> {
 /// The models the claims name, in the document's order.
 const MODELS: [&str; 4] = ["tptf", "tptf-xs", "sptptf", "transporter"];
 
-/// `paper/<scale>-scale.md` with the verdict of each claim (None: no run at this scale).
-pub fn document(results: &mut Results, ctx: &Context<'_>) -> Result<Option<String>> {
+/// The head-stage ablation (issue 14): TpTf with two patch-expansion stages per head
+/// (`ablation`: exported runs under `results/ablation/head-stages-2/`, named as the grid's
+/// one-stage runs) against the grid's one-stage runs, per task and pooled over the tasks that
+/// have both. Two stages become the default only if their advantage lies outside the interval.
+fn head_stages_section(
+    cells: &mut Cells<'_>,
+    ablation: &mut Results,
+    demos: usize,
+) -> Result<String> {
+    let setting = Setting { demos, kappa: None };
+    let one = cells.per_task("tptf", setting, Over::L4)?;
+    let mut two = Vec::new();
+    for task in cells.tasks.clone() {
+        let key = RunKey { model: "tptf".into(), family: setting.family(&task), demos };
+        two.push(ablation.aggregate_at(cells.scale, &key, &task, Over::L4)?);
+    }
+    let mut body = String::from(
+        "TpTf with two patch-expansion stages per head and a 2x bilinear upsampling (`configs/\
+         cpu/ablation/`, `make ablation-head-stages`) against the grid's TpTf with one stage and \
+         a 4x upsampling, same protocol and seeds. A = two stages, B = one stage (L4).\n\n\
+         | task | A | B | A − B [95% CI] |\n|---|---|---|---|\n",
+    );
+    let mut pairs = Vec::new();
+    for ((task, a), b) in cells.tasks.iter().zip(&two).zip(&one) {
+        let Some(a) = a else { continue };
+        let ea = estimate([a]);
+        let text = match b {
+            Some(b) => {
+                pairs.push((a.clone(), b.clone()));
+                let eb = estimate([b]);
+                format!("{:.1} | {}", eb.mean, ea.minus(&eb).text())
+            }
+            None => "pending | -".to_string(),
+        };
+        body.push_str(&format!("| {task} | {:.1} | {text} |\n", ea.mean));
+    }
+    if two.iter().all(Option::is_none) {
+        return Ok("Not run yet (`make ablation-head-stages`).\n".to_string());
+    }
+    if !pairs.is_empty() {
+        let ea = estimate(pairs.iter().map(|(a, _)| a));
+        let eb = estimate(pairs.iter().map(|(_, b)| b));
+        let d = ea.minus(&eb);
+        let decision = match d.beats() {
+            Verdict::Holds => "two stages are better beyond the interval: they become the default",
+            _ => {
+                "the difference is not outside the interval in favour of two stages: one stage \
+                  stays the default"
+            }
+        };
+        body.push_str(&format!(
+            "| across {} task(s) | {:.1} | {:.1} | {} |\n\nDecision: {decision}.\n",
+            d.tasks,
+            ea.mean,
+            eb.mean,
+            d.text()
+        ));
+    }
+    Ok(body)
+}
+
+/// The claims at one scale: `paper/<scale>-scale.md` and its figure
+/// (`paper/figures/<scale>-scale.{svg,png}`).
+pub struct Claims {
+    /// The document.
+    pub markdown: String,
+    /// One panel per claim: both sides across its settings.
+    pub figure: Figure,
+}
+
+/// The verdict of each claim at `ctx`'s scale (None: no run at this scale); `ablation` holds
+/// the head-stage ablation's exported runs. The document links the figure as
+/// `figures/<scale>-scale.svg`.
+pub fn document(
+    results: &mut Results,
+    ablation: &mut Results,
+    ctx: &Context<'_>,
+) -> Result<Option<Claims>> {
     let scale = ctx.scale.scale;
     let tasks = ctx.scale.tasks.clone().unwrap_or_default();
     let demos = ctx.scale.demos.clone().unwrap_or_default();
@@ -344,6 +465,7 @@ pub fn document(results: &mut Results, ctx: &Context<'_>) -> Result<Option<Strin
     }
 
     let mut claims: Vec<(String, String, Verdict, String)> = Vec::new();
+    let mut panels: Vec<Panel> = Vec::new();
     let header =
         "| setting | tasks | A | B | A − B [95% CI] | verdict |\n|---|---|---|---|---|---|\n";
 
@@ -354,6 +476,7 @@ pub fn document(results: &mut Results, ctx: &Context<'_>) -> Result<Option<Strin
         "A = TpTf, B = Transporter; non-inferiority, margin {MATCH_MARGIN} points.\n\n{header}"
     );
     lines.iter().for_each(|l| body.push_str(&line_row(l)));
+    panels.push(panel("1. single-task", ("TpTf", "tptf"), ("Transporter", "transporter"), &lines));
     claims.push((
         "1".into(),
         "TpTf matches or beats the Transporter single-task (Table 4.1)".into(),
@@ -367,6 +490,7 @@ pub fn document(results: &mut Results, ctx: &Context<'_>) -> Result<Option<Strin
          0 and above its single-task margin (both intervals above 0).\n\n{header}"
     );
     let mut verdicts = Vec::new();
+    let mut shown = Vec::new();
     for &m in &multi {
         let Compared { a: ea, b: eb, diff: dm, complete: cm } =
             cells.difference("tptf", "transporter", m)?;
@@ -376,7 +500,9 @@ pub fn document(results: &mut Results, ctx: &Context<'_>) -> Result<Option<Strin
             (Some(d), true) => d.beats(),
             _ => Verdict::Pending,
         };
-        body.push_str(&line_row(&Line { setting: m.label(), a: ea, b: eb, diff: dm, verdict: vm }));
+        let line = Line { setting: m.label(), a: ea, b: eb, diff: dm, verdict: vm };
+        body.push_str(&line_row(&line));
+        shown.push(line);
         let gap = match (dm, ds) {
             (Some(dm), Some(ds)) => Some(dm.minus(&ds)),
             _ => None,
@@ -394,6 +520,7 @@ pub fn document(results: &mut Results, ctx: &Context<'_>) -> Result<Option<Strin
         ));
         verdicts.extend([vm, vg]);
     }
+    panels.push(panel("2. multi-task", ("TpTf", "tptf"), ("Transporter", "transporter"), &shown));
     claims.push((
         "2".into(),
         "TpTf beats the Transporter multi-task, by more than single-task (Tables 4.2, 4.4)".into(),
@@ -404,6 +531,7 @@ pub fn document(results: &mut Results, ctx: &Context<'_>) -> Result<Option<Strin
     // 3. Smaller κ is better than larger κ, for every model.
     let mut body = String::new();
     let mut verdicts = Vec::new();
+    let mut shown = Vec::new();
     if let (Some(&small), Some(&large)) = (kappas.iter().min(), kappas.iter().max()) {
         body.push_str(&format!(
             "A = κ = {small}, B = κ = {large}, per model (the same model on both sides).\n\n\
@@ -425,16 +553,19 @@ pub fn document(results: &mut Results, ctx: &Context<'_>) -> Result<Option<Strin
                     _ => Verdict::Pending,
                 };
                 verdicts.push(v);
-                let row = line_row(&Line {
+                let line = Line {
                     setting: format!("{d} demos"),
                     a: have.then_some(ea),
                     b: have.then_some(eb),
                     diff,
                     verdict: v,
-                });
-                body.push_str(&format!("| {model} {row}"));
+                };
+                body.push_str(&format!("| {model} {}", line_row(&line)));
+                shown.push(Line { setting: model.to_string(), ..line });
             }
         }
+        let (a, b) = (format!("κ = {small}"), format!("κ = {large}"));
+        panels.push(panel("3. κ, per model", (&a, "tptf"), (&b, "transporter"), &shown));
     } else {
         body.push_str("This scale trains no multi-task runs.\n");
     }
@@ -453,6 +584,7 @@ pub fn document(results: &mut Results, ctx: &Context<'_>) -> Result<Option<Strin
          setting.\n\n{header}"
     );
     lines.iter().for_each(|l| body.push_str(&line_row(l)));
+    panels.push(panel("4. SpTpTf", ("SpTpTf", "sptptf"), ("Transporter", "transporter"), &lines));
     if let (Some(sp), Some(tr)) = (ctx.sizes.get("sptptf"), ctx.sizes.get("transporter")) {
         body.push_str(&format!(
             "\nForward GFLOPs at the paper size (Table 4.3's convention, `results/complexity/`): \
@@ -481,6 +613,7 @@ pub fn document(results: &mut Results, ctx: &Context<'_>) -> Result<Option<Strin
          setting.\n\n{header}"
     );
     lines.iter().for_each(|l| body.push_str(&line_row(l)));
+    panels.push(panel("5. TpTf-xs", ("TpTf-xs", "tptf-xs"), ("TpTf", "tptf"), &lines));
     claims.push((
         "5".into(),
         "TpTf-xs loses little against TpTf (Table 4.4)".into(),
@@ -514,6 +647,10 @@ pub fn document(results: &mut Results, ctx: &Context<'_>) -> Result<Option<Strin
     }
     let _ = write!(
         out,
+        "\n![Both sides of every claim](figures/{label}-scale.svg) ([png](figures/{label}-scale.png))\n"
+    );
+    let _ = write!(
+        out,
         "\n## Across tasks (a Table 4.4-style summary)\n\nMean (SD: the thesis's convention, the \
          mean of the per-task SDs) and 95% interval of the cross-task mean, percent.\n\n{summary}"
     );
@@ -522,10 +659,22 @@ pub fn document(results: &mut Results, ctx: &Context<'_>) -> Result<Option<Strin
     }
     let _ = write!(
         out,
+        "\n## The weakest architectural guess: two head stages against one\n\n{}",
+        head_stages_section(&mut cells, ablation, demos[0])?
+    );
+    let _ = write!(
+        out,
         "\nPer-task cells: `table-4.1.md` and `table-a.2.md` (single-task), `table-4.2.md` and \
          `table-a.3.md` (multi-task), every cell labelled with its scale.\n"
     );
-    Ok(Some(out))
+    let figure = crate::plot::panels_figure(
+        &format!(
+            "The thesis's claims at the {label} scale: both sides, L4 across tasks, 95% intervals"
+        ),
+        &panels,
+        3,
+    )?;
+    Ok(Some(Claims { markdown: out, figure }))
 }
 
 #[cfg(test)]

@@ -262,11 +262,23 @@ fn a_claim_is_pending_until_its_runs_exist_and_then_decided_by_its_interval() {
         fake_run_at(&root, "cpu", "tptf-xs", task, 10, &checkpoints(8));
         fake_run_at(&root, "cpu", "sptptf", task, 10, &checkpoints(18));
     }
+    // The head-stage ablation on block-insertion only: two stages at 100% against one's 90%.
+    fake_run_at(&root.join("ablation"), "cpu", "tptf", "block-insertion", 10, &checkpoints(20));
     let thesis = tptf_cli::paper::read_all_thesis_csvs(&configs().join("tables/thesis")).unwrap();
     let sizes = std::collections::BTreeMap::new();
     let ctx = tptf_cli::claims::Context { scale: &scale, thesis: &thesis, sizes: &sizes };
     let mut results = Results::new(&root.join("grid"));
-    let doc = tptf_cli::claims::document(&mut results, &ctx).unwrap().expect("cpu runs exist");
+    let mut ablation = Results::new(&root.join("ablation/grid"));
+    let claims = tptf_cli::claims::document(&mut results, &mut ablation, &ctx)
+        .unwrap()
+        .expect("cpu runs exist");
+    let doc = claims.markdown;
+    // One panel per claim, the sides named as the models.
+    for title in ["1. single-task", "2. multi-task", "3. κ, per model", "4. SpTpTf", "5. TpTf-xs"]
+    {
+        assert!(claims.figure.svg.contains(title), "{title}");
+    }
+    assert!(doc.contains("](figures/cpu-scale.svg)"));
     let verdict = |id: &str| -> String {
         let line = doc.lines().find(|l| l.starts_with(&format!("| {id}. "))).unwrap();
         line.rsplit("**").nth(1).unwrap().to_string()
@@ -284,4 +296,9 @@ fn a_claim_is_pending_until_its_runs_exist_and_then_decided_by_its_interval() {
     // The thesis's own cross-task numbers sit beside ours, labelled.
     assert!(doc.contains("| tptf | single-task, 10 demos | 4 of 4 | 90.0 (30.0)"), "{doc}");
     assert!(doc.contains("thesis L4 (ten tasks)"));
+    // +10 points, interval about ±6.6, above 0: two stages would become the default.
+    let ablation = doc.split("## The weakest").nth(1).unwrap();
+    assert!(ablation.contains("| block-insertion | 100.0 | 90.0 | +10.0"), "{ablation}");
+    assert!(ablation.contains("| across 1 task(s) |"), "{ablation}");
+    assert!(ablation.contains("they become the default"), "{ablation}");
 }

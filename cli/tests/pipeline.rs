@@ -163,7 +163,8 @@ fn train_and_kill(config: &Path, run: &Path, kill_after: usize, total: usize) ->
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    let deadline = Instant::now() + Duration::from_secs(60);
+    // Generous: on a machine shared with other work the first iterations can take minutes.
+    let deadline = Instant::now() + Duration::from_secs(600);
     while loss_rows(run) < kill_after {
         assert!(Instant::now() < deadline, "training never reached iteration {kill_after}");
         assert!(child.try_wait().unwrap().is_none(), "finished before the kill");

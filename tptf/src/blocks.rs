@@ -56,7 +56,7 @@ impl TokenMixer for Attention {
         Self {
             qkv: Linear::new(&path / "qkv", dim, 3 * dim, true),
             proj: Linear::new(&path / "proj", dim, dim, true),
-            head_dim: cfg.head_dim,
+            head_dim: cfg.head_width(dim),
         }
     }
 }
@@ -237,21 +237,22 @@ pub struct Stage<M> {
 }
 
 impl<M: TokenMixer> Stage<M> {
-    /// A stage taking width-`dim` tokens on `grid` to width `dim/2` on `2·grid`.
+    /// A stage taking width-`dim` tokens on `grid` to width `dim/2` on `2·grid`, with
+    /// `blocks` encoder blocks after the expansion.
     pub fn new(
         path: nn::Path,
         cfg: &BackboneConfig,
         mixer: &M::Config,
         dim: i64,
         grid: Grid,
+        blocks: i64,
     ) -> Self {
         let block = BlockConfig {
             dim: dim / 2,
             mlp_ratio: cfg.head_mlp_ratio,
             grid: (2 * grid.0, 2 * grid.1),
         };
-        let blocks =
-            (0..cfg.head_blocks).map(|i| Block::new(&path / "blocks" / i, mixer, &block)).collect();
+        let blocks = (0..blocks).map(|i| Block::new(&path / "blocks" / i, mixer, &block)).collect();
         Self { expand: PatchExpand::new(&path / "expand", dim), blocks }
     }
 }
@@ -287,7 +288,14 @@ impl<M: TokenMixer> Head<M> {
         let stages = (0..cfg.head_stages)
             .map(|s| {
                 let g = (grid.0 << s, grid.1 << s);
-                Stage::new(&path / "stages" / s, cfg, mixer, cfg.stage_dim(s), g)
+                Stage::new(
+                    &path / "stages" / s,
+                    cfg,
+                    mixer,
+                    cfg.stage_dim(s),
+                    g,
+                    cfg.blocks_at_stage(s),
+                )
             })
             .collect();
         let last = cfg.stage_dim(cfg.head_stages);

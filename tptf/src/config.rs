@@ -26,6 +26,12 @@ pub struct BackboneConfig {
     pub head_stages: i64,
     /// Encoder blocks after each patch expansion.
     pub head_blocks: i64,
+    /// How many head stages, counted from the first, carry the `head_blocks` blocks; the
+    /// later ones are a patch expansion alone (default: every stage). Global attention at
+    /// the second stage's 4x finer token grid costs a CPU ten times the whole one-stage
+    /// iteration, so the head-stage ablation adds a second expansion without blocks.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub head_block_stages: Option<i64>,
     /// Hidden width of the head MLPs as a multiple of the stage width.
     pub head_mlp_ratio: i64,
     /// Channels of the key and query maps (3, as the Transporter's).
@@ -49,6 +55,15 @@ impl BackboneConfig {
     /// Width of head stage `s` (stage 0 is the encoder width).
     pub fn stage_dim(&self, s: i64) -> i64 {
         self.dim >> s
+    }
+
+    /// Encoder blocks after head stage `s`'s patch expansion (stages count from 0).
+    pub fn blocks_at_stage(&self, s: i64) -> i64 {
+        if s < self.head_block_stages.unwrap_or(self.head_stages) {
+            self.head_blocks
+        } else {
+            0
+        }
     }
 
     /// Pixels per token after the last head stage: the bilinear upsampling factor.
@@ -76,6 +91,14 @@ impl BackboneConfig {
         }
         if self.head_stages < 0 || self.head_blocks < 0 {
             return Err(err("head_stages/head_blocks", "must be >= 0".into()));
+        }
+        if let Some(n) = self.head_block_stages {
+            if !(0..=self.head_stages).contains(&n) {
+                return Err(err(
+                    "head_block_stages",
+                    format!("must be in 0..={} (head_stages), got {n}", self.head_stages),
+                ));
+            }
         }
         if self.height % self.patch_size != 0 || self.width % self.patch_size != 0 {
             return Err(err(
@@ -107,8 +130,19 @@ impl BackboneConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AttentionConfig {
-    /// Width of each attention head; a block of width `C` has `C / head_dim` heads.
+    /// Width of each attention head; a block of width `C` has `C / head_dim` heads. It must
+    /// divide the encoder's width; a head stage whose width it does not divide uses
+    /// [`AttentionConfig::head_width`].
     pub head_dim: i64,
+}
+
+impl AttentionConfig {
+    /// The head width of a block of width `width`: `head_dim` where it divides `width`, else
+    /// the largest divisor of `width` below it (e.g. 36, two heads, for a 72-wide second head
+    /// stage under `head_dim: 48`).
+    pub fn head_width(&self, width: i64) -> i64 {
+        (1..=self.head_dim.min(width)).rev().find(|d| width % d == 0).unwrap_or(1)
+    }
 }
 
 /// TpTf and TpTf-xs (thesis §3.3): the backbone with self-attention, and the transport settings.
@@ -139,6 +173,7 @@ impl TptfConfig {
                 mlp_ratio: 5,
                 head_stages: 1,
                 head_blocks: 1,
+                head_block_stages: None,
                 head_mlp_ratio: 2,
                 feature_channels: 3,
             },
@@ -168,16 +203,15 @@ impl TptfConfig {
         }
     }
 
-    /// Checks the ranges, the grid divisibility and that every width splits into heads.
+    /// Checks the ranges, the grid divisibility and that the encoder's width splits into heads.
     pub fn validate(&self) -> Result<(), CoreError> {
         self.transport.validate("transport")?;
         self.backbone.validate("backbone", self.transport.pad())?;
         let hd = self.attention.head_dim;
-        let widths = (0..=self.backbone.head_stages).map(|s| self.backbone.stage_dim(s));
-        if hd < 1 || widths.clone().any(|c| c % hd != 0) {
+        if hd < 1 || self.backbone.dim % hd != 0 {
             return Err(CoreError::config(
                 "attention.head_dim",
-                format!("must divide every stage width {:?}, got {hd}", widths.collect::<Vec<_>>()),
+                format!("must divide the encoder width {}, got {hd}", self.backbone.dim),
             ));
         }
         Ok(())
@@ -213,6 +247,7 @@ pub fn tiny_backbone() -> BackboneConfig {
         mlp_ratio: 2,
         head_stages: 1,
         head_blocks: 1,
+        head_block_stages: None,
         head_mlp_ratio: 2,
         feature_channels: 3,
     }

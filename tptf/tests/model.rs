@@ -105,3 +105,29 @@ fn one_sample_is_overfit_and_decoded_back_to_its_labels() {
 fn safetensors_checkpoint_round_trip_is_bit_identical() {
     testing::assert_checkpoint_round_trip("tptf", tiny, 32, 16);
 }
+
+#[test]
+fn a_head_stage_that_head_dim_does_not_divide_gets_the_widest_heads_that_fit() {
+    let a = tptf::AttentionConfig { head_dim: 48 };
+    assert_eq!([288, 144, 72, 7].map(|w| a.head_width(w)), [48, 48, 36, 7]);
+    let mut cfg = TptfConfig::tiny();
+    cfg.backbone.head_stages = cfg.backbone.patch_size.trailing_zeros() as i64;
+    cfg.attention.head_dim = cfg.backbone.dim;
+    cfg.validate().expect("every stage narrower than head_dim still splits into heads");
+}
+
+#[test]
+fn head_block_stages_leaves_the_later_stages_an_expansion_alone_and_names_bad_values() {
+    let mut cfg = TptfConfig::tiny();
+    cfg.backbone.head_stages = 2;
+    cfg.backbone.head_block_stages = Some(1);
+    cfg.validate().unwrap();
+    assert_eq!([0, 1].map(|s| cfg.backbone.blocks_at_stage(s)), [cfg.backbone.head_blocks, 0]);
+    let fewer = testing::seeded(0, || cfg.build(tch::Device::Cpu).unwrap());
+    cfg.backbone.head_block_stages = None;
+    let all = testing::seeded(0, || cfg.build(tch::Device::Cpu).unwrap());
+    let count = |m: &Tptf| m.var_store().variables().len();
+    assert!(count(&fewer) < count(&all), "the second stage's blocks are gone");
+    cfg.backbone.head_block_stages = Some(3);
+    assert!(cfg.validate().unwrap_err().to_string().contains("backbone.head_block_stages"));
+}

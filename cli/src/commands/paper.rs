@@ -81,9 +81,13 @@ pub fn run(args: &Args) -> Result<()> {
         let path = args.configs.join("grid").join(format!("{scale}.yaml"));
         let spec = grid::ScaleSpec::from_yaml_file(&path)?;
         let ctx = claims::Context { scale: &spec, thesis: &thesis, sizes: &sizes };
-        if let Some(doc) = claims::document(&mut results, &ctx)? {
+        let mut ablation = Results::new(&args.results.join("ablation").join("head-stages-2"));
+        if let Some(doc) = claims::document(&mut results, &mut ablation, &ctx)? {
             let name = format!("{scale}-scale.md");
-            outputs.push((args.out.join(&name), doc.into_bytes()));
+            outputs.push((args.out.join(&name), doc.markdown.into_bytes()));
+            outputs.extend(
+                doc.figure.into_files(&args.out.join("figures").join(format!("{scale}-scale.svg"))),
+            );
             claim_docs.push(name);
         }
     }
