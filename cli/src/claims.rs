@@ -243,9 +243,10 @@ fn line_row(l: &Line) -> String {
 }
 
 /// A claim's panel: both sides' cross-task means with their 95% intervals, one x position per
-/// setting of `lines` (numbered, named under the axis), coloured as the models they are.
+/// setting of `lines` (numbered 1, 2, …, named in the axis label), coloured as the models.
 fn panel(title: &str, a: (&str, &str), b: (&str, &str), lines: &[Line]) -> Panel {
-    let points = |pick: fn(&Line) -> Option<Estimate>| -> Vec<Point> {
+    // A a little left of its setting, B a little right, so that equal means stay visible.
+    let points = |pick: fn(&Line) -> Option<Estimate>, dx: f64| -> Vec<Point> {
         lines
             .iter()
             .enumerate()
@@ -253,7 +254,7 @@ fn panel(title: &str, a: (&str, &str), b: (&str, &str), lines: &[Line]) -> Panel
                 let e = pick(l)?;
                 let (lo, hi) = e.interval();
                 Some(Point {
-                    x: (i + 1) as f64,
+                    x: (i + 1) as f64 + dx,
                     y: e.mean,
                     interval: Some((lo.max(0.0), hi.min(100.0))),
                 })
@@ -268,22 +269,24 @@ fn panel(title: &str, a: (&str, &str), b: (&str, &str), lines: &[Line]) -> Panel
     };
     Panel {
         title: title.to_string(),
-        x_desc: "setting".into(),
+        x_desc: lines
+            .iter()
+            .enumerate()
+            .map(|(i, l)| format!("{} = {}", i + 1, short(&l.setting)))
+            .collect::<Vec<_>>()
+            .join(", "),
         y_desc: "L4 mean across tasks (%)".into(),
         log_x: false,
         reference_y: None,
-        series: vec![series(a, points(|l| l.a)), series(b, points(|l| l.b))],
-        notes: lines
-            .iter()
-            .enumerate()
-            .map(|(i, l)| ((i + 1) as f64 - 0.3, 4.0, short(&l.setting)))
-            .collect(),
+        series: vec![series(a, points(|l| l.a, -0.1)), series(b, points(|l| l.b, 0.1))],
+        // An empty note at every setting keeps the x axis at 1..n while points are missing.
+        notes: (1..=lines.len()).map(|x| (x as f64, 0.0, String::new())).collect(),
     }
 }
 
 /// A setting's label short enough to sit under its point.
 fn short(setting: &str) -> String {
-    setting.replace("multi-task ", "").replace("single-task", "single").replace(" demos", "d")
+    setting.replace("multi-task ", "").replace("single-task", "single")
 }
 
 /// A pairwise claim (1, 4, 5): `a − b` in every setting, by `rule`.

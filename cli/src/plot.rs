@@ -396,7 +396,13 @@ where
     DB::ErrorType: 'static,
 {
     let fx = |x: f64| if panel.log_x { x.max(1e-9).log10() } else { x };
-    let xs: Vec<f64> = panel.series.iter().flat_map(|s| s.points.iter().map(|p| fx(p.x))).collect();
+    // The x range holds every point and every note (notes sit in data coordinates).
+    let xs: Vec<f64> = panel
+        .series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| fx(p.x)))
+        .chain(panel.notes.iter().map(|n| fx(n.0)))
+        .collect();
     let (lo, hi) =
         xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
     let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 1.0) };
@@ -419,7 +425,9 @@ where
                 String::new()
             }
         } else {
-            format!("{x}")
+            // Two decimals at most, without trailing zeros (no 1.2999999 from float steps).
+            let text = format!("{x:.2}");
+            text.trim_end_matches('0').trim_end_matches('.').to_string()
         }
     };
     chart
