@@ -55,7 +55,7 @@ pub struct RunReport {
     pub stages: Stages,
     /// The evaluation summary.
     pub summary: eval::RunSummary,
-    /// Where and how this was computed.
+    /// Where and how this was computed: the machine and the commit when this call started.
     pub provenance: Provenance,
 }
 
@@ -63,6 +63,9 @@ pub struct RunReport {
 pub fn run(args: &Args) -> Result<RunReport> {
     let mut cfg = ExperimentConfig::from_yaml_file(&args.config)?;
     cfg.apply_overrides(args.device, args.precision);
+    // Taken before the first stage: a run can take hours, and the work tree may move on
+    // meanwhile (the loss log's header records the same commit for the training).
+    let provenance = Provenance::collect(cfg.device.resolve()?);
     let start = Instant::now();
     let mut demos = Vec::new();
     for job in demos::for_config(&cfg, args.quiet) {
@@ -94,7 +97,7 @@ pub fn run(args: &Args) -> Result<RunReport> {
             total_seconds: start.elapsed().as_secs_f64(),
         },
         summary,
-        provenance: Provenance::collect(cfg.device.resolve()?),
+        provenance,
     };
     let run_json = serde_json::to_string_pretty(&report)? + "\n";
     write_atomic(&cfg.run_dir().join("run.json"), run_json.as_bytes())?;
