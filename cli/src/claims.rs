@@ -339,9 +339,10 @@ fn head_stages_section(
         two.push(ablation.aggregate_at(cells.scale, &key, &task, Over::L4)?);
     }
     let mut body = String::from(
-        "TpTf with two patch-expansion stages per head and a 2x bilinear upsampling (`configs/\
-         cpu/ablation/`, `make ablation-head-stages`) against the grid's TpTf with one stage and \
-         a 4x upsampling, same protocol and seeds. A = two stages, B = one stage (L4).\n\n\
+        "TpTf with two patch-expansion stages per head (the second without an encoder block, \
+         `head_block_stages: 1`) and a 2x bilinear upsampling (`configs/cpu/ablation/`, `make \
+         ablation-head-stages`) against the grid's TpTf with one stage and a 4x upsampling, same \
+         protocol and seeds. A = two stages, B = one stage (L4).\n\n\
          | task | A | B | A − B [95% CI] |\n|---|---|---|---|\n",
     );
     let mut pairs = Vec::new();
