@@ -8,11 +8,17 @@
 //! 5. TpTf-xs loses little against TpTf (Table 4.4).
 //!
 //! Every comparison is a difference of cross-task means of the last-checkpoints aggregate
-//! (L4) over the tasks *both* sides have, at one demo count, with a 95% interval
-//! `d ± 1.96 · √(se_a² + se_b²)`; the standard error of a cross-task mean is
-//! `√(Σ SD_i² / n_i) / m`, the one behind the tables' intervals ([`crate::paper`]). The two
-//! sides are treated as independent although they share their test seeds, so the intervals
-//! are wider than a paired test's would be.
+//! (L4) over the tasks *both* sides have, at one demo count, with a 95% interval paired by
+//! test seed. Every checkpoint of a run replays the same test seeds and every model plays the
+//! same ones, so the seed is the independent unit: per task, each seed's mean over the L4
+//! checkpoints ([`crate::scores::seed_means`]) on side A minus the same seed's on side B; the
+//! task's difference is the mean of those, its standard error their sample SD over `√n`; across
+//! `m` tasks, the mean of the task differences with standard error `√(Σ se_t²) / m`; the interval
+//! is `d ± 1.96 · se`. Pairing removes what the seeds share (a scene hard for every model);
+//! counting seeds rather than episodes keeps a seed's four checkpoints from passing for four
+//! independent draws. The sides' own means and intervals are the tables' ([`crate::paper`]).
+//! One training run per cell: the intervals measure test-episode noise, not training-seed
+//! noise.
 //!
 //! A claim is decided only when every run it needs has been exported; until then it is
 //! pending. The rules:
@@ -93,7 +99,7 @@ pub struct Estimate {
 }
 
 impl Estimate {
-    /// `self − other`, independent errors.
+    /// `self − other`, independent errors (the tables' convention for unpaired cells).
     pub fn minus(&self, other: &Estimate) -> Estimate {
         Estimate {
             mean: self.mean - other.mean,
@@ -137,6 +143,57 @@ impl Estimate {
     }
 }
 
+/// Per task of a scale, a value per test seed (None where the task has no run): one side's
+/// L4 seed means, or a seedwise difference of such sides.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sample(pub Vec<Option<BTreeMap<u64, f64>>>);
+
+impl Sample {
+    /// Seedwise `self − other`, per task, over the seeds both have (None where either side
+    /// lacks the task or they share no seed).
+    pub fn minus(&self, other: &Sample) -> Sample {
+        Sample(
+            self.0
+                .iter()
+                .zip(&other.0)
+                .map(|(a, b)| {
+                    let (a, b) = (a.as_ref()?, b.as_ref()?);
+                    let d: BTreeMap<u64, f64> =
+                        a.iter().filter_map(|(seed, x)| Some((*seed, x - b.get(seed)?))).collect();
+                    (!d.is_empty()).then_some(d)
+                })
+                .collect(),
+        )
+    }
+
+    /// The cross-task mean over the tasks present, seeds the unit: per task the mean of its
+    /// seed values with standard error `SD / √n` (sample SD; infinite with one seed, which
+    /// leaves any rule undecided), across tasks `√(Σ se_t²) / m`. None without a task.
+    pub fn estimate(&self) -> Option<Estimate> {
+        let tasks: Vec<(f64, f64)> = self
+            .0
+            .iter()
+            .flatten()
+            .map(|v| {
+                let n = v.len() as f64;
+                let mean = v.values().sum::<f64>() / n;
+                let var = v.values().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+                let se = if v.len() > 1 { (var / n).sqrt() } else { f64::INFINITY };
+                (mean, se)
+            })
+            .collect();
+        if tasks.is_empty() {
+            return None;
+        }
+        let m = tasks.len() as f64;
+        Some(Estimate {
+            mean: tasks.iter().map(|t| t.0).sum::<f64>() / m,
+            se: tasks.iter().map(|t| t.1 * t.1).sum::<f64>().sqrt() / m,
+            tasks: tasks.len(),
+        })
+    }
+}
+
 /// One training setting of a scale: demos, and κ for multi-task (None: single-task).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 struct Setting {
@@ -160,13 +217,58 @@ impl Setting {
     }
 }
 
-/// A comparison `a − b`: each side's cross-task mean, the difference (all over the tasks both
-/// sides have; None where there is none), and whether every task of the scale had both.
+/// A comparison `a − b`: each side's cross-task mean (the tables' estimate), the seedwise
+/// difference (both over the tasks both sides have; None where there is none), and whether
+/// every task of the scale had both.
 struct Compared {
     a: Option<Estimate>,
     b: Option<Estimate>,
     diff: Option<Estimate>,
+    /// The seedwise difference itself, for differences of differences (claim 2).
+    paired: Sample,
     complete: bool,
+}
+
+/// Per task of `tasks`, `model`'s runs in `setting` at `scale` from `results`: the L4
+/// aggregates (the tables' numbers) and the L4 seed means.
+fn sides(
+    results: &mut Results,
+    scale: Scale,
+    tasks: &[String],
+    model: &str,
+    setting: Setting,
+) -> Result<(Vec<Option<crate::scores::Aggregate>>, Sample)> {
+    let (mut aggs, mut seeds) = (Vec::new(), Vec::new());
+    for task in tasks {
+        let key =
+            RunKey { model: model.to_string(), family: setting.family(task), demos: setting.demos };
+        let evals = results.evals_at(scale, &key, task, Over::L4)?;
+        aggs.push(evals.as_deref().map(crate::scores::Aggregate::of));
+        seeds.push(evals.as_deref().map(crate::scores::seed_means));
+    }
+    Ok((aggs, Sample(seeds)))
+}
+
+/// `a − b` from both sides' [`sides`]: the tables' estimates of each over the tasks both
+/// have, and the seed-paired difference.
+fn compare(
+    a: &(Vec<Option<crate::scores::Aggregate>>, Sample),
+    b: &(Vec<Option<crate::scores::Aggregate>>, Sample),
+) -> Compared {
+    let both: Vec<_> =
+        a.0.iter().zip(&b.0).filter_map(|(x, y)| Some((x.as_ref()?, y.as_ref()?))).collect();
+    let complete = both.len() == a.0.len();
+    let paired = a.1.minus(&b.1);
+    if both.is_empty() {
+        return Compared { a: None, b: None, diff: None, paired, complete: false };
+    }
+    Compared {
+        a: Some(estimate(both.iter().map(|(x, _)| *x))),
+        b: Some(estimate(both.iter().map(|(_, y)| *y))),
+        diff: paired.estimate(),
+        paired,
+        complete,
+    }
 }
 
 /// Reads the cells the claims compare, at one scale.
@@ -196,18 +298,23 @@ impl Cells<'_> {
         Ok(out)
     }
 
-    /// `a − b` over the tasks both have, and whether every task had both.
+    /// `model` in `setting`, per task: see [`sides`].
+    fn side(
+        &mut self,
+        model: &str,
+        setting: Setting,
+    ) -> Result<(Vec<Option<crate::scores::Aggregate>>, Sample)> {
+        sides(self.results, self.scale, &self.tasks, model, setting)
+    }
+
+    /// `a` in `sa` minus `b` in `sb`.
+    fn difference_of(&mut self, a: &str, sa: Setting, b: &str, sb: Setting) -> Result<Compared> {
+        Ok(compare(&self.side(a, sa)?, &self.side(b, sb)?))
+    }
+
+    /// `a − b`, both in `setting`.
     fn difference(&mut self, a: &str, b: &str, setting: Setting) -> Result<Compared> {
-        let (xa, xb) = (self.per_task(a, setting, Over::L4)?, self.per_task(b, setting, Over::L4)?);
-        let both: Vec<_> =
-            xa.iter().zip(&xb).filter_map(|(x, y)| Some((x.as_ref()?, y.as_ref()?))).collect();
-        let complete = both.len() == self.tasks.len();
-        if both.is_empty() {
-            return Ok(Compared { a: None, b: None, diff: None, complete: false });
-        }
-        let ea = estimate(both.iter().map(|(x, _)| *x));
-        let eb = estimate(both.iter().map(|(_, y)| *y));
-        Ok(Compared { a: Some(ea), b: Some(eb), diff: Some(ea.minus(&eb)), complete })
+        self.difference_of(a, setting, b, setting)
     }
 }
 
@@ -299,7 +406,7 @@ fn pairwise(
 ) -> Result<Vec<Line>> {
     let mut lines = Vec::new();
     for &s in settings {
-        let Compared { a: ea, b: eb, diff: d, complete } = cells.difference(a, b, s)?;
+        let Compared { a: ea, b: eb, diff: d, complete, .. } = cells.difference(a, b, s)?;
         let verdict = match (&d, complete) {
             (Some(d), true) => rule(d),
             _ => Verdict::Pending,
@@ -332,40 +439,30 @@ fn head_stages_section(
     demos: usize,
 ) -> Result<String> {
     let setting = Setting { demos, kappa: None };
-    let one = cells.per_task("tptf", setting, Over::L4)?;
-    let mut two = Vec::new();
-    for task in cells.tasks.clone() {
-        let key = RunKey { model: "tptf".into(), family: setting.family(&task), demos };
-        two.push(ablation.aggregate_at(cells.scale, &key, &task, Over::L4)?);
+    let two = sides(ablation, cells.scale, &cells.tasks, "tptf", setting)?;
+    if two.0.iter().all(Option::is_none) {
+        return Ok("Not run yet (`make ablation-head-stages`).\n".to_string());
     }
+    let one = cells.side("tptf", setting)?;
     let mut body = String::from(
         "TpTf with two patch-expansion stages per head (the second without an encoder block, \
          `head_block_stages: 1`) and a 2x bilinear upsampling (`configs/cpu/ablation/`, `make \
          ablation-head-stages`) against the grid's TpTf with one stage and a 4x upsampling, same \
-         protocol and seeds. A = two stages, B = one stage (L4).\n\n\
+         protocol and seeds. A = two stages, B = one stage (L4; the difference paired by seed).\n\n\
          | task | A | B | A − B [95% CI] |\n|---|---|---|---|\n",
     );
-    let mut pairs = Vec::new();
-    for ((task, a), b) in cells.tasks.iter().zip(&two).zip(&one) {
-        let Some(a) = a else { continue };
-        let ea = estimate([a]);
-        let text = match b {
-            Some(b) => {
-                pairs.push((a.clone(), b.clone()));
-                let eb = estimate([b]);
-                format!("{:.1} | {}", eb.mean, ea.minus(&eb).text())
-            }
-            None => "pending | -".to_string(),
+    for (i, task) in cells.tasks.iter().enumerate() {
+        let Some(a) = &two.0[i] else { continue };
+        let task_of = |side: &Sample| Sample(vec![side.0[i].clone()]);
+        let d = task_of(&two.1).minus(&task_of(&one.1)).estimate();
+        let text = match (&one.0[i], d) {
+            (Some(b), Some(d)) => format!("{:.1} | {}", b.mean_percent, d.text()),
+            _ => "pending | -".to_string(),
         };
-        body.push_str(&format!("| {task} | {:.1} | {text} |\n", ea.mean));
+        body.push_str(&format!("| {task} | {:.1} | {text} |\n", a.mean_percent));
     }
-    if two.iter().all(Option::is_none) {
-        return Ok("Not run yet (`make ablation-head-stages`).\n".to_string());
-    }
-    if !pairs.is_empty() {
-        let ea = estimate(pairs.iter().map(|(a, _)| a));
-        let eb = estimate(pairs.iter().map(|(_, b)| b));
-        let d = ea.minus(&eb);
+    let c = compare(&two, &one);
+    if let (Some(ea), Some(eb), Some(d)) = (c.a, c.b, c.diff) {
         let decision = match d.beats() {
             Verdict::Holds => "two stages are better beyond the interval: they become the default",
             _ => {
@@ -496,9 +593,9 @@ pub fn document(
     let mut verdicts = Vec::new();
     let mut shown = Vec::new();
     for &m in &multi {
-        let Compared { a: ea, b: eb, diff: dm, complete: cm } =
+        let Compared { a: ea, b: eb, diff: dm, paired: pm, complete: cm } =
             cells.difference("tptf", "transporter", m)?;
-        let Compared { diff: ds, complete: cs, .. } =
+        let Compared { paired: ps, complete: cs, .. } =
             cells.difference("tptf", "transporter", Setting { kappa: None, ..m })?;
         let vm = match (&dm, cm) {
             (Some(d), true) => d.beats(),
@@ -507,10 +604,8 @@ pub fn document(
         let line = Line { setting: m.label(), a: ea, b: eb, diff: dm, verdict: vm };
         body.push_str(&line_row(&line));
         shown.push(line);
-        let gap = match (dm, ds) {
-            (Some(dm), Some(ds)) => Some(dm.minus(&ds)),
-            _ => None,
-        };
+        // Seedwise: (A − B multi-task) − (A − B single-task), per task and seed.
+        let gap = pm.minus(&ps).estimate();
         let vg = match (&gap, cm && cs) {
             (Some(g), true) => g.beats(),
             _ => Verdict::Pending,
@@ -546,24 +641,14 @@ pub fn document(
             for &d in &demos {
                 let sa = Setting { demos: d, kappa: Some(small) };
                 let sb = Setting { demos: d, kappa: Some(large) };
-                let xa = cells.per_task(model, sa, Over::L4)?;
-                let xb = cells.per_task(model, sb, Over::L4)?;
-                let complete = xa.iter().chain(&xb).all(Option::is_some);
-                let (ea, eb) = (estimate(xa.iter().flatten()), estimate(xb.iter().flatten()));
-                let have = ea.tasks > 0 && eb.tasks > 0;
-                let diff = have.then(|| ea.minus(&eb));
+                let Compared { a, b, diff, complete, .. } =
+                    cells.difference_of(model, sa, model, sb)?;
                 let v = match (&diff, complete) {
                     (Some(d), true) => d.beats(),
                     _ => Verdict::Pending,
                 };
                 verdicts.push(v);
-                let line = Line {
-                    setting: format!("{d} demos"),
-                    a: have.then_some(ea),
-                    b: have.then_some(eb),
-                    diff,
-                    verdict: v,
-                };
+                let line = Line { setting: format!("{d} demos"), a, b, diff, verdict: v };
                 body.push_str(&format!("| {model} {}", line_row(&line)));
                 shown.push(Line { setting: model.to_string(), ..line });
             }
@@ -635,8 +720,12 @@ pub fn document(
          Every number is ours, from runs at the {label} scale, except the columns and \
          sentences marked as the thesis's (its ten tasks at the paper scale). A comparison is \
          a difference of cross-task means of the last {} checkpoints (L4) over the tasks both \
-         sides have, with a 95% interval from the pooled episodes (both sides treated as \
-         independent, although they share their test seeds). Rules: a \"beats\" claim holds \
+         sides have, with a 95% interval paired by test seed: every checkpoint replays the same \
+         test seeds and every model plays the same ones, so per task each seed's L4 mean on \
+         one side is set against the same seed's on the other, and the seeds (not the \
+         episodes) are the sample. The sides' own intervals are the tables'. Each cell is one \
+         training run, so the intervals hold the test episodes' noise, not a second training \
+         seed's. Rules: a \"beats\" claim holds \
          when the interval lies above 0 and does not hold when it lies at or below 0; a \
          \"matches\" or \"loses little\" claim holds when the interval lies above −{MATCH_MARGIN} \
          points and does not hold when it lies below it (\"competitive\": −{COMPETITIVE_MARGIN}); \
@@ -713,6 +802,44 @@ mod tests {
         assert_eq!(Verdict::all([Holds, DoesNotHold, Undecided]), DoesNotHold);
         assert_eq!(Verdict::all([DoesNotHold, Pending]), Pending);
         assert_eq!(Verdict::all([]), Pending);
+    }
+
+    fn sample(tasks: &[&[(u64, f64)]]) -> Sample {
+        Sample(tasks.iter().map(|t| Some(t.iter().copied().collect())).collect())
+    }
+
+    #[test]
+    fn pairing_by_seed_removes_what_the_seeds_share() {
+        // Seed difficulty varies a lot, but A is 10 points above B on every seed: the paired
+        // difference is exactly 10 with no spread, so "beats" holds.
+        let a = sample(&[&[(1, 100.0), (3, 60.0), (5, 20.0)]]);
+        let b = sample(&[&[(1, 90.0), (3, 50.0), (5, 10.0)]]);
+        let d = a.minus(&b).estimate().unwrap();
+        assert_eq!((d.mean, d.se, d.tasks), (10.0, 0.0, 1));
+        assert_eq!(d.beats(), Verdict::Holds);
+    }
+
+    #[test]
+    fn a_paired_difference_uses_the_shared_seeds_and_tasks_and_the_sample_sd() {
+        // Task 1: seeds 1 and 3 shared (7 only on A); differences 20 and 0: mean 10, sample
+        // SD √200, se 10. Task 2 is missing on B: left out.
+        let a = Sample(vec![
+            Some([(1, 50.0), (3, 50.0), (7, 0.0)].into_iter().collect()),
+            Some([(1, 10.0)].into_iter().collect()),
+        ]);
+        let b = Sample(vec![Some([(1, 30.0), (3, 50.0)].into_iter().collect()), None]);
+        let d = a.minus(&b);
+        assert_eq!(d.0[1], None);
+        let e = d.estimate().unwrap();
+        assert_eq!(e.tasks, 1);
+        assert!((e.mean - 10.0).abs() < 1e-12 && (e.se - 10.0).abs() < 1e-12, "{e:?}");
+        // Two tasks: √(se₁² + se₂²) / 2.
+        let two = sample(&[&[(1, 20.0), (3, 0.0)], &[(1, 20.0), (3, 0.0)]]).estimate().unwrap();
+        assert!((two.se - (200.0f64).sqrt() / 2.0).abs() < 1e-12, "{two:?}");
+        // One seed has no spread to estimate: the interval is unbounded, the rule undecided.
+        let one = sample(&[&[(1, 30.0)]]).estimate().unwrap();
+        assert_eq!(one.beats(), Verdict::Undecided);
+        assert_eq!(Sample(vec![None]).estimate(), None);
     }
 
     #[test]

@@ -226,6 +226,29 @@ impl Results {
         Ok(false)
     }
 
+    /// The checkpoint evaluations of `task` in `run` at `scale` that `over` pools (the last
+    /// `eval.last` of them, or all), oldest first; None if that run exported no scores.
+    pub fn evals_at(
+        &mut self,
+        scale: Scale,
+        run: &RunKey,
+        task: &str,
+        over: Over,
+    ) -> Result<Option<Vec<CheckpointEval>>> {
+        let Some((cfg, dir)) = self.run(scale, &run.name(scale))? else { return Ok(None) };
+        if !cfg.tasks().iter().any(|t| t == task) {
+            return Ok(None);
+        }
+        let mut evals = task_evals(&dir, &cfg, task)?;
+        if evals.is_empty() {
+            return Ok(None);
+        }
+        if over == Over::L4 {
+            evals.drain(..evals.len() - cfg.eval.last.min(evals.len()));
+        }
+        Ok(Some(evals))
+    }
+
     /// The aggregate of `task` in `run` at `scale`, if that run exported its scores.
     pub fn aggregate_at(
         &mut self,
@@ -234,19 +257,7 @@ impl Results {
         task: &str,
         over: Over,
     ) -> Result<Option<Aggregate>> {
-        let Some((cfg, dir)) = self.run(scale, &run.name(scale))? else { return Ok(None) };
-        if !cfg.tasks().iter().any(|t| t == task) {
-            return Ok(None);
-        }
-        let evals = task_evals(&dir, &cfg, task)?;
-        if evals.is_empty() {
-            return Ok(None);
-        }
-        let pooled = match over {
-            Over::L4 => &evals[evals.len() - cfg.eval.last.min(evals.len())..],
-            Over::All => &evals[..],
-        };
-        Ok(Some(Aggregate::of(pooled)))
+        Ok(self.evals_at(scale, run, task, over)?.map(|e| Aggregate::of(&e)))
     }
 
     /// Our number for a cell, at the largest scale that has it.

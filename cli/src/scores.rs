@@ -6,6 +6,7 @@
 use crate::provenance::Provenance;
 use ravens_bridge::rollout::EpisodeResult;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 
 /// Mean and SD of total rewards, in percent.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -59,6 +60,20 @@ impl Aggregate {
     }
 }
 
+/// Per test seed, the mean total reward × 100 over the checkpoints of `evals` that played it.
+///
+/// The checkpoints of a run replay the same test seeds, and every model plays the same ones,
+/// so a seed (not an episode) is the independent unit of a comparison ([`crate::claims`]).
+pub fn seed_means(evals: &[CheckpointEval]) -> BTreeMap<u64, f64> {
+    let mut sums: BTreeMap<u64, (f64, usize)> = BTreeMap::new();
+    for e in evals.iter().flat_map(|c| &c.episodes) {
+        let s = sums.entry(e.seed).or_default();
+        s.0 += e.total_reward * 100.0;
+        s.1 += 1;
+    }
+    sums.into_iter().map(|(seed, (sum, n))| (seed, sum / n as f64)).collect()
+}
+
 /// An aggregate over tasks, as the thesis's cross-task tables report it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CrossTask {
@@ -102,4 +117,37 @@ pub struct CheckpointEval {
     /// Where and how this checkpoint was evaluated (absent in files of older versions).
     #[serde(default)]
     pub provenance: Option<Provenance>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn eval(iteration: u64, rewards: &[(u64, f64)]) -> CheckpointEval {
+        let episodes: Vec<EpisodeResult> = rewards
+            .iter()
+            .map(|&(seed, r)| EpisodeResult {
+                seed,
+                total_reward: r,
+                steps: 1,
+                rewards: vec![r],
+                done: r >= 1.0,
+                timed_out: false,
+            })
+            .collect();
+        CheckpointEval {
+            iteration,
+            score: Score::of(&episodes),
+            seconds: 0.0,
+            episodes,
+            provenance: None,
+        }
+    }
+
+    #[test]
+    fn a_seed_mean_averages_that_seed_over_the_checkpoints_that_played_it() {
+        let evals = [eval(1, &[(1, 1.0), (3, 0.0)]), eval(2, &[(1, 0.5), (3, 0.0), (5, 0.25)])];
+        let m = seed_means(&evals);
+        assert_eq!(m.into_iter().collect::<Vec<_>>(), vec![(1, 75.0), (3, 0.0), (5, 25.0)]);
+    }
 }

@@ -283,7 +283,9 @@ fn a_claim_is_pending_until_its_runs_exist_and_then_decided_by_its_interval() {
         let line = doc.lines().find(|l| l.starts_with(&format!("| {id}. "))).unwrap();
         line.rsplit("**").nth(1).unwrap().to_string()
     };
-    // 90 - 85 = +5 points, interval about ±5.1: above -5, so TpTf matches.
+    // 90 - 85 = +5 points. Paired by seed: one seed of 20 differs (by 100 at every L4
+    // checkpoint), se 5.0 per task, 2.5 over four tasks, interval [+0.1, +9.9]: above -5, so
+    // TpTf matches.
     assert_eq!(verdict("1"), "holds", "{doc}");
     // Multi-task claims, and those over every setting, wait for the multi-task runs.
     for id in ["2", "3", "4", "5"] {
@@ -296,9 +298,15 @@ fn a_claim_is_pending_until_its_runs_exist_and_then_decided_by_its_interval() {
     // The thesis's own cross-task numbers sit beside ours, labelled.
     assert!(doc.contains("| tptf | single-task, 10 demos | 4 of 4 | 90.0 (30.0)"), "{doc}");
     assert!(doc.contains("thesis L4 (ten tasks)"));
-    // +10 points, interval about ±6.6, above 0: two stages would become the default.
+    assert!(doc.contains("| single-task, 10 demos | 4 | 90.0 | 85.0 | +5.0 [+0.1, +9.9] | holds |"));
+    // +10 points, but from two seeds of 20 (the same two at every checkpoint): paired by seed
+    // the interval is [-3.5, +23.5], so one stage stays the default. Counting the 80 episodes
+    // as independent would have put it at about ±6.6, above 0.
     let ablation = doc.split("## The weakest").nth(1).unwrap();
-    assert!(ablation.contains("| block-insertion | 100.0 | 90.0 | +10.0"), "{ablation}");
+    assert!(
+        ablation.contains("| block-insertion | 100.0 | 90.0 | +10.0 [-3.5, +23.5] |"),
+        "{ablation}"
+    );
     assert!(ablation.contains("| across 1 task(s) |"), "{ablation}");
-    assert!(ablation.contains("they become the default"), "{ablation}");
+    assert!(ablation.contains("one stage stays the default"), "{ablation}");
 }
