@@ -317,7 +317,7 @@ impl Agent {
         let obs = self.get_input(&sample.map);
         let labels = &sample.labels;
         let logits = self.model.forward_t(&obs, Some(labels.pick), false)?;
-        let (pick_loss, place_loss) = train::logit_losses(&logits, labels);
+        let (pick_loss, place_loss) = train::logit_losses(&logits, labels)?;
         let distance = |a: Pixel, b: Pixel| ((a.row - b.row) as f64).hypot((a.col - b.col) as f64);
         let pick = argmax(&logits.pick).pixel;
         let place = argmax(&logits.place);

@@ -36,6 +36,14 @@ pub enum CoreError {
         /// Image width.
         width: i64,
     },
+    /// A rotation label is not one of the model's rotation bins.
+    #[error("rotation label {rotation} is outside the model's {n_rotations} rotation bins")]
+    RotationOutOfRange {
+        /// The label.
+        rotation: i64,
+        /// The model's bins.
+        n_rotations: i64,
+    },
     /// Reading or writing a checkpoint failed.
     #[error("checkpoint {path}: {source}")]
     Checkpoint {

@@ -36,15 +36,27 @@ pub fn losses(
     train: bool,
 ) -> Result<(Tensor, Tensor), CoreError> {
     let logits = model.forward_t(obs, Some(labels.pick), train)?;
-    Ok(logit_losses(&logits, labels))
+    logit_losses(&logits, labels)
 }
 
 /// Pick and place cross-entropies of logits whose place map is conditioned on `labels.pick`.
-pub fn logit_losses(logits: &Logits, labels: &Labels) -> (Tensor, Tensor) {
+///
+/// A label outside its map (a pixel off the image, a rotation beyond the place map's bins)
+/// is an error naming it, not a libtorch index panic.
+pub fn logit_losses(logits: &Logits, labels: &Labels) -> Result<(Tensor, Tensor), CoreError> {
     let (h, w) = (logits.pick.size()[1], logits.pick.size()[2]);
+    let n_rotations = logits.place.size()[0];
+    for p in [labels.pick, labels.place] {
+        if !(0..h).contains(&p.row) || !(0..w).contains(&p.col) {
+            return Err(CoreError::PixelOutOfRange { row: p.row, col: p.col, height: h, width: w });
+        }
+    }
+    if !(0..n_rotations).contains(&labels.rotation) {
+        return Err(CoreError::RotationOutOfRange { rotation: labels.rotation, n_rotations });
+    }
     let pick = cross_entropy(&logits.pick, flat_index(0, labels.pick, h, w));
     let place = cross_entropy(&logits.place, flat_index(labels.rotation, labels.place, h, w));
-    (pick, place)
+    Ok((pick, place))
 }
 
 /// One Adam step on one labelled observation.
