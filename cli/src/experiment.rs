@@ -391,16 +391,20 @@ impl ExperimentConfig {
     }
 
     /// The config's precision, after a warning on stderr where it is bf16 on a CPU without
-    /// bf16 units (it runs, emulated and slower than fp32).
+    /// bf16 units (it runs, emulated and slower than fp32). The warning is printed once per
+    /// process: `tptf run` checks for its training and again for its evaluation.
     pub fn check_precision(&self) -> Result<Precision> {
+        static WARNED: std::sync::Once = std::sync::Once::new();
         if self.precision == Precision::Bf16
             && self.device.resolve()? == tch::Device::Cpu
             && !crate::provenance::cpu_has_bf16()
         {
-            eprintln!(
+            WARNED.call_once(|| {
+                eprintln!(
                 "warning: precision bf16 on a CPU without AVX512-BF16 or AMX: bf16 products are \
                  emulated here and run slower than fp32"
-            );
+            )
+            });
         }
         Ok(self.precision)
     }
