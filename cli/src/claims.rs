@@ -327,13 +327,87 @@ pub fn estimate<'a>(per_task: impl IntoIterator<Item = &'a crate::scores::Aggreg
     Estimate { mean, se: var.sqrt() / m, tasks: all.len() }
 }
 
+/// How a claim reads a difference.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Rule {
+    /// "A beats B": [`Estimate::beats`].
+    Beats,
+    /// "A is within δ of B": [`Estimate::within`].
+    Within(f64),
+}
+
+impl Rule {
+    /// The verdict on `diff`, pending unless every task had both sides.
+    fn verdict(self, diff: &Option<Estimate>, complete: bool) -> Verdict {
+        match (diff, complete, self) {
+            (Some(d), true, Rule::Beats) => d.beats(),
+            (Some(d), true, Rule::Within(delta)) => d.within(delta),
+            _ => Verdict::Pending,
+        }
+    }
+
+    /// Why the interval gives `v`, in words.
+    fn reason(self, v: Verdict) -> String {
+        match (self, v) {
+            (Rule::Beats, Verdict::Holds) => "the interval lies above 0".into(),
+            (Rule::Beats, Verdict::DoesNotHold) => "the interval lies at or below 0".into(),
+            (Rule::Beats, _) => "the interval contains 0".into(),
+            (Rule::Within(d), Verdict::Holds) => format!("the interval lies above −{d}"),
+            (Rule::Within(d), Verdict::DoesNotHold) => format!("the interval lies below −{d}"),
+            (Rule::Within(d), _) => format!("the interval contains −{d}"),
+        }
+    }
+}
+
 /// One comparison row of a claim.
 struct Line {
     setting: String,
+    /// What A and B are, for the sentence ([`Line::sentence`]).
+    names: (String, String),
     a: Option<Estimate>,
     b: Option<Estimate>,
     diff: Option<Estimate>,
+    rule: Rule,
     verdict: Verdict,
+}
+
+impl Line {
+    /// The row in words, every number from the row.
+    fn sentence(&self) -> String {
+        let (a, b) = (&self.names.0, &self.names.1);
+        match (self.verdict, &self.diff) {
+            (Verdict::Pending, None) => {
+                format!("{}: no task has both runs yet (pending).", self.setting)
+            }
+            (Verdict::Pending, Some(d)) => format!(
+                "{}: {a} − {b} = {} over the {} task(s) with both runs so far; pending until \
+                 every task has both.",
+                self.setting,
+                d.text(),
+                d.tasks
+            ),
+            (v, Some(d)) => format!(
+                "{}: {a} − {b} = {} points over {} task(s); {}, so {}.",
+                self.setting,
+                d.text(),
+                d.tasks,
+                self.rule.reason(v),
+                match v {
+                    Verdict::Holds => "it holds",
+                    Verdict::DoesNotHold => "it does not hold",
+                    _ => "it is undecided",
+                }
+            ),
+            (_, None) => format!("{}: no difference to read.", self.setting),
+        }
+    }
+}
+
+/// The "in words" list of a claim's rows.
+fn in_words(lines: &[&Line]) -> String {
+    let mut out = String::from("\nIn words (95% intervals, paired by seed):\n\n");
+    lines.iter().for_each(|l| out.push_str(&format!("- {}\n", l.sentence())));
+    out
 }
 
 fn line_row(l: &Line) -> String {
@@ -396,22 +470,27 @@ fn short(setting: &str) -> String {
     setting.replace("multi-task ", "").replace("single-task", "single")
 }
 
-/// A pairwise claim (1, 4, 5): `a − b` in every setting, by `rule`.
+/// A pairwise claim (1, 4, 5): `a − b` in every setting, by `rule`; `names` are the sides
+/// in words.
 fn pairwise(
     cells: &mut Cells<'_>,
-    a: &str,
-    b: &str,
+    (a, b): (&str, &str),
+    names: (&str, &str),
     settings: &[Setting],
-    rule: impl Fn(&Estimate) -> Verdict,
+    rule: Rule,
 ) -> Result<Vec<Line>> {
     let mut lines = Vec::new();
     for &s in settings {
-        let Compared { a: ea, b: eb, diff: d, complete, .. } = cells.difference(a, b, s)?;
-        let verdict = match (&d, complete) {
-            (Some(d), true) => rule(d),
-            _ => Verdict::Pending,
-        };
-        lines.push(Line { setting: s.label(), a: ea, b: eb, diff: d, verdict });
+        let Compared { a: ea, b: eb, diff, complete, .. } = cells.difference(a, b, s)?;
+        lines.push(Line {
+            setting: s.label(),
+            names: (names.0.to_string(), names.1.to_string()),
+            a: ea,
+            b: eb,
+            verdict: rule.verdict(&diff, complete),
+            diff,
+            rule,
+        });
     }
     Ok(lines)
 }
@@ -571,12 +650,19 @@ pub fn document(
         "| setting | tasks | A | B | A − B [95% CI] | verdict |\n|---|---|---|---|---|---|\n";
 
     // 1. TpTf matches or beats the Transporter single-task.
-    let lines = pairwise(&mut cells, "tptf", "transporter", &single, |d| d.within(MATCH_MARGIN))?;
+    let lines = pairwise(
+        &mut cells,
+        ("tptf", "transporter"),
+        ("TpTf", "Transporter"),
+        &single,
+        Rule::Within(MATCH_MARGIN),
+    )?;
     let v = Verdict::all(lines.iter().map(|l| l.verdict));
     let mut body = format!(
         "A = TpTf, B = Transporter; non-inferiority, margin {MATCH_MARGIN} points.\n\n{header}"
     );
     lines.iter().for_each(|l| body.push_str(&line_row(l)));
+    body.push_str(&in_words(&lines.iter().collect::<Vec<_>>()));
     panels.push(panel("1. single-task", ("TpTf", "tptf"), ("Transporter", "transporter"), &lines));
     claims.push((
         "1".into(),
@@ -590,35 +676,41 @@ pub fn document(
         "A = TpTf, B = Transporter. Holds when, for every κ, TpTf's margin multi-task is above \
          0 and above its single-task margin (both intervals above 0).\n\n{header}"
     );
-    let mut verdicts = Vec::new();
+    let mut rows = Vec::new();
     let mut shown = Vec::new();
     for &m in &multi {
         let Compared { a: ea, b: eb, diff: dm, paired: pm, complete: cm } =
             cells.difference("tptf", "transporter", m)?;
         let Compared { paired: ps, complete: cs, .. } =
             cells.difference("tptf", "transporter", Setting { kappa: None, ..m })?;
-        let vm = match (&dm, cm) {
-            (Some(d), true) => d.beats(),
-            _ => Verdict::Pending,
+        let line = Line {
+            setting: m.label(),
+            names: ("TpTf".into(), "Transporter".into()),
+            a: ea,
+            b: eb,
+            verdict: Rule::Beats.verdict(&dm, cm),
+            diff: dm,
+            rule: Rule::Beats,
         };
-        let line = Line { setting: m.label(), a: ea, b: eb, diff: dm, verdict: vm };
-        body.push_str(&line_row(&line));
-        shown.push(line);
         // Seedwise: (A − B multi-task) − (A − B single-task), per task and seed.
         let gap = pm.minus(&ps).estimate();
-        let vg = match (&gap, cm && cs) {
-            (Some(g), true) => g.beats(),
-            _ => Verdict::Pending,
-        };
-        body.push_str(&format!(
-            "| margin multi-task κ = {} minus single-task | {} | - | - | {} | {} |\n",
-            m.kappa.unwrap_or_default(),
-            gap.map_or("0".to_string(), |g| g.tasks.to_string()),
-            gap.map_or("-".to_string(), |g| g.text()),
-            vg.label()
-        ));
-        verdicts.extend([vm, vg]);
+        let k = m.kappa.unwrap_or_default();
+        rows.push(Line {
+            setting: format!("margin multi-task κ = {k} minus single-task"),
+            names: (format!("TpTf's margin at κ = {k}"), "its single-task margin".into()),
+            a: None,
+            b: None,
+            verdict: Rule::Beats.verdict(&gap, cm && cs),
+            diff: gap,
+            rule: Rule::Beats,
+        });
+        shown.push(line);
     }
+    // Each κ's multi-task line, then its gap line.
+    let both: Vec<&Line> = shown.iter().zip(&rows).flat_map(|(l, g)| [l, g]).collect();
+    both.iter().for_each(|l| body.push_str(&line_row(l)));
+    body.push_str(&in_words(&both));
+    let verdicts: Vec<Verdict> = both.iter().map(|l| l.verdict).collect();
     panels.push(panel("2. multi-task", ("TpTf", "tptf"), ("Transporter", "transporter"), &shown));
     claims.push((
         "2".into(),
@@ -643,16 +735,22 @@ pub fn document(
                 let sb = Setting { demos: d, kappa: Some(large) };
                 let Compared { a, b, diff, complete, .. } =
                     cells.difference_of(model, sa, model, sb)?;
-                let v = match (&diff, complete) {
-                    (Some(d), true) => d.beats(),
-                    _ => Verdict::Pending,
-                };
+                let v = Rule::Beats.verdict(&diff, complete);
                 verdicts.push(v);
-                let line = Line { setting: format!("{d} demos"), a, b, diff, verdict: v };
+                let line = Line {
+                    setting: format!("{d} demos"),
+                    names: (format!("{model} at κ = {small}"), format!("at κ = {large}")),
+                    a,
+                    b,
+                    diff,
+                    rule: Rule::Beats,
+                    verdict: v,
+                };
                 body.push_str(&format!("| {model} {}", line_row(&line)));
                 shown.push(Line { setting: model.to_string(), ..line });
             }
         }
+        body.push_str(&in_words(&shown.iter().collect::<Vec<_>>()));
         let (a, b) = (format!("κ = {small}"), format!("κ = {large}"));
         panels.push(panel("3. κ, per model", (&a, "tptf"), (&b, "transporter"), &shown));
     } else {
@@ -666,13 +764,19 @@ pub fn document(
     ));
 
     // 4. SpTpTf is competitive with the Transporter at a fraction of the FLOPs.
-    let lines =
-        pairwise(&mut cells, "sptptf", "transporter", &every, |d| d.within(COMPETITIVE_MARGIN))?;
+    let lines = pairwise(
+        &mut cells,
+        ("sptptf", "transporter"),
+        ("SpTpTf", "Transporter"),
+        &every,
+        Rule::Within(COMPETITIVE_MARGIN),
+    )?;
     let mut body = format!(
         "A = SpTpTf, B = Transporter; non-inferiority, margin {COMPETITIVE_MARGIN} points, in every \
          setting.\n\n{header}"
     );
     lines.iter().for_each(|l| body.push_str(&line_row(l)));
+    body.push_str(&in_words(&lines.iter().collect::<Vec<_>>()));
     panels.push(panel("4. SpTpTf", ("SpTpTf", "sptptf"), ("Transporter", "transporter"), &lines));
     if let (Some(sp), Some(tr)) = (ctx.sizes.get("sptptf"), ctx.sizes.get("transporter")) {
         body.push_str(&format!(
@@ -696,12 +800,19 @@ pub fn document(
     ));
 
     // 5. TpTf-xs loses little against TpTf.
-    let lines = pairwise(&mut cells, "tptf-xs", "tptf", &every, |d| d.within(MATCH_MARGIN))?;
+    let lines = pairwise(
+        &mut cells,
+        ("tptf-xs", "tptf"),
+        ("TpTf-xs", "TpTf"),
+        &every,
+        Rule::Within(MATCH_MARGIN),
+    )?;
     let mut body = format!(
         "A = TpTf-xs, B = TpTf; non-inferiority, margin {MATCH_MARGIN} points, in every \
          setting.\n\n{header}"
     );
     lines.iter().for_each(|l| body.push_str(&line_row(l)));
+    body.push_str(&in_words(&lines.iter().collect::<Vec<_>>()));
     panels.push(panel("5. TpTf-xs", ("TpTf-xs", "tptf-xs"), ("TpTf", "tptf"), &lines));
     claims.push((
         "5".into(),

@@ -299,6 +299,12 @@ fn a_claim_is_pending_until_its_runs_exist_and_then_decided_by_its_interval() {
     assert!(doc.contains("| tptf | single-task, 10 demos | 4 of 4 | 90.0 (30.0)"), "{doc}");
     assert!(doc.contains("thesis L4 (ten tasks)"));
     assert!(doc.contains("| single-task, 10 demos | 4 | 90.0 | 85.0 | +5.0 [+0.1, +9.9] | holds |"));
+    // Each row is also said in words, from the same numbers.
+    assert!(doc.contains(
+        "- single-task, 10 demos: TpTf − Transporter = +5.0 [+0.1, +9.9] points over 4 task(s); \
+         the interval lies above −5, so it holds."
+    ));
+    assert!(xs.contains("- multi-task κ = 1, 10 demos: no task has both runs yet (pending)."));
     // +10 points, but from two seeds of 20 (the same two at every checkpoint): paired by seed
     // the interval is [-3.5, +23.5], so one stage stays the default. Counting the 80 episodes
     // as independent would have put it at about ±6.6, above 0.
