@@ -560,6 +560,67 @@ fn head_stages_section(
     Ok(body)
 }
 
+/// What the exported runs cost, per model and setting, in hours of the machine that ran them
+/// ([`crate::paper::RunCost`]), with the CPUs that ran them. Empty when no run is exported.
+fn cost_section(cells: &mut Cells<'_>, settings: &[Setting]) -> Result<String> {
+    let mut rows = String::new();
+    let mut cpus = std::collections::BTreeSet::new();
+    let mut total = (0.0, 0.0, 0usize);
+    for model in MODELS {
+        let mut cols = Vec::new();
+        let mut sum = (0.0, 0.0, 0usize);
+        for s in settings {
+            let mut names = std::collections::BTreeSet::new();
+            let mut h = (0.0, 0usize);
+            for task in cells.tasks.clone() {
+                let key = RunKey { model: model.into(), family: s.family(&task), demos: s.demos };
+                // A multi-task run holds every task: count it once.
+                if !names.insert(key.name(cells.scale)) {
+                    continue;
+                }
+                if let Some(c) = cells.results.cost_at(cells.scale, &key)? {
+                    h.0 += (c.train_seconds + c.eval_seconds) / 3600.0;
+                    h.1 += 1;
+                    sum.0 += c.train_seconds / 3600.0;
+                    sum.1 += c.eval_seconds / 3600.0;
+                    sum.2 += 1;
+                    cpus.extend(c.cpus);
+                }
+            }
+            cols.push(if h.1 == 0 { "-".to_string() } else { format!("{:.2} ({})", h.0, h.1) });
+        }
+        total = (total.0 + sum.0, total.1 + sum.1, total.2 + sum.2);
+        rows.push_str(&format!(
+            "| {model} | {} | {:.2} | {:.2} | {:.2} ({}) |\n",
+            cols.join(" | "),
+            sum.0,
+            sum.1,
+            sum.0 + sum.1,
+            sum.2
+        ));
+    }
+    if total.2 == 0 {
+        return Ok(String::new());
+    }
+    let heads: Vec<String> = settings.iter().map(|s| short(&s.label())).collect();
+    Ok(format!(
+        "\n## What the runs cost\n\nHours of the machine that ran each run (every run used all \
+         of its cores), from the runs' own files: the loss log's per-iteration times of the \
+         iterations kept (over every call that trained the run) and every checkpoint \
+         evaluation's time. Per setting: hours (runs exported). CPUs: {}.\n\n\
+         | model | {} | training h | evaluation h | total h (runs) |\n|---|{}---|---|---|\n{rows}\
+         | all | {} | {:.2} | {:.2} | {:.2} ({}) |\n",
+        cpus.into_iter().collect::<Vec<_>>().join("; "),
+        heads.join(" | "),
+        "---|".repeat(settings.len()),
+        vec!["".to_string(); settings.len()].join(" | "),
+        total.0,
+        total.1,
+        total.0 + total.1,
+        total.2
+    ))
+}
+
 /// The claims at one scale: `paper/<scale>-scale.md` and its figure
 /// (`paper/figures/<scale>-scale.{svg,png}`).
 pub struct Claims {
@@ -866,6 +927,7 @@ pub fn document(
         "\n## The weakest architectural guess: two head stages against one\n\n{}",
         head_stages_section(&mut cells, ablation, demos[0])?
     );
+    out.push_str(&cost_section(&mut cells, &every)?);
     let _ = write!(
         out,
         "\nPer-task cells: `table-4.1.md` and `table-a.2.md` (single-task), `table-4.2.md` and \

@@ -181,6 +181,21 @@ fn task_evals(results: &Path, cfg: &ExperimentConfig, task: &str) -> Result<Vec<
     Ok(evals)
 }
 
+/// What one exported run cost, from its own logs: the training's seconds (the loss log's
+/// per-iteration times of the iterations it kept, over every call that trained it; work lost
+/// to an interruption after the last checkpoint is not counted), the evaluation's (every
+/// checkpoint file's), and the CPUs named in its loss log and evaluation files. A run uses
+/// the whole machine it runs on, so these are hours of that machine.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RunCost {
+    /// Training seconds.
+    pub train_seconds: f64,
+    /// Evaluation seconds.
+    pub eval_seconds: f64,
+    /// The CPUs that ran it.
+    pub cpus: std::collections::BTreeSet<String>,
+}
+
 /// The exported runs found under `results/grid/<scale>/`, read once.
 pub struct Results {
     root: PathBuf,
@@ -258,6 +273,48 @@ impl Results {
         over: Over,
     ) -> Result<Option<Aggregate>> {
         Ok(self.evals_at(scale, run, task, over)?.map(|e| Aggregate::of(&e)))
+    }
+
+    /// What `run` at `scale` cost, from its own files (None if it is not exported): see
+    /// [`RunCost`].
+    pub fn cost_at(&mut self, scale: Scale, run: &RunKey) -> Result<Option<RunCost>> {
+        let Some((cfg, dir)) = self.run(scale, &run.name(scale))? else { return Ok(None) };
+        let mut cost = RunCost::default();
+        let path = dir.join("loss.csv");
+        let text = std::fs::read_to_string(&path)
+            .with_context(|| format!("reading {}", path.display()))?;
+        let mut seconds_column = None;
+        for line in text.lines() {
+            if let Some(comment) = line.strip_prefix('#') {
+                // `# tptf train from iteration N: commit C, host H, cpu CPU (K cores, …` or an
+                // export's `# loss log of the run in run.json: commit C, host H, cpu CPU; …`.
+                if let Some((_, rest)) = comment.split_once(", cpu ") {
+                    // The CPU's own name may hold parentheses ("Intel(R) Xeon(R)"), never " (".
+                    let rest = rest.split(';').next().unwrap_or(rest);
+                    let cpu = rest.split_once(" (").map_or(rest, |(cpu, _)| cpu).trim();
+                    cost.cpus.insert(cpu.to_string());
+                }
+            } else if line.starts_with("iteration") {
+                seconds_column = line.split(',').position(|c| c == "seconds");
+            } else if let Some(col) = seconds_column {
+                let field = line.split(',').nth(col).unwrap_or_default();
+                cost.train_seconds += field.parse::<f64>().with_context(|| {
+                    format!("{}: seconds {field:?} of row {line:?}", path.display())
+                })?;
+            }
+        }
+        if seconds_column.is_none() {
+            anyhow::bail!("{}: no header row with a `seconds` column", path.display());
+        }
+        for task in cfg.tasks() {
+            for e in task_evals(&dir, &cfg, &task)? {
+                cost.eval_seconds += e.seconds;
+                if let Some(p) = e.provenance {
+                    cost.cpus.insert(p.cpu);
+                }
+            }
+        }
+        Ok(Some(cost))
     }
 
     /// Our number for a cell, at the largest scale that has it.

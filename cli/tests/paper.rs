@@ -52,6 +52,16 @@ fn fake_run_at(
     let dir = root.join("grid").join(scale_name).join(&cfg.name);
     write_atomic(&dir.join("config.yaml"), serde_yaml::to_string(&cfg).unwrap().as_bytes())
         .unwrap();
+    // The loss log the export carries: one row per checkpoint's iteration, 900 s each.
+    let mut loss = String::from(
+        "# tptf train from iteration 0: commit c, host h, cpu Test(R) CPU (2 cores, 2 torch \
+         threads), device cpu, precision fp32, t; config: config.yaml\n\
+         iteration,pick_loss,place_loss,seconds\n",
+    );
+    for (it, _) in checkpoints {
+        loss.push_str(&format!("{it},1.0,1.0,900.0\n"));
+    }
+    write_atomic(&dir.join("loss.csv"), loss.as_bytes()).unwrap();
     for (it, rewards) in checkpoints {
         let episodes: Vec<EpisodeResult> =
             rewards.iter().enumerate().map(|(i, &r)| episode(2 * i as u64 + 1, r)).collect();
@@ -305,6 +315,12 @@ fn a_claim_is_pending_until_its_runs_exist_and_then_decided_by_its_interval() {
          the interval lies above −5, so it holds."
     ));
     assert!(xs.contains("- multi-task κ = 1, 10 demos: no task has both runs yet (pending)."));
+    // What the runs cost, from their loss logs (4 rows of 900 s: 1 h a run) and evaluation
+    // files (4 of 1 s).
+    let cost = doc.split("## What the runs cost").nth(1).expect("a cost section");
+    assert!(cost.contains("CPUs: Test(R) CPU."), "{cost}");
+    assert!(cost.contains("| tptf | 4.00 (4) | - | - | 4.00 | 0.00 | 4.00 (4) |"), "{cost}");
+    assert!(cost.contains("| all |  |  |  | 16.00 | 0.02 | 16.02 (16) |"), "{cost}");
     // +10 points, but from two seeds of 20 (the same two at every checkpoint): paired by seed
     // the interval is [-3.5, +23.5], so one stage stays the default. Counting the 80 episodes
     // as independent would have put it at about ±6.6, above 0.
