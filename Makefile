@@ -138,10 +138,15 @@ grid-reproduce:
 ## Issue 14's head-stage ablation: TpTf with two patch-expansion stages on block-insertion and
 ## align-box-corner under the CPU protocol (configs/cpu/ablation/), exported beside the grid's
 ## one-stage runs for `tptf paper` (paper/cpu-scale.md); resumable, about 1.3 h per task.
+## Keep the run directories outside the work tree and share the grid's demonstrations:
+## `make ablation-head-stages ABLATION_RUNS=/work/grid/ablation ABLATION_DATA=/work/grid/data`.
 ABLATION_TASKS ?= block-insertion align-box-corner
+ABLATION_RUNS ?= runs
+ABLATION_DATA ?= data
 ablation-head-stages: build
 	for t in $(ABLATION_TASKS); do \
 	  $(TPTF) run --config configs/cpu/ablation/tptf-head-stages-2-$$t.yaml \
+	    --runs $(ABLATION_RUNS) --data $(ABLATION_DATA) \
 	    --results results/ablation/head-stages-2/cpu/cpu-tptf-$$t-10 || exit 1; \
 	done
 

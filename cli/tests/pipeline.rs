@@ -18,25 +18,38 @@ fn smoke_config_runs_demos_train_and_eval_end_to_end() {
     let dir = scratch("smoke");
     let config = smoke_config(&dir, "block-insertion.yaml");
     let results = dir.join("results");
+    // The run directory and the demonstrations where the command line puts them, not where
+    // the config does (`dir/runs`, `dir/data`).
+    let elsewhere = dir.join("elsewhere");
     let stdout = run_ok(
-        tptf().args(["run", "--quiet", "--config"]).arg(&config).arg("--results").arg(&results),
+        tptf()
+            .args(["run", "--quiet", "--config"])
+            .arg(&config)
+            .arg("--results")
+            .arg(&results)
+            .arg("--runs")
+            .arg(elsewhere.join("runs"))
+            .arg("--data")
+            .arg(elsewhere.join("data")),
     );
     assert!(stdout.contains("last 2 checkpoints"), "{stdout}");
+    assert!(!dir.join("runs").exists() && !dir.join("data").exists());
 
     // Demonstrations: one successful episode per split, readable, with its attempt recorded.
     for (split, seed) in [("train", 0), ("test", 1)] {
-        let data = dir.join(format!("data/block-insertion-{split}"));
+        let data = elsewhere.join(format!("data/block-insertion-{split}"));
         let ep = Episode::read_npz(&data.join(format!("{seed:06}.npz"))).unwrap();
         assert_eq!((ep.seed, ep.rows, ep.cols), (seed, 320, 160));
         assert!(ep.total_reward() > 0.99);
         let attempts = json(&data.join("attempts.json"));
         assert_eq!(attempts["attempts"][seed.to_string()]["success"], true);
     }
-    // Training: resolved config, a loss row per iteration, two complete checkpoints.
-    let run = dir.join("runs/smoke-block-insertion");
-    assert!(std::fs::read_to_string(run.join("config.yaml"))
-        .unwrap()
-        .contains("kind: transporter"));
+    // Training: resolved config (naming where the run and its data went), a loss row per
+    // iteration, two complete checkpoints.
+    let run = elsewhere.join("runs/smoke-block-insertion");
+    let resolved = std::fs::read_to_string(run.join("config.yaml")).unwrap();
+    assert!(resolved.contains("kind: transporter"));
+    assert!(resolved.contains(&elsewhere.join("data").display().to_string()), "{resolved}");
     let losses = std::fs::read_to_string(run.join("loss.csv")).unwrap();
     assert!(losses.starts_with("# tptf train from iteration 0: commit "), "{losses}");
     assert_eq!(losses.lines().filter(|l| !l.starts_with('#')).count(), 5, "{losses}");
@@ -69,10 +82,10 @@ fn smoke_config_runs_demos_train_and_eval_end_to_end() {
         tptf()
             .args(["demos", "--quiet", "--task", "block-insertion", "--split", "train"])
             .args(["--n", "2", "--workers", "2", "--root"])
-            .arg(dir.join("data")),
+            .arg(elsewhere.join("data")),
     );
     assert!(out.contains("2 episodes kept"), "{out}");
-    let mut seeds: Vec<_> = std::fs::read_dir(dir.join("data/block-insertion-train"))
+    let mut seeds: Vec<_> = std::fs::read_dir(elsewhere.join("data/block-insertion-train"))
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .filter(|n| n.ends_with(".npz"))

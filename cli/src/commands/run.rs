@@ -28,6 +28,14 @@ pub struct Args {
     /// Precision (default: the config's `precision`, else fp32).
     #[arg(long, value_enum)]
     pub precision: Option<crate::experiment::PrecisionArg>,
+    /// Keep the run directory under this folder instead of the config's `runs_dir` (a long
+    /// run belongs outside the work tree; the resolved config beside the run records it).
+    #[arg(long)]
+    pub runs: Option<PathBuf>,
+    /// Read and write the demonstrations under this dataset root instead of the config's
+    /// `data.root`.
+    #[arg(long)]
+    pub data: Option<PathBuf>,
     /// Hide progress bars.
     #[arg(long)]
     pub quiet: bool,
@@ -63,6 +71,12 @@ pub struct RunReport {
 pub fn run(args: &Args) -> Result<RunReport> {
     let mut cfg = ExperimentConfig::from_yaml_file(&args.config)?;
     cfg.apply_overrides(args.device, args.precision);
+    if let Some(runs) = &args.runs {
+        cfg.runs_dir.clone_from(runs);
+    }
+    if let Some(data) = &args.data {
+        cfg.data.root.clone_from(data);
+    }
     // Taken before the first stage: a run can take hours, and the work tree may move on
     // meanwhile (the loss log's header records the same commit for the training).
     let provenance = Provenance::collect(cfg.device.resolve()?);
