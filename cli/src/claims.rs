@@ -512,6 +512,10 @@ const MODELS: [&str; 4] = ["tptf", "tptf-xs", "sptptf", "transporter"];
 /// (`ablation`: exported runs under `results/ablation/head-stages-2/`, named as the grid's
 /// one-stage runs) against the grid's one-stage runs, per task and pooled over the tasks that
 /// have both. Two stages become the default only if their advantage lies outside the interval.
+/// The tasks the head-stage ablation trains (issue 14: block-insertion and the
+/// rotation-precision task); its decision waits for all of them.
+const ABLATION_TASKS: [&str; 2] = ["block-insertion", "align-box-corner"];
+
 fn head_stages_section(
     cells: &mut Cells<'_>,
     ablation: &mut Results,
@@ -541,13 +545,25 @@ fn head_stages_section(
         body.push_str(&format!("| {task} | {:.1} | {text} |\n", a.mean_percent));
     }
     let c = compare(&two, &one);
+    let missing: Vec<&str> = ABLATION_TASKS
+        .iter()
+        .filter(|t| {
+            let i = cells.tasks.iter().position(|x| x == *t);
+            i.is_none_or(|i| two.0[i].is_none() || one.0[i].is_none())
+        })
+        .copied()
+        .collect();
     if let (Some(ea), Some(eb), Some(d)) = (c.a, c.b, c.diff) {
         let decision = match d.beats() {
-            Verdict::Holds => "two stages are better beyond the interval: they become the default",
-            _ => {
-                "the difference is not outside the interval in favour of two stages: one stage \
-                  stays the default"
+            _ if !missing.is_empty() => {
+                format!("pending until {} has both runs", missing.join(" and "))
             }
+            Verdict::Holds => {
+                "two stages are better beyond the interval: they become the default".to_string()
+            }
+            _ => "the difference is not outside the interval in favour of two stages: one stage \
+                  stays the default"
+                .to_string(),
         };
         body.push_str(&format!(
             "| across {} task(s) | {:.1} | {:.1} | {} |\n\nDecision: {decision}.\n",

@@ -322,7 +322,7 @@ fn a_claim_is_pending_until_its_runs_exist_and_then_decided_by_its_interval() {
     assert!(cost.contains("| tptf | 4.00 (4) | - | - | 4.00 | 0.00 | 4.00 (4) |"), "{cost}");
     assert!(cost.contains("| all |  |  |  | 16.00 | 0.02 | 16.02 (16) |"), "{cost}");
     // +10 points, but from two seeds of 20 (the same two at every checkpoint): paired by seed
-    // the interval is [-3.5, +23.5], so one stage stays the default. Counting the 80 episodes
+    // the interval is [-3.5, +23.5], not above 0. Counting the 80 episodes
     // as independent would have put it at about ±6.6, above 0.
     let ablation = doc.split("## The weakest").nth(1).unwrap();
     assert!(
@@ -330,5 +330,9 @@ fn a_claim_is_pending_until_its_runs_exist_and_then_decided_by_its_interval() {
         "{ablation}"
     );
     assert!(ablation.contains("| across 1 task(s) |"), "{ablation}");
-    assert!(ablation.contains("one stage stays the default"), "{ablation}");
+    // Its decision waits for the ablation's other task.
+    assert!(
+        ablation.contains("Decision: pending until align-box-corner has both runs."),
+        "{ablation}"
+    );
 }
