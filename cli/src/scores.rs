@@ -118,36 +118,3 @@ pub struct CheckpointEval {
     #[serde(default)]
     pub provenance: Option<Provenance>,
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn eval(iteration: u64, rewards: &[(u64, f64)]) -> CheckpointEval {
-        let episodes: Vec<EpisodeResult> = rewards
-            .iter()
-            .map(|&(seed, r)| EpisodeResult {
-                seed,
-                total_reward: r,
-                steps: 1,
-                rewards: vec![r],
-                done: r >= 1.0,
-                timed_out: false,
-            })
-            .collect();
-        CheckpointEval {
-            iteration,
-            score: Score::of(&episodes),
-            seconds: 0.0,
-            episodes,
-            provenance: None,
-        }
-    }
-
-    #[test]
-    fn a_seed_mean_averages_that_seed_over_the_checkpoints_that_played_it() {
-        let evals = [eval(1, &[(1, 1.0), (3, 0.0)]), eval(2, &[(1, 0.5), (3, 0.0), (5, 0.25)])];
-        let m = seed_means(&evals);
-        assert_eq!(m.into_iter().collect::<Vec<_>>(), vec![(1, 75.0), (3, 0.0), (5, 25.0)]);
-    }
-}

@@ -3,7 +3,7 @@
 //! the cross-task means).
 
 use ravens_bridge::EpisodeResult;
-use tptf_cli::scores::{Aggregate, CheckpointEval, CrossTask, Score};
+use tptf_cli::scores::{seed_means, Aggregate, CheckpointEval, CrossTask, Score};
 
 fn episode(seed: u64, total_reward: f64) -> EpisodeResult {
     EpisodeResult {
@@ -75,4 +75,12 @@ fn cross_task_aggregates_average_the_task_means_and_the_task_sds() {
             < 1e-12
     );
     assert!((x.sd_pooled_percent - (task_a.sd_percent + task_b.sd_percent) / 2.0).abs() < 1e-12);
+}
+
+#[test]
+fn a_seed_mean_averages_that_seed_over_the_checkpoints_that_played_it() {
+    // Seeds 1, 3 at the first checkpoint; 1, 3, 5 at the second.
+    let evals = [checkpoint(1, &[1.0, 0.0]), checkpoint(2, &[0.5, 0.0, 0.25])];
+    let m = seed_means(&evals);
+    assert_eq!(m.into_iter().collect::<Vec<_>>(), vec![(1, 75.0), (3, 0.0), (5, 25.0)]);
 }
