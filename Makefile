@@ -6,6 +6,10 @@ CARGO ?= cargo
 VENV := .venv
 PYTEST := $(VENV)/bin/python -m pytest
 TPTF := target/release/tptf
+## This machine's key (`tptf machine --key`: its CPU model and cores), the name of its result
+## files: host names do not tell this project's VMs apart. Expanded when a recipe uses it,
+## after the binary is built.
+MACHINE ?= $(shell $(TPTF) machine --key)
 
 .PHONY: ablation-head-stages hotpath setup build test check fmt-check clippy doc cargo-test pytest pytest-all ruff quickstart smoke \
 	throughput complexity bench bench-parts gpu-check clean-venv test-slow reproduce grid-reproduce paper reproduce-smoke
@@ -69,28 +73,28 @@ smoke: build
 ## Demo-generation and evaluation throughput with 1 and 2 simulator workers, and heightmap
 ## fusion in Rust vs numpy, into results/bridge/ (needs a trained quickstart run).
 throughput: build
-	$(VENV)/bin/python scripts/throughput.py --run runs/quickstart-sptptf-block-insertion
+	$(VENV)/bin/python scripts/throughput.py --run runs/quickstart-sptptf-block-insertion \
+	  --out results/bridge/throughput-$(MACHINE).json
 
 ## Thesis Table 4.3 for every model, written to results/complexity/ with provenance.
 complexity: build
-	$(TPTF) complexity --out results/complexity/table-4-3-$$(hostname).json
+	$(TPTF) complexity --out results/complexity/table-4-3-$(MACHINE).json
 
 ## One training iteration of every model at the 320x160 input, in fp32 and bf16, at batch 1,
 ## 4 and 8 (bf16 at batch 1 only on a CPU without bf16 units, where it is emulated): median
 ## wall times and samples/s, with the CPU's flags in the provenance, into
-## results/bench/$(BENCH_HOST)/iterations-$(BENCH_SCALE).json. Run it on a quiet machine.
+## results/bench/$(MACHINE)/iterations-$(BENCH_SCALE).json. Run it on a quiet machine.
 ## BENCH_SCALE=paper (default) times the paper-size models, BENCH_SCALE=cpu the CPU grid's
-## half-width ones (results/bench/vm/iterations-cpu.json; its row times add up to the cost).
+## half-width ones (configs/grid/cpu.yaml names the file its cost estimate reads).
 BENCH_SCALE ?= paper
-BENCH_HOST ?= $(shell hostname)
-BENCH_OUT ?= results/bench/$(BENCH_HOST)/iterations-$(BENCH_SCALE).json
+BENCH_OUT ?= results/bench/$(MACHINE)/iterations-$(BENCH_SCALE).json
 bench: build
 	$(TPTF) bench --scale $(BENCH_SCALE) --iterations 2 --out $(BENCH_OUT)
 
 ## The Transporter's paper-size fp32 step against an eager PyTorch implementation of the same
 ## network and against this machine's floor (true-step FLOPs over the measured fp32 rate):
-## results/bench/$(BENCH_HOST)/transporter-hotpath.json. Quiet machine; about five minutes.
-HOTPATH_DIR ?= results/bench/$(BENCH_HOST)
+## results/bench/$(MACHINE)/transporter-hotpath.json. Quiet machine; about five minutes.
+HOTPATH_DIR ?= results/bench/$(MACHINE)
 hotpath: build
 	$(TPTF) bench --scale paper --models transporter --precision fp32 --batch 1 --iterations 4 \
 	  --out $(HOTPATH_DIR)/transporter-paper.json
@@ -98,13 +102,15 @@ hotpath: build
 	  --out $(HOTPATH_DIR)/transporter-hotpath.json
 
 ## Criterion benches of one training iteration per model and the Transporter's parts (CPU:
-## about a quarter of an hour; run on a quiet machine), collected into results/bench/.
-bench-parts: setup
+## about a quarter of an hour; run on a quiet machine), collected into
+## results/bench/<date>-$(MACHINE)/.
+bench-parts: setup build
 	$(CARGO) bench -p tptf-baselines --bench transporter
 	$(CARGO) bench -p tptf --bench tptf
 	$(CARGO) bench -p sptptf --bench sptptf
 	$(VENV)/bin/python scripts/collect_bench.py transporter_iteration transporter_parts \
-	  tptf_iteration tptf_parts sptptf_iteration --command "make bench-parts"
+	  tptf_iteration tptf_parts sptptf_iteration --command "make bench-parts" \
+	  --out results/bench/$$(date -u +%F)-$(MACHINE)
 
 ## On a machine with a CUDA GPU: build, then per model the iteration time at batch 1, 4, 8
 ## and 16 in fp32 and bf16 (results/bench/gpu/iterations.json, which `tptf grid plan
@@ -135,19 +141,19 @@ grid-reproduce:
 	$(TPTF) grid collect $(GRID)
 	$(TPTF) paper --results $(PAPER_RESULTS) --out $(PAPER_OUT)
 
-## Issue 14's head-stage ablation: TpTf with two patch-expansion stages on block-insertion and
-## align-box-corner under the CPU protocol (configs/cpu/ablation/), exported beside the grid's
-## one-stage runs for `tptf paper` (paper/cpu-scale.md); resumable, about 1.3 h per task.
-## Keep the run directories outside the work tree and share the grid's demonstrations:
+## Issue 14's head-stage ablation: the variant of the TpTf family's heads that the CPU grid
+## does not train (one or two patch-expansion stages), one config per model and task in
+## configs/cpu/ablation/head-stages/ (TpTf on block-insertion and align-box-corner), under the
+## CPU protocol on the grid's demonstrations. Each run is exported under the grid's run name
+## into results/ablation/head-stages/cpu/ for `tptf paper` (paper/cpu-scale.md). Resumable;
+## about 1.5 h per TpTf run on a 2-core machine. Keep the run directories outside the work tree:
 ## `make ablation-head-stages ABLATION_RUNS=/work/grid/ablation ABLATION_DATA=/work/grid/data`.
-ABLATION_TASKS ?= block-insertion align-box-corner
 ABLATION_RUNS ?= runs
 ABLATION_DATA ?= data
 ablation-head-stages: build
-	for t in $(ABLATION_TASKS); do \
-	  $(TPTF) run --config configs/cpu/ablation/tptf-head-stages-2-$$t.yaml \
-	    --runs $(ABLATION_RUNS) --data $(ABLATION_DATA) \
-	    --results results/ablation/head-stages-2/cpu/cpu-tptf-$$t-10 || exit 1; \
+	for f in configs/cpu/ablation/head-stages/*.yaml; do \
+	  $(TPTF) run --config $$f --runs $(ABLATION_RUNS) --data $(ABLATION_DATA) \
+	    --results results/ablation/head-stages/cpu/cpu-$$(basename $$f .yaml)-10 || exit 1; \
 	done
 
 ## One table: `make table-4.1 SCALE=cpu` (the same as `make reproduce TABLES=4.1`).

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
-"""Collects criterion medians from target/criterion into results/bench/<date>-<host>/.
+"""Collects criterion medians from target/criterion into results/bench/<date>-<machine>/.
 
-Usage: scripts/collect_bench.py GROUP [GROUP ...] --command "the bench command that ran"
+Usage: scripts/collect_bench.py GROUP [GROUP ...] --command "the bench command that ran" --out DIR
 
 Writes raw.csv (group, bench, median/mean/low/high in seconds) and summary.json with the
 provenance (commit, machine and command; ravens_sim.provenance), so that every number in
@@ -10,7 +10,6 @@ results/ can be traced to a run.
 
 import argparse
 import csv
-import datetime
 import io
 import json
 from pathlib import Path
@@ -25,7 +24,9 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("groups", nargs="+", help="criterion benchmark groups to collect")
     ap.add_argument("--command", required=True, help="the command that produced the benches")
-    ap.add_argument("--out", type=Path, help="output directory (default results/bench/<date>-<host>)")
+    ap.add_argument("--out", type=Path, required=True,
+                    help="output directory (`make bench-parts`: results/bench/<date>-<machine>, the key of "
+                         "`tptf machine --key`)")
     args = ap.parse_args()
 
     origin = provenance(command=args.command, device="cpu")
@@ -49,8 +50,7 @@ def main():
             })
     if not rows:
         raise SystemExit("no benchmarks found")
-    day = datetime.date.today().isoformat()
-    out = args.out or ROOT / "results" / "bench" / f"{day}-{origin['hostname']}"
+    out = args.out
     summary = {
         "provenance": origin,
         "scale": "paper input (320x160 observation, crop 64, 36 rotations), batch 1, CPU",

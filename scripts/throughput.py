@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Measures the simulator pipeline's throughput and writes results/bridge/throughput-<host>.json.
+"""Measures the simulator pipeline's throughput and writes results/bridge/throughput-<machine>.json.
 
 * Demonstrations: `tptf demos` for N block-insertion train episodes into a fresh dataset root,
   with 1 and with 2 workers (episodes attempted per minute, as the command reports them).
@@ -87,7 +87,9 @@ def main():
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--run", type=Path, required=True, help="a trained run directory")
     parser.add_argument("--n", type=int, default=10, help="episodes per measurement")
-    parser.add_argument("--out", type=Path, default=None, help="output JSON")
+    parser.add_argument("--out", type=Path, required=True,
+                        help="output JSON (`make throughput`: results/bridge/throughput-<machine>.json, "
+                             "the key of `tptf machine --key`)")
     args = parser.parse_args()
     sh("cargo", "build", "--release", "-p", "tptf-cli")
     with tempfile.TemporaryDirectory() as tmp:
@@ -98,9 +100,7 @@ def main():
             "eval": [eval_rate(tmp, args.run.resolve(), w, args.n) for w in (1, 2)],
             "fusion": fusion_times(),
         }
-    hostname = report["provenance"]["hostname"]
-    out = args.out or ROOT / "results" / "bridge" / f"throughput-{hostname}.json"
-    write_json_atomic(out, report)
+    write_json_atomic(args.out, report)
     print(json.dumps(report, indent=2))
 
 

@@ -328,30 +328,40 @@ fn an_aggregates_label_is_its_serde_name() {
 }
 
 #[test]
-fn each_head_stage_ablation_is_its_grid_run_with_two_expansion_stages() {
-    use tptf_cli::config::ModelConfig;
-    for task in ["block-insertion", "align-box-corner"] {
+fn each_head_stage_ablation_config_is_its_grid_run_with_the_other_head_variant() {
+    let dir = repo().join("configs/cpu/ablation/head-stages");
+    let mut seen = Vec::new();
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        let ablation = ExperimentConfig::from_yaml_file(&path).unwrap();
+        let (model, task) = (ablation.model.name(), ablation.task.clone().unwrap());
         let (_, grid_cfg) = grid_of("cpu", "4.1")
             .into_iter()
             .find(|(k, _)| {
-                k.model == "tptf" && k.family == Family::SingleTask { task: task.into() }
+                k.model == model && k.family == Family::SingleTask { task: task.clone() }
             })
-            .unwrap();
-        let path = repo().join(format!("configs/cpu/ablation/tptf-head-stages-2-{task}.yaml"));
-        let mut ablation = ExperimentConfig::from_yaml_file(&path).unwrap();
-        let ModelConfig::Tptf(model) = &mut ablation.model else { panic!("{task}: not tptf") };
-        assert_eq!(model.backbone.head_stages, 2, "{task}");
-        assert_eq!(model.backbone.upsample_factor(), 2, "{task}: 8-pixel patches, two stages");
-        assert_eq!(model.backbone.blocks_at_stage(0), 1, "{task}: the first stage keeps its block");
-        assert_eq!(
-            model.backbone.blocks_at_stage(1),
-            0,
-            "{task}: the second is an expansion alone"
+            .unwrap_or_else(|| panic!("{}: no grid run of {model} on {task}", path.display()));
+        // Only the heads differ: one stage against two, the second without a block.
+        let stages = |c: &ExperimentConfig| {
+            let v = serde_yaml::to_value(&c.model).unwrap();
+            let b = &v["backbone"];
+            (b["head_stages"].as_i64().unwrap(), b["head_block_stages"].as_i64())
+        };
+        let mut pair = [stages(&ablation), stages(&grid_cfg)];
+        pair.sort();
+        assert_eq!(pair, [(1, None), (2, Some(1))], "{}", path.display());
+        let differences = ablation.training_differences(&grid_cfg);
+        assert!(
+            differences.iter().all(|d| d.starts_with("model.backbone.head_")),
+            "{}: {differences:?}",
+            path.display()
         );
-        model.backbone.head_stages = 1;
-        model.backbone.head_block_stages = None;
-        assert_eq!(ablation.name, format!("cpu-tptf-head-stages-2-{task}-10"));
-        ablation.name = grid_cfg.name.clone();
-        assert_eq!(ablation, grid_cfg, "{task}: only the head stages differ");
+        seen.push((model.to_string(), task));
     }
+    seen.sort();
+    assert!(
+        seen.contains(&("tptf".into(), "block-insertion".into()))
+            && seen.contains(&("tptf".into(), "align-box-corner".into())),
+        "the ablation trains TpTf on block-insertion and the rotation-precision task: {seen:?}"
+    );
 }

@@ -508,71 +508,194 @@ pub struct Context<'a> {
 /// The models the claims name, in the document's order.
 const MODELS: [&str; 4] = ["tptf", "tptf-xs", "sptptf", "transporter"];
 
-/// The head-stage ablation (issue 14): TpTf with two patch-expansion stages per head
-/// (`ablation`: exported runs under `results/ablation/head-stages-2/`, named as the grid's
-/// one-stage runs) against the grid's one-stage runs, per task and pooled over the tasks that
-/// have both. Two stages become the default only if their advantage lies outside the interval.
-/// The tasks the head-stage ablation trains (issue 14: block-insertion and the
-/// rotation-precision task); its decision waits for all of them.
-const ABLATION_TASKS: [&str; 2] = ["block-insertion", "align-box-corner"];
+/// The head-stage ablation (issue 14) as the claims read it: the runs of the head variant the
+/// grid does not train, exported under `results/ablation/head-stages/<scale>/` with the grid's
+/// run names (`results`), and the runs its configs plan (`configs/<scale>/ablation/head-stages/`).
+/// The thesis's heads "iteratively expand patches"; the variants are one patch-expansion stage
+/// with a 4x bilinear upsampling and two (the second without an encoder block) with a 2x one.
+pub struct Ablation {
+    /// The exported runs of the variant.
+    pub results: Results,
+    /// The runs the ablation's configs train: model and task (single-task, the grid's demos).
+    pub planned: Vec<(String, String)>,
+}
+
+/// The family models the ablation may train, in the document's order; the decision is
+/// TpTf's (the issue's), the others follow it.
+const HEAD_MODELS: [&str; 3] = ["tptf", "tptf-xs", "sptptf"];
+
+/// Patch-expansion stages per head of an exported run's model (None: not a TpTf-family run).
+fn head_stages(cfg: &crate::experiment::ExperimentConfig) -> Option<i64> {
+    serde_yaml::to_value(&cfg.model).ok()?.get("backbone")?.get("head_stages")?.as_i64()
+}
+
+/// The stage count of `model`'s exported runs in `setting` over `tasks` (None: none exported);
+/// an error where they mix variants (`side` names the results in the message).
+fn stages_of(
+    results: &mut Results,
+    scale: Scale,
+    tasks: &[String],
+    model: &str,
+    setting: Setting,
+    side: &str,
+) -> Result<Option<i64>> {
+    let mut seen = std::collections::BTreeSet::new();
+    for task in tasks {
+        let key =
+            RunKey { model: model.to_string(), family: setting.family(task), demos: setting.demos };
+        if let Some(cfg) = results.config_at(scale, &key)? {
+            seen.extend(head_stages(&cfg));
+        }
+    }
+    if seen.len() > 1 {
+        anyhow::bail!("{side}: the {model} runs mix head variants ({seen:?} stages)");
+    }
+    Ok(seen.into_iter().next())
+}
 
 fn head_stages_section(
     cells: &mut Cells<'_>,
-    ablation: &mut Results,
+    ablation: &mut Ablation,
     demos: usize,
 ) -> Result<String> {
+    if ablation.planned.is_empty() {
+        return Ok("No head-stage ablation is configured at this scale.\n".to_string());
+    }
     let setting = Setting { demos, kappa: None };
-    let two = sides(ablation, cells.scale, &cells.tasks, "tptf", setting)?;
-    if two.0.iter().all(Option::is_none) {
-        return Ok("Not run yet (`make ablation-head-stages`).\n".to_string());
-    }
-    let one = cells.side("tptf", setting)?;
-    let mut body = String::from(
-        "TpTf with two patch-expansion stages per head (the second without an encoder block, \
-         `head_block_stages: 1`) and a 2x bilinear upsampling (`configs/cpu/ablation/`, `make \
-         ablation-head-stages`) against the grid's TpTf with one stage and a 4x upsampling, same \
-         protocol and seeds. A = two stages, B = one stage (L4; the difference paired by seed).\n\n\
-         | task | A | B | A − B [95% CI] |\n|---|---|---|---|\n",
+    let scale = cells.scale;
+    let label = scale.label();
+    let mut body = format!(
+        "The thesis says the heads \"iteratively expand patches\"; how many times is a guess. \
+         One stage per head with a 4x bilinear upsampling, or two (the second without an \
+         encoder block, `head_block_stages: 1`) with a 2x one. The grid trains the default \
+         (`configs/grid/{label}.yaml`); `make ablation-head-stages` trains the other variant \
+         (`configs/{label}/ablation/head-stages/`) on the same demonstrations, protocol and \
+         seeds. A = two stages, B = one stage (L4; the difference paired by seed). The \
+         decision is TpTf's, over its tasks; TpTf-xs and SpTpTf share the heads and follow \
+         it, and their rows show what it did to them.\n\n\
+         | model | task | A (two stages) | B (one stage) | A − B [95% CI] |\n|---|---|---|---|---|\n"
     );
-    for (i, task) in cells.tasks.iter().enumerate() {
-        let Some(a) = &two.0[i] else { continue };
-        let task_of = |side: &Sample| Sample(vec![side.0[i].clone()]);
-        let d = task_of(&two.1).minus(&task_of(&one.1)).estimate();
-        let text = match (&one.0[i], d) {
-            (Some(b), Some(d)) => format!("{:.1} | {}", b.mean_percent, d.text()),
-            _ => "pending | -".to_string(),
+    let mut decision = None;
+    for model in HEAD_MODELS {
+        let tasks: Vec<String> = ablation
+            .planned
+            .iter()
+            .filter(|(m, _)| m == model)
+            .map(|(_, t)| t.clone())
+            .filter(|t| cells.tasks.contains(t))
+            .collect();
+        if tasks.is_empty() {
+            continue;
+        }
+        let variant = sides(&mut ablation.results, scale, &cells.tasks, model, setting)?;
+        let default = cells.side(model, setting)?;
+        let v_stages = stages_of(
+            &mut ablation.results,
+            scale,
+            &tasks,
+            model,
+            setting,
+            &format!("results/ablation/head-stages/{label}/"),
+        )?;
+        let d_stages = stages_of(
+            cells.results,
+            scale,
+            &tasks,
+            model,
+            setting,
+            &format!("results/grid/{label}/"),
+        )?;
+        // Which side is two stages: the variant's runs say, else the default's.
+        let variant_is_two = match (v_stages, d_stages) {
+            (Some(v), Some(d)) if v == d => anyhow::bail!(
+                "the head-stage ablation's {model} runs train {v} stage(s), as the grid's do: \
+                 results/ablation/head-stages/{label}/ must hold the other variant"
+            ),
+            (Some(v), _) => v == 2,
+            (None, Some(d)) => d != 2,
+            (None, None) => true,
         };
-        body.push_str(&format!("| {task} | {:.1} | {text} |\n", a.mean_percent));
-    }
-    let c = compare(&two, &one);
-    let missing: Vec<&str> = ABLATION_TASKS
-        .iter()
-        .filter(|t| {
-            let i = cells.tasks.iter().position(|x| x == *t);
-            i.is_none_or(|i| two.0[i].is_none() || one.0[i].is_none())
-        })
-        .copied()
-        .collect();
-    if let (Some(ea), Some(eb), Some(d)) = (c.a, c.b, c.diff) {
-        let decision = match d.beats() {
-            _ if !missing.is_empty() => {
-                format!("pending until {} has both runs", missing.join(" and "))
+        let (two, one) = if variant_is_two { (&variant, &default) } else { (&default, &variant) };
+        let mut missing = Vec::new();
+        let mut pooled =
+            (Sample(vec![None; cells.tasks.len()]), Sample(vec![None; cells.tasks.len()]));
+        for (i, task) in cells.tasks.iter().enumerate() {
+            if !tasks.contains(task) {
+                continue;
             }
-            Verdict::Holds => {
-                "two stages are better beyond the interval: they become the default".to_string()
+            let cell = |side: &(Vec<Option<crate::scores::Aggregate>>, Sample)| {
+                side.0[i]
+                    .as_ref()
+                    .map_or("pending".to_string(), |a| format!("{:.1}", a.mean_percent))
+            };
+            let task_of = |side: &Sample| {
+                let mut only = vec![None; side.0.len()];
+                only[i] = side.0[i].clone();
+                Sample(only)
+            };
+            let d = task_of(&two.1).minus(&task_of(&one.1)).estimate();
+            if d.is_none() {
+                missing.push(task.as_str());
             }
-            _ => "the difference is not outside the interval in favour of two stages: one stage \
-                  stays the default"
-                .to_string(),
-        };
-        body.push_str(&format!(
-            "| across {} task(s) | {:.1} | {:.1} | {} |\n\nDecision: {decision}.\n",
-            d.tasks,
-            ea.mean,
-            eb.mean,
-            d.text()
-        ));
+            pooled.0 .0[i] = two.1 .0[i].clone();
+            pooled.1 .0[i] = one.1 .0[i].clone();
+            body.push_str(&format!(
+                "| {model} | {task} | {} | {} | {} |\n",
+                cell(two),
+                cell(one),
+                d.map_or("-".to_string(), |d| d.text())
+            ));
+        }
+        let both = pooled.0.minus(&pooled.1);
+        if let Some(d) = both.estimate().filter(|d| d.tasks > 1) {
+            body.push_str(&format!(
+                "| {model} | across {} task(s) | | | {} |\n",
+                d.tasks,
+                d.text()
+            ));
+        }
+        if model == "tptf" {
+            decision = Some((both.estimate(), missing.join(" and "), d_stages));
+        }
     }
+    let text = match decision {
+        None => "pending: the ablation plans no TpTf run".to_string(),
+        Some((_, missing, _)) if !missing.is_empty() => {
+            format!("pending until {missing} has both runs")
+        }
+        Some((None, _, _)) => "pending".to_string(),
+        Some((Some(d), _, default)) => {
+            let grid = format!("`configs/grid/{label}.yaml`");
+            match (d.beats(), default) {
+                (Verdict::Holds, Some(2)) => format!(
+                    "two stages are better beyond the interval ({} over {} task(s)): they are \
+                     the default, and the grid trains them ({grid})",
+                    d.text(),
+                    d.tasks
+                ),
+                (Verdict::Holds, _) => format!(
+                    "two stages are better beyond the interval ({} over {} task(s)): they \
+                     should be the default, but the grid still trains one stage ({grid})",
+                    d.text(),
+                    d.tasks
+                ),
+                (_, Some(2)) => format!(
+                    "the difference ({} over {} task(s)) is not outside the interval in favour \
+                     of two stages, yet the grid trains them: one stage should be the default \
+                     ({grid})",
+                    d.text(),
+                    d.tasks
+                ),
+                _ => format!(
+                    "the difference ({} over {} task(s)) is not outside the interval in favour \
+                     of two stages: one stage stays the default ({grid})",
+                    d.text(),
+                    d.tasks
+                ),
+            }
+        }
+    };
+    body.push_str(&format!("\nDecision (TpTf): {text}.\n"));
     Ok(body)
 }
 
@@ -646,12 +769,12 @@ pub struct Claims {
     pub figure: Figure,
 }
 
-/// The verdict of each claim at `ctx`'s scale (None: no run at this scale); `ablation` holds
-/// the head-stage ablation's exported runs. The document links the figure as
+/// The verdict of each claim at `ctx`'s scale (None: no run at this scale); `ablation` is the
+/// head-stage ablation at that scale. The document links the figure as
 /// `figures/<scale>-scale.svg`.
 pub fn document(
     results: &mut Results,
-    ablation: &mut Results,
+    ablation: &mut Ablation,
     ctx: &Context<'_>,
 ) -> Result<Option<Claims>> {
     let scale = ctx.scale.scale;

@@ -409,6 +409,29 @@ impl ExperimentConfig {
         Ok(self.precision)
     }
 
+    /// Where `other` trains another model than `self`, as `field: ours -> theirs` lines with
+    /// dotted field paths (empty: the same run). What counts is the task or tasks, the data,
+    /// the architecture, the schedule, the seed and the precision. Where a run lives is not
+    /// what it is (`name`, `runs_dir`, `data.root`: a run directory or the demonstrations may
+    /// move), nor where or how long it runs (`device`, `workers`, `train.iterations`, which may
+    /// grow), nor how it is evaluated (`eval`).
+    pub fn training_differences(&self, other: &Self) -> Vec<String> {
+        let identity = |c: &Self| {
+            let mut c = c.clone();
+            c.name = String::new();
+            c.runs_dir = PathBuf::new();
+            c.data.root = PathBuf::new();
+            c.train.iterations = 0;
+            c.eval = EvalConfig { episodes: 0, last: 0 };
+            c.workers = 0;
+            c.device = DeviceChoice::default();
+            serde_yaml::to_value(c).unwrap_or(serde_yaml::Value::Null)
+        };
+        let mut out = Vec::new();
+        yaml_differences("", &identity(self), &identity(other), &mut out);
+        out
+    }
+
     /// The run directory.
     pub fn run_dir(&self) -> PathBuf {
         self.runs_dir.join(&self.name)
@@ -485,5 +508,32 @@ pub fn merge(base: &mut serde_yaml::Value, over: serde_yaml::Value) {
             }
         }
         (b, o) => *b = o,
+    }
+}
+
+/// Collects the dotted paths where `a` and `b` differ (a missing field reads `~`).
+fn yaml_differences(
+    path: &str,
+    a: &serde_yaml::Value,
+    b: &serde_yaml::Value,
+    out: &mut Vec<String>,
+) {
+    use serde_yaml::Value;
+    match (a, b) {
+        (Value::Mapping(ma), Value::Mapping(mb)) => {
+            let mut keys: Vec<&Value> = ma.keys().collect();
+            keys.extend(mb.keys().filter(|k| !ma.contains_key(*k)));
+            for k in keys {
+                let name = k.as_str().map_or_else(|| format!("{k:?}"), str::to_string);
+                let sub = if path.is_empty() { name } else { format!("{path}.{name}") };
+                let (x, y) = (ma.get(k).unwrap_or(&Value::Null), mb.get(k).unwrap_or(&Value::Null));
+                yaml_differences(&sub, x, y, out);
+            }
+        }
+        _ if a == b => {}
+        _ => {
+            let show = |v: &Value| serde_yaml::to_string(v).unwrap_or_default().trim().to_string();
+            out.push(format!("{path}: {} -> {}", show(a), show(b)));
+        }
     }
 }

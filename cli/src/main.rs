@@ -34,6 +34,9 @@ enum Command {
     Bench(commands::bench::Args),
     /// Thesis Table 4.3: FLOPs, MACs, params, peak memory and size of every model.
     Complexity(commands::complexity::Args),
+    /// This machine as results record it: its key (the name of its result files), CPU,
+    /// instruction sets, bf16 units and CUDA devices.
+    Machine(commands::machine::Args),
     /// Thesis tables as grids of runs: plan, run, status, collect.
     #[command(subcommand)]
     Grid(commands::grid::Command),
@@ -92,6 +95,7 @@ fn dispatch(command: Command) -> Result<()> {
             Ok(())
         }
         Command::Complexity(args) => commands::complexity::run(&args),
+        Command::Machine(args) => commands::machine::run(&args),
         Command::Grid(cmd) => commands::grid::run(&cmd),
         Command::Paper(args) => commands::paper::run(&args),
         Command::Viz(args) => commands::viz::run(&args).map(|out| println!("{}", out.display())),

@@ -223,6 +223,11 @@ impl Results {
         Ok(found)
     }
 
+    /// The resolved config of `run` at `scale`, if that run is exported.
+    pub fn config_at(&mut self, scale: Scale, run: &RunKey) -> Result<Option<ExperimentConfig>> {
+        Ok(self.run(scale, &run.name(scale))?.map(|(cfg, _)| cfg))
+    }
+
     /// Whether any exported run at any scale trained `model`.
     pub fn has_model(&mut self, model: &str) -> Result<bool> {
         for scale in SCALES {

@@ -61,7 +61,29 @@ pub fn cpu_has_bf16() -> bool {
     cpu().1.iter().any(|f| f == "avx512_bf16" || f == "amx_bf16")
 }
 
+/// The name of a machine's result files (`results/bench/<machine>/`,
+/// `results/bridge/throughput-<machine>.json`): the CPU model, lower-case, without trademark
+/// signs and the words "processor" and "cpu" or the clock, and the logical cores:
+/// `"AMD EPYC"`, 2 → `amd-epyc-2c`; `"Intel(R) Xeon(R) Processor"`, 2 → `intel-xeon-2c`. Host
+/// names do not tell machines apart (every VM of this project is `vm`), CPUs do.
+pub fn machine_key(cpu: &str, cores: usize) -> String {
+    let cpu = cpu.to_lowercase().replace("(r)", " ").replace("(tm)", " ");
+    let cpu = cpu.split('@').next().unwrap_or_default();
+    let words: Vec<String> = cpu
+        .split(|c: char| !c.is_ascii_alphanumeric())
+        .filter(|w| !w.is_empty() && *w != "processor" && *w != "cpu")
+        .map(str::to_string)
+        .collect();
+    let model = if words.is_empty() { "unknown-cpu".to_string() } else { words.join("-") };
+    format!("{model}-{cores}c")
+}
+
 impl Provenance {
+    /// This machine's [`machine_key`].
+    pub fn machine(&self) -> String {
+        machine_key(&self.cpu, self.cores)
+    }
+
     /// Collects provenance for a result computed on `device`.
     pub fn collect(device: tch::Device) -> Self {
         let commit = output("git", &["rev-parse", "HEAD"]).unwrap_or_else(|| "unknown".into());
@@ -95,4 +117,21 @@ impl Provenance {
 /// This process's command line, space-separated.
 pub fn command_line() -> String {
     std::env::args().collect::<Vec<_>>().join(" ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_machine_is_named_by_its_cpu_model_and_cores_not_its_host() {
+        assert_eq!(machine_key("AMD EPYC", 2), "amd-epyc-2c");
+        assert_eq!(machine_key("Intel(R) Xeon(R) Processor", 2), "intel-xeon-2c");
+        assert_eq!(
+            machine_key("Intel(R) Xeon(R) Platinum 8480+ CPU @ 2.00GHz", 16),
+            "intel-xeon-platinum-8480-16c"
+        );
+        assert_eq!(machine_key("AMD EPYC 7B13 64-Core Processor", 4), "amd-epyc-7b13-64-core-4c");
+        assert_eq!(machine_key("", 1), "unknown-cpu-1c");
+    }
 }

@@ -144,3 +144,15 @@ fn bench_times_every_precision_and_batch_and_the_paper_plan_reads_its_report() {
     assert!(basis.iter().any(|b| b.starts_with("tptf:") && b.contains("criterion")), "{basis:?}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn the_machine_key_is_the_provenance_records_cpu_and_cores() {
+    let key = tptf().args(["machine", "--key"]).output().unwrap();
+    assert!(key.status.success(), "{}", String::from_utf8_lossy(&key.stderr));
+    let key = String::from_utf8(key.stdout).unwrap().trim().to_string();
+    let out = tptf().args(["machine", "--json"]).output().unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["machine"], key.as_str());
+    assert!(key.ends_with(&format!("-{}c", v["cores"])), "{key}");
+    assert!(v["cpu"].is_string() && v["cpu_flags"].is_array() && v["commit"].is_string());
+}

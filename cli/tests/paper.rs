@@ -43,12 +43,27 @@ fn fake_run_at(
     demos: usize,
     checkpoints: &[(u64, Vec<f64>)],
 ) {
+    fake_run_with(root, scale_name, model, task, demos, checkpoints, |_| {});
+}
+
+/// [`fake_run_at`] of the grid's config changed by `edit`.
+fn fake_run_with(
+    root: &Path,
+    scale_name: &str,
+    model: &str,
+    task: &str,
+    demos: usize,
+    checkpoints: &[(u64, Vec<f64>)],
+    edit: impl Fn(&mut tptf_cli::experiment::ExperimentConfig),
+) {
     let scale =
         ScaleSpec::from_yaml_file(&configs().join(format!("grid/{scale_name}.yaml"))).unwrap();
     let key =
         RunKey { model: model.into(), family: Family::SingleTask { task: task.into() }, demos };
-    let cfg = grid::experiment(&key, &scale, &[], &configs(), Path::new("runs"), Path::new("data"))
-        .unwrap();
+    let mut cfg =
+        grid::experiment(&key, &scale, &[], &configs(), Path::new("runs"), Path::new("data"))
+            .unwrap();
+    edit(&mut cfg);
     let dir = root.join("grid").join(scale_name).join(&cfg.name);
     write_atomic(&dir.join("config.yaml"), serde_yaml::to_string(&cfg).unwrap().as_bytes())
         .unwrap();
@@ -272,13 +287,25 @@ fn a_claim_is_pending_until_its_runs_exist_and_then_decided_by_its_interval() {
         fake_run_at(&root, "cpu", "tptf-xs", task, 10, &checkpoints(8));
         fake_run_at(&root, "cpu", "sptptf", task, 10, &checkpoints(18));
     }
-    // The head-stage ablation on block-insertion only: two stages at 100% against one's 90%.
-    fake_run_at(&root.join("ablation"), "cpu", "tptf", "block-insertion", 10, &checkpoints(20));
+    // The head-stage ablation on block-insertion only: two stages at 100% against the grid's
+    // one stage at 90%.
+    let two_stages = |cfg: &mut tptf_cli::experiment::ExperimentConfig| {
+        let mut model = serde_yaml::to_value(&cfg.model).unwrap();
+        model["backbone"]["head_stages"] = 2.into();
+        model["backbone"]["head_block_stages"] = 1.into();
+        cfg.model = serde_yaml::from_value(model).unwrap();
+    };
+    let variant = root.join("ablation");
+    fake_run_with(&variant, "cpu", "tptf", "block-insertion", 10, &checkpoints(20), two_stages);
     let thesis = tptf_cli::paper::read_all_thesis_csvs(&configs().join("tables/thesis")).unwrap();
     let sizes = std::collections::BTreeMap::new();
     let ctx = tptf_cli::claims::Context { scale: &scale, thesis: &thesis, sizes: &sizes };
     let mut results = Results::new(&root.join("grid"));
-    let mut ablation = Results::new(&root.join("ablation/grid"));
+    let planned = ["block-insertion", "align-box-corner"].map(|t| ("tptf".into(), t.into()));
+    let mut ablation = tptf_cli::claims::Ablation {
+        results: Results::new(&variant.join("grid")),
+        planned: planned.to_vec(),
+    };
     let claims = tptf_cli::claims::document(&mut results, &mut ablation, &ctx)
         .unwrap()
         .expect("cpu runs exist");
@@ -324,15 +351,43 @@ fn a_claim_is_pending_until_its_runs_exist_and_then_decided_by_its_interval() {
     // +10 points, but from two seeds of 20 (the same two at every checkpoint): paired by seed
     // the interval is [-3.5, +23.5], not above 0. Counting the 80 episodes
     // as independent would have put it at about ±6.6, above 0.
-    let ablation = doc.split("## The weakest").nth(1).unwrap();
+    let section = doc.split("## The weakest").nth(1).unwrap();
     assert!(
-        ablation.contains("| block-insertion | 100.0 | 90.0 | +10.0 [-3.5, +23.5] |"),
-        "{ablation}"
+        section.contains("| tptf | block-insertion | 100.0 | 90.0 | +10.0 [-3.5, +23.5] |"),
+        "{section}"
     );
-    assert!(ablation.contains("| across 1 task(s) |"), "{ablation}");
     // Its decision waits for the ablation's other task.
+    assert!(section.contains("| tptf | align-box-corner | pending | 90.0 | - |"), "{section}");
     assert!(
-        ablation.contains("Decision: pending until align-box-corner has both runs."),
-        "{ablation}"
+        section.contains("Decision (TpTf): pending until align-box-corner has both runs."),
+        "{section}"
     );
+
+    // Both tasks, two stages far ahead on both: they should become the default, and the
+    // section says the grid (one stage) does not follow yet.
+    fake_run_with(&variant, "cpu", "tptf", "align-box-corner", 10, &checkpoints(20), two_stages);
+    let mut results = Results::new(&root.join("grid"));
+    ablation.results = Results::new(&variant.join("grid"));
+    let doc = tptf_cli::claims::document(&mut results, &mut ablation, &ctx).unwrap().unwrap();
+    let section = doc.markdown.split("## The weakest").nth(1).unwrap().to_string();
+    assert!(section.contains("| tptf | across 2 task(s) | | | +10.0 [+0.5, +19.5] |"), "{section}");
+    assert!(
+        section.contains(
+            "Decision (TpTf): two stages are better beyond the interval (+10.0 [+0.5, +19.5] \
+             over 2 task(s)): they should be the default, but the grid still trains one stage"
+        ),
+        "{section}"
+    );
+    // An ablation whose runs mix the variants, or train the grid's own, is refused.
+    fake_run_at(&variant, "cpu", "tptf", "align-box-corner", 10, &checkpoints(20));
+    let mut check = |needle: &str| {
+        let mut results = Results::new(&root.join("grid"));
+        ablation.results = Results::new(&variant.join("grid"));
+        let err = tptf_cli::claims::document(&mut results, &mut ablation, &ctx).err().unwrap();
+        assert!(format!("{err:#}").contains(needle), "{err:#}");
+    };
+    check("the tptf runs mix head variants ({1, 2} stages)");
+    fake_run_at(&variant, "cpu", "tptf", "block-insertion", 10, &checkpoints(20));
+    check("must hold the other variant");
+    std::fs::remove_dir_all(&root).unwrap();
 }

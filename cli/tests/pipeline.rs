@@ -4,7 +4,7 @@
 mod common;
 
 use common::{
-    attempts, dataset_files, json, run_ok, scratch, smoke_config, synthetic_dataset,
+    attempts, dataset_files, json, run_ok, scratch, smoke_config, snapshot, synthetic_dataset,
     synthetic_task_dataset, tiny_multi_task_config, tiny_train_config, tptf, TINY_TRANSPORTER,
 };
 use std::path::{Path, PathBuf};
@@ -21,17 +21,20 @@ fn smoke_config_runs_demos_train_and_eval_end_to_end() {
     // The run directory and the demonstrations where the command line puts them, not where
     // the config does (`dir/runs`, `dir/data`).
     let elsewhere = dir.join("elsewhere");
-    let stdout = run_ok(
-        tptf()
-            .args(["run", "--quiet", "--config"])
-            .arg(&config)
-            .arg("--results")
-            .arg(&results)
-            .arg("--runs")
-            .arg(elsewhere.join("runs"))
-            .arg("--data")
-            .arg(elsewhere.join("data")),
-    );
+    let run_it = || {
+        run_ok(
+            tptf()
+                .args(["run", "--quiet", "--config"])
+                .arg(&config)
+                .arg("--results")
+                .arg(&results)
+                .arg("--runs")
+                .arg(elsewhere.join("runs"))
+                .arg("--data")
+                .arg(elsewhere.join("data")),
+        )
+    };
+    let stdout = run_it();
     assert!(stdout.contains("last 2 checkpoints"), "{stdout}");
     assert!(!dir.join("runs").exists() && !dir.join("data").exists());
 
@@ -76,6 +79,13 @@ fn smoke_config_runs_demos_train_and_eval_end_to_end() {
     assert!(results.join("loss.csv").exists() && results.join("eval/iter-000004.json").exists());
     let svg = std::fs::read_to_string(results.join("curves.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("iteration"), "curves.svg is not a plot");
+    // The finished run run again: nothing it recorded changes (no loss-log line, and run.json,
+    // the summary and the export keep the stage times and provenance of the calls that
+    // trained and evaluated).
+    let before = (snapshot(&run), snapshot(&results));
+    let again = run_it();
+    assert!(again.contains("last 2 checkpoints"), "{again}");
+    assert!(before == (snapshot(&run), snapshot(&results)), "a finished run's files changed");
 
     // Demos resume: asking for two train episodes with two workers adds exactly seed 2.
     let out = run_ok(
@@ -231,7 +241,8 @@ fn sigkill_at_three_points_and_resume_gives_identical_checkpoints() {
     std::fs::write(&reference, other).unwrap();
     let out = tptf().args(["train", "--quiet", "--config"]).arg(&reference).output().unwrap();
     assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("different config"));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("different config") && err.contains("train.seed: 3 -> 4"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -20,7 +20,7 @@ workers: 2
 cost:
   # GPU step times, where `make gpu-check` has run on a CUDA machine; until then the CPU's.
   step_iterations: results/bench/gpu/iterations.json
-  step_bench: results/bench/2026-12-13-vm/summary.json
+  step_bench: results/bench/2026-12-13-intel-xeon-2c/summary.json
   bench_names:
     transporter: transporter_iteration/fast
     tptf: tptf_iteration/tptf

@@ -3,7 +3,8 @@
 //! target. A reader never sees a partial file; a failed write leaves the previous file intact
 //! and removes the sibling. The sibling's name carries the writer's PID, so processes writing
 //! the same file at once (array tasks of one grid) never share a temporary file: the last
-//! rename wins with a complete file.
+//! rename wins with a complete file. A directory that must change as a whole (a run's exported
+//! results) is rebuilt beside itself and swapped in ([`replace_dir_with`]).
 
 use crate::EpisodeError;
 use std::io::Write;
@@ -72,4 +73,40 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), EpisodeError> {
         let mut file = std::fs::File::create(tmp).map_err(|e| EpisodeError::io(path, e))?;
         file.write_all(bytes).map_err(|e| EpisodeError::io(path, e))
     })
+}
+
+/// Replaces the directory `dir` as a whole: `fill` builds the new contents in a hidden sibling
+/// (`.<name>.tmp-<pid>`), which then takes `dir`'s place, and the old directory is removed. A
+/// reader never sees old and new files mixed; a failed `fill` leaves `dir` as it was. Between
+/// the two renames of the swap, `dir` is briefly absent (its old contents sit in
+/// `.<name>.old-<pid>`).
+pub fn replace_dir_with<E: From<EpisodeError>>(
+    dir: &Path,
+    fill: impl FnOnce(&Path) -> Result<(), E>,
+) -> Result<(), E> {
+    let name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let staging = dir.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
+    let old = dir.with_file_name(format!(".{name}.old-{}", std::process::id()));
+    let clear = |p: &Path| match std::fs::remove_dir_all(p) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(EpisodeError::io(p, e)),
+        _ => Ok(()),
+    };
+    clear(&staging)?;
+    std::fs::create_dir_all(&staging).map_err(|e| EpisodeError::io(&staging, e))?;
+    if let Err(e) = fill(&staging) {
+        let _ = std::fs::remove_dir_all(&staging);
+        return Err(e);
+    }
+    clear(&old)?;
+    let had_old = dir.exists();
+    if had_old {
+        std::fs::rename(dir, &old).map_err(|e| EpisodeError::io(dir, e))?;
+    }
+    if let Err(e) = std::fs::rename(&staging, dir) {
+        if had_old {
+            let _ = std::fs::rename(&old, dir);
+        }
+        return Err(EpisodeError::io(dir, e).into());
+    }
+    Ok(clear(&old)?)
 }

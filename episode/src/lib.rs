@@ -23,7 +23,7 @@ pub mod pose;
 pub mod tasks;
 pub mod workspace;
 
-pub use atomic::{write_atomic, write_atomic_with};
+pub use atomic::{replace_dir_with, write_atomic, write_atomic_with};
 pub use dataset::Dataset;
 pub use episode::{Episode, Info, ObjectState, RawImages, Split, Step};
 pub use error::EpisodeError;

@@ -254,6 +254,46 @@ fn writes_are_atomic_and_invalid_episodes_write_nothing() {
 }
 
 #[test]
+fn a_replaced_directory_keeps_no_file_of_the_old_one_and_a_failed_fill_changes_nothing() {
+    let root = scratch("replace-dir");
+    let dir = root.join("run");
+    std::fs::create_dir_all(dir.join("eval")).unwrap();
+    std::fs::write(dir.join("eval/iter-500.json"), b"old").unwrap();
+    std::fs::write(dir.join("run.json"), b"old").unwrap();
+    let listing = |d: &std::path::Path| {
+        let mut n: Vec<String> = std::fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        n.sort();
+        n
+    };
+
+    let failed = tptf_episode::replace_dir_with(&dir, |d: &std::path::Path| {
+        std::fs::write(d.join("run.json"), b"new").unwrap();
+        Err(tptf_episode::EpisodeError::Io {
+            path: d.to_path_buf(),
+            source: std::io::Error::other("fill failed"),
+        })
+    });
+    assert!(failed.is_err());
+    assert_eq!(std::fs::read(dir.join("run.json")).unwrap(), b"old");
+    assert_eq!(listing(&root), ["run"], "the staging directory is removed");
+
+    tptf_episode::replace_dir_with(&dir, |d: &std::path::Path| {
+        std::fs::create_dir_all(d.join("eval")).unwrap();
+        std::fs::write(d.join("eval/iter-250.json"), b"new").unwrap();
+        std::fs::write(d.join("run.json"), b"new").unwrap();
+        Ok::<(), tptf_episode::EpisodeError>(())
+    })
+    .unwrap();
+    assert_eq!(std::fs::read(dir.join("run.json")).unwrap(), b"new");
+    assert_eq!(listing(&dir.join("eval")), ["iter-250.json"], "the old export's file is gone");
+    assert_eq!(listing(&root), ["run"], "neither the staging nor the old directory is left");
+    std::fs::remove_dir_all(&root).unwrap();
+}
+
+#[test]
 fn datasets_list_episode_files_in_seed_order() {
     let dir = scratch("listing");
     for seed in [10, 0, 4] {

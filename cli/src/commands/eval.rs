@@ -147,6 +147,15 @@ pub enum RunSummary {
 }
 
 impl RunSummary {
+    /// Whether the call that made this summary evaluated no episode (every checkpoint's
+    /// scores were on disk already).
+    pub fn evaluated_nothing(&self) -> bool {
+        match self {
+            RunSummary::SingleTask(s) => s.episodes_per_minute.is_none(),
+            RunSummary::MultiTask(m) => m.episodes_per_minute.is_none(),
+        }
+    }
+
     /// Prints every task's lines and, for a multi-task run, the cross-task aggregates.
     pub fn print(&self) {
         match self {
@@ -255,6 +264,7 @@ pub fn evaluate(
     for (task, seeds) in tasks.iter().zip(test_seeds) {
         let dir = task_eval_dir(cfg, task);
         let mut results = Vec::new();
+        let ran_before = ran;
         for &it in &iterations {
             let out = eval_path(&dir, it);
             if let Some(done) = read_eval(&out)?
@@ -334,8 +344,12 @@ pub fn evaluate(
             summary.checkpoints.iter().map(|(it, s)| (*it, s.mean_percent, s.sd_percent)).collect();
         let title = format!("{} on {}", summary.model, summary.task);
         let only = cfg.multi_task.as_ref().map(|_| task.as_str());
-        crate::plot::run_curves(&run_dir, only, &title, &scores, &dir.join("curves.svg"))?;
-        write_json(&dir.join("summary.json"), &summary)?;
+        // A call that evaluated nothing new leaves the summary (its provenance and throughput
+        // are those of the call that evaluated) and the curves as they are.
+        if ran > ran_before || !dir.join("summary.json").exists() {
+            crate::plot::run_curves(&run_dir, only, &title, &scores, &dir.join("curves.svg"))?;
+            write_json(&dir.join("summary.json"), &summary)?;
+        }
         summaries.push(summary);
     }
     bar.finish_and_clear();
@@ -365,8 +379,10 @@ pub fn evaluate(
     let scores: Vec<(u64, f64, f64)> =
         summary.checkpoints.iter().map(|&(it, mean)| (it, mean, 0.0)).collect();
     let title = format!("{} on {}, mean over tasks", summary.model, cfg.task_label());
-    crate::plot::run_curves(&run_dir, None, &title, &scores, &eval_dir.join("curves.svg"))?;
-    write_json(&eval_dir.join("summary.json"), &summary)?;
+    if ran > 0 || !eval_dir.join("summary.json").exists() {
+        crate::plot::run_curves(&run_dir, None, &title, &scores, &eval_dir.join("curves.svg"))?;
+        write_json(&eval_dir.join("summary.json"), &summary)?;
+    }
     Ok(RunSummary::MultiTask(summary))
 }
 

@@ -429,6 +429,14 @@ fn run_local(g: &Grid, jobs: usize) -> Result<()> {
         match g.status(cfg)? {
             RunStatus::Done => println!("{}: done, skipped", cfg.name),
             RunStatus::Running => println!("{}: running elsewhere, skipped", cfg.name),
+            RunStatus::Stale => {
+                println!(
+                    "{}: the results in {} come from another config; training it again",
+                    cfg.name,
+                    g.results_of(cfg).display()
+                );
+                todo.push(cfg);
+            }
             _ => todo.push(cfg),
         }
     }

@@ -6,6 +6,7 @@ pub mod dataset;
 pub mod demos;
 pub mod eval;
 pub mod grid;
+pub mod machine;
 pub mod paper;
 pub mod probe;
 pub mod run;

@@ -81,7 +81,10 @@ pub fn run(args: &Args) -> Result<()> {
         let path = args.configs.join("grid").join(format!("{scale}.yaml"));
         let spec = grid::ScaleSpec::from_yaml_file(&path)?;
         let ctx = claims::Context { scale: &spec, thesis: &thesis, sizes: &sizes };
-        let mut ablation = Results::new(&args.results.join("ablation").join("head-stages-2"));
+        let mut ablation = claims::Ablation {
+            results: Results::new(&args.results.join("ablation").join("head-stages")),
+            planned: planned_ablation(&args.configs.join(scale).join("ablation/head-stages"))?,
+        };
         if let Some(doc) = claims::document(&mut results, &mut ablation, &ctx)? {
             let name = format!("{scale}-scale.md");
             outputs.push((args.out.join(&name), doc.markdown.into_bytes()));
@@ -168,4 +171,30 @@ fn viz_figures(dir: &Path) -> Result<Vec<(String, String, Vec<u8>)>> {
         out.push((name, caption, bytes));
     }
     Ok(out)
+}
+
+/// The runs the head-stage ablation's configs in `dir` train (model, task); none where the
+/// directory does not exist. Every config must be a single-task run.
+fn planned_ablation(dir: &Path) -> Result<Vec<(String, String)>> {
+    let Ok(listing) = std::fs::read_dir(dir) else { return Ok(Vec::new()) };
+    let mut paths = Vec::new();
+    for entry in listing {
+        let path = entry.with_context(|| format!("listing {}", dir.display()))?.path();
+        if path.extension().is_some_and(|e| e == "yaml") {
+            paths.push(path);
+        }
+    }
+    paths.sort();
+    let mut planned = Vec::new();
+    for path in paths {
+        let cfg = crate::experiment::ExperimentConfig::from_yaml_file(&path)?;
+        let Some(task) = cfg.task.clone() else {
+            anyhow::bail!(
+                "{}: `task`: the head-stage ablation trains single-task runs",
+                path.display()
+            );
+        };
+        planned.push((cfg.model.name().to_string(), task));
+    }
+    Ok(planned)
 }

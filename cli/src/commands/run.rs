@@ -59,7 +59,8 @@ pub struct Stages {
 pub struct RunReport {
     /// Experiment name.
     pub name: String,
-    /// Stage timings of the call that wrote this file (a resumed call times only what it did).
+    /// Stage timings of the call that wrote this file (a resumed call times only what it did;
+    /// a call that found the run finished does not rewrite the file).
     pub stages: Stages,
     /// The evaluation summary.
     pub summary: eval::RunSummary,
@@ -113,8 +114,13 @@ pub fn run(args: &Args) -> Result<RunReport> {
         summary,
         provenance,
     };
-    let run_json = serde_json::to_string_pretty(&report)? + "\n";
-    write_atomic(&cfg.run_dir().join("run.json"), run_json.as_bytes())?;
+    let path = cfg.run_dir().join("run.json");
+    // A call that found the run finished (nothing trained, nothing evaluated) keeps the
+    // record of the calls that did the work: their stage times and provenance.
+    let did_nothing = report.stages.train.iterations == 0 && report.summary.evaluated_nothing();
+    if !(did_nothing && path.exists()) {
+        write_atomic(&path, (serde_json::to_string_pretty(&report)? + "\n").as_bytes())?;
+    }
     if let Some(dir) = &args.results {
         export(&cfg.run_dir(), dir)?;
         println!("results in {}", dir.display());
@@ -137,8 +143,14 @@ pub struct ExportArgs {
 /// provenance of the `tptf run` call), `config.yaml`, `loss.csv`, `eval/*.json` (and a
 /// multi-task run's `eval/<task>/*.json` and curves) and the curves (`curves.svg`, and
 /// `curves.png` where the run has one). A loss log without provenance comments (written before
-/// training recorded them) gets one naming `run.json` and its commit.
+/// training recorded them) gets one naming `run.json` and its commit. `dir` is replaced as a
+/// whole ([`tptf_episode::replace_dir_with`]): files of an earlier export are not kept.
 pub fn export(run_dir: &Path, dir: &Path) -> Result<()> {
+    // The directory changes as a whole: no reader sees a new run.json beside old scores.
+    tptf_episode::replace_dir_with(dir, |dir: &Path| export_into(run_dir, dir))
+}
+
+fn export_into(run_dir: &Path, dir: &Path) -> Result<()> {
     let read =
         |from: &Path| std::fs::read(from).with_context(|| format!("reading {}", from.display()));
     let run_json = read(&run_dir.join("run.json"))?;

@@ -50,10 +50,10 @@ pub struct Args {
 }
 
 /// Writes the resolved config into `run_dir/config.yaml`, or checks that the one there
-/// describes the same run: a run directory belongs to one config, except that
-/// `train.iterations` may grow (extending a finished run), the evaluation settings may change,
-/// and the directory may have been moved or renamed (`name`, `runs_dir`). The file is then
-/// rewritten with the new values.
+/// describes the same run: a run directory belongs to one config. What
+/// [`ExperimentConfig::training_differences`] leaves out may change (a finished run extended,
+/// another evaluation, the directory or the demonstrations moved), and `train.iterations` may
+/// grow, not shrink. The file is then rewritten with the new values.
 pub fn claim_run_dir(cfg: &ExperimentConfig, run_dir: &Path) -> Result<()> {
     let path = run_dir.join("config.yaml");
     if path.exists() {
@@ -61,23 +61,13 @@ pub fn claim_run_dir(cfg: &ExperimentConfig, run_dir: &Path) -> Result<()> {
             .with_context(|| format!("reading {}", path.display()))?;
         let old: ExperimentConfig =
             serde_yaml::from_str(&old).with_context(|| format!("parsing {}", path.display()))?;
-        let same_run = |c: &ExperimentConfig| {
-            let mut c = c.clone();
-            // Where the run lives is not what it is: a run directory may be moved or renamed.
-            c.name = String::new();
-            c.runs_dir = PathBuf::new();
-            c.train.iterations = 0;
-            c.eval = cfg.eval.clone();
-            c.workers = cfg.workers;
-            // Nor is where it runs: a checkpoint resumes on any device.
-            c.device = cfg.device;
-            c
-        };
-        if same_run(&old) != same_run(cfg) {
+        let differences = old.training_differences(cfg);
+        if !differences.is_empty() {
             bail!(
-                "{} was made with a different config; give the experiment another `name` or \
-                 remove the run directory",
-                path.display()
+                "{} was made with a different config ({}); give the experiment another `name` \
+                 or remove the run directory",
+                path.display(),
+                differences.join("; ")
             );
         }
         if cfg.train.iterations < old.train.iterations {
@@ -177,6 +167,11 @@ pub fn train(cfg: &ExperimentConfig, quiet: bool) -> Result<Report> {
     }
     claim_run_dir(cfg, &run_dir)?;
     let done = checkpoint::complete(&run_dir)?;
+    if let Some(&last) = done.last().filter(|&&it| it >= cfg.train.iterations) {
+        // Finished: nothing to train, and the loss log stays as it is (no line for a call
+        // that trained nothing).
+        return Ok(Report { run_dir, resumed_from: last, iterations: 0, seconds: 0.0 });
+    }
     let (start, mut rng, mut sampler) = match (done.last(), fresh_start) {
         (Some(&it), _) => {
             let paths = CheckpointPaths::new(&run_dir, it);

@@ -1,5 +1,5 @@
 //! A grid's runs on disk: where each run's config, log, executor state and exported outputs
-//! live, and what state each run is in (done, running, failed, partial, missing). Every
+//! live, and what state each run is in (done, stale, running, failed, partial, missing). Every
 //! executor (`tptf grid run --executor local|slurm`) records its runs here.
 
 use super::{RunKey, ScaleSpec, ScaledTable};
@@ -86,7 +86,11 @@ impl Grid {
     pub fn status(&self, cfg: &ExperimentConfig) -> Result<RunStatus> {
         let results = self.results_of(cfg);
         if results.join("run.json").exists() && results_complete(cfg, &results)? {
-            return Ok(RunStatus::Done);
+            let exported = ExperimentConfig::from_yaml_file(&results.join("config.yaml"))?;
+            if exported.training_differences(cfg).is_empty() && exported.eval == cfg.eval {
+                return Ok(RunStatus::Done);
+            }
+            return Ok(RunStatus::Stale);
         }
         if let Some(state) = read_state(&self.state_path(cfg))? {
             match state {
@@ -131,6 +135,9 @@ fn results_complete(cfg: &ExperimentConfig, results: &Path) -> Result<bool> {
 pub enum RunStatus {
     /// Results exported for every checkpoint.
     Done,
+    /// Results exported for every checkpoint, but by a run of another config (the grid's
+    /// config changed since): the run trains again.
+    Stale,
     /// An executor process is working on it.
     Running,
     /// The last attempt exited with this status.
@@ -145,6 +152,7 @@ impl std::fmt::Display for RunStatus {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             RunStatus::Done => write!(f, "done"),
+            RunStatus::Stale => write!(f, "stale (results of another config)"),
             RunStatus::Running => write!(f, "running"),
             RunStatus::Failed(code) => write!(f, "failed (exit {code})"),
             RunStatus::Partial(it) => write!(f, "partial (checkpoint {it})"),
@@ -204,4 +212,67 @@ pub fn in_queue(job: &str) -> bool {
         .args(["-h", "-o", "%T", "-j", job])
         .output()
         .is_ok_and(|o| o.status.success() && !String::from_utf8_lossy(&o.stdout).trim().is_empty())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Exports a complete single-checkpoint-schedule run of `cfg` into `dir`: its config and a
+    /// `run.json` whose summary lists every checkpoint the schedule makes.
+    fn export(cfg: &ExperimentConfig, dir: &Path) {
+        let checkpoints: Vec<serde_json::Value> =
+            checkpoint::schedule(cfg.train.iterations, cfg.train.interval)
+                .into_iter()
+                .map(|it| serde_json::json!([it, {"episodes": 1, "mean_percent": 0.0}]))
+                .collect();
+        let report = serde_json::json!({"summary": {"checkpoints": checkpoints}});
+        write_atomic(&dir.join("run.json"), report.to_string().as_bytes()).unwrap();
+        write_atomic(&dir.join("config.yaml"), serde_yaml::to_string(cfg).unwrap().as_bytes())
+            .unwrap();
+    }
+
+    #[test]
+    fn results_of_another_config_are_stale_and_a_moved_run_is_still_done() {
+        let root = std::env::temp_dir().join(format!("tptf-grid-stale-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&root);
+        let configs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs");
+        let g = Grid::load(
+            &configs,
+            "smoke",
+            "4.1",
+            root.join("runs"),
+            &root.join("data"),
+            root.join("results"),
+        )
+        .unwrap();
+        let cfg = &g.runs[0].1;
+        let dir = g.results_of(cfg);
+        assert_eq!(g.status(cfg).unwrap(), RunStatus::Missing);
+
+        // Trained elsewhere: another run directory, another data root, another name.
+        let mut moved = cfg.clone();
+        moved.name = format!("{}-old", cfg.name);
+        moved.runs_dir = PathBuf::from("elsewhere");
+        moved.data.root = PathBuf::from("other-data");
+        export(&moved, &dir);
+        assert_eq!(g.status(cfg).unwrap(), RunStatus::Done);
+
+        // The grid's model changed since: the exported scores are of another model.
+        let mut other = cfg.clone();
+        other.train.seed += 1;
+        export(&other, &dir);
+        assert_eq!(g.status(cfg).unwrap(), RunStatus::Stale);
+        assert_eq!(
+            other.training_differences(cfg),
+            [format!("train.seed: {} -> {}", other.train.seed, cfg.train.seed)]
+        );
+
+        // Aggregated over other checkpoints than the grid asks: not its scores either.
+        let mut other_eval = cfg.clone();
+        other_eval.eval.last = cfg.eval.last % 2 + 1;
+        export(&other_eval, &dir);
+        assert_eq!(g.status(cfg).unwrap(), RunStatus::Stale);
+        std::fs::remove_dir_all(&root).unwrap();
+    }
 }
