@@ -142,11 +142,12 @@ grid-reproduce:
 	$(TPTF) paper --results $(PAPER_RESULTS) --out $(PAPER_OUT)
 
 ## Issue 14's head-stage ablation: the variant of the TpTf family's heads that the CPU grid
-## does not train (one or two patch-expansion stages), one config per model and task in
-## configs/cpu/ablation/head-stages/ (TpTf on block-insertion and align-box-corner), under the
+## does not train (one patch-expansion stage, where the grid has two since the ablation's
+## decision), one config per model and task in configs/cpu/ablation/head-stages/ (the three
+## family models on block-insertion and align-box-corner; the decision is TpTf's), under the
 ## CPU protocol on the grid's demonstrations. Each run is exported under the grid's run name
 ## into results/ablation/head-stages/cpu/ for `tptf paper` (paper/cpu-scale.md). Resumable;
-## about 1.5 h per TpTf run on a 2-core machine. Keep the run directories outside the work tree:
+## about 1-1.5 h per run on a 2-core machine. Keep the run directories outside the work tree:
 ## `make ablation-head-stages ABLATION_RUNS=/work/grid/ablation ABLATION_DATA=/work/grid/data`.
 ABLATION_RUNS ?= runs
 ABLATION_DATA ?= data

@@ -281,20 +281,29 @@ fn a_claim_is_pending_until_its_runs_exist_and_then_decided_by_its_interval() {
     let checkpoints = |p: usize| -> Vec<(u64, Vec<f64>)> {
         [1250, 1500, 1750, 2000].iter().map(|&it| (it, share(p))).collect()
     };
+    // The heads of the family runs: the grid's TpTf here has one stage, whatever the grid's
+    // default, and the ablation's variant two.
+    let stages = |n: i64| {
+        move |cfg: &mut tptf_cli::experiment::ExperimentConfig| {
+            let mut model = serde_yaml::to_value(&cfg.model).unwrap();
+            let backbone = model["backbone"].as_mapping_mut().unwrap();
+            backbone.insert("head_stages".into(), n.into());
+            backbone.remove("head_block_stages");
+            if n == 2 {
+                backbone.insert("head_block_stages".into(), 1.into());
+            }
+            cfg.model = serde_yaml::from_value(model).unwrap();
+        }
+    };
+    let (one_stage, two_stages) = (stages(1), stages(2));
     for task in &tasks {
-        fake_run_at(&root, "cpu", "tptf", task, 10, &checkpoints(18));
+        fake_run_with(&root, "cpu", "tptf", task, 10, &checkpoints(18), one_stage);
         fake_run_at(&root, "cpu", "transporter", task, 10, &checkpoints(17));
         fake_run_at(&root, "cpu", "tptf-xs", task, 10, &checkpoints(8));
         fake_run_at(&root, "cpu", "sptptf", task, 10, &checkpoints(18));
     }
     // The head-stage ablation on block-insertion only: two stages at 100% against the grid's
     // one stage at 90%.
-    let two_stages = |cfg: &mut tptf_cli::experiment::ExperimentConfig| {
-        let mut model = serde_yaml::to_value(&cfg.model).unwrap();
-        model["backbone"]["head_stages"] = 2.into();
-        model["backbone"]["head_block_stages"] = 1.into();
-        cfg.model = serde_yaml::from_value(model).unwrap();
-    };
     let variant = root.join("ablation");
     fake_run_with(&variant, "cpu", "tptf", "block-insertion", 10, &checkpoints(20), two_stages);
     let thesis = tptf_cli::paper::read_all_thesis_csvs(&configs().join("tables/thesis")).unwrap();
@@ -379,7 +388,7 @@ fn a_claim_is_pending_until_its_runs_exist_and_then_decided_by_its_interval() {
         "{section}"
     );
     // An ablation whose runs mix the variants, or train the grid's own, is refused.
-    fake_run_at(&variant, "cpu", "tptf", "align-box-corner", 10, &checkpoints(20));
+    fake_run_with(&variant, "cpu", "tptf", "align-box-corner", 10, &checkpoints(20), one_stage);
     let mut check = |needle: &str| {
         let mut results = Results::new(&root.join("grid"));
         ablation.results = Results::new(&variant.join("grid"));
@@ -387,7 +396,7 @@ fn a_claim_is_pending_until_its_runs_exist_and_then_decided_by_its_interval() {
         assert!(format!("{err:#}").contains(needle), "{err:#}");
     };
     check("the tptf runs mix head variants ({1, 2} stages)");
-    fake_run_at(&variant, "cpu", "tptf", "block-insertion", 10, &checkpoints(20));
+    fake_run_with(&variant, "cpu", "tptf", "block-insertion", 10, &checkpoints(20), one_stage);
     check("must hold the other variant");
     std::fs::remove_dir_all(&root).unwrap();
 }

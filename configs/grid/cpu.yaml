@@ -13,9 +13,14 @@ kappa: [1, 100]
 extra_models: [tptf-xs]     # the thesis has it only in Table 4.4; here in every table
 models:
   transporter: {base_width: 32}
-  tptf: {backbone: {dim: 288}}
-  tptf-xs: {backbone: {dim: 192}}
-  sptptf: {backbone: {dim: 192}}
+  # The TpTf family's heads at this scale: two patch-expansion stages, the second without an
+  # encoder block, and a 2x upsampling. The head-stage ablation decided it for TpTf
+  # (paper/cpu-scale.md, "two head stages against one"); TpTf-xs and SpTpTf share the heads.
+  # Its other variant, one stage as configs/models/ has it, is configs/cpu/ablation/head-stages/.
+  # configs/models/ keeps one stage for the paper size, whose counts match Table 4.3 with it.
+  tptf: {backbone: {dim: 288, head_stages: 2, head_block_stages: 1}}
+  tptf-xs: {backbone: {dim: 192, head_stages: 2, head_block_stages: 1}}
+  sptptf: {backbone: {dim: 192, head_stages: 2, head_block_stages: 1}}
 iterations: 2000
 interval: 250
 eval_episodes: 20

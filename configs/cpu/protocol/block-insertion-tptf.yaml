@@ -13,7 +13,9 @@ data:
   test_episodes: 20
 model:
   name: tptf
-  backbone: {dim: 288}    # half of the paper size's 576
+  # half of the paper size's width 576; two head stages, the second without a block
+  # (the head-stage ablation's decision, paper/cpu-scale.md)
+  backbone: {dim: 288, head_stages: 2, head_block_stages: 1}
 train:
   n_demos: 10
   iterations: 2000

@@ -1,12 +1,12 @@
-# The weakest architectural guess (issue 14): the thesis says TpTf's heads "iteratively
-# expand patches", but the configs use one patch-expansion stage and a 4x bilinear upsampling.
-# The second expansion carries no encoder block (`head_block_stages: 1`): with one, its global
-# attention over the 4x finer token grid made an iteration an order of magnitude slower than
-# the one-stage one on a 2-core CPU.
-# Otherwise this is the grid's cpu-tptf-align-box-corner-10 run (the CPU protocol:
-# half width, 10 demonstrations, 2 000 iterations, a checkpoint every 250, the same 20 test
-# seeds) with two expansion stages and a 2x upsampling. `make ablation-head-stages` runs it.
-name: cpu-tptf-head-stages-2-align-box-corner-10
+# The head-stage ablation (issue 14): the thesis says the heads "iteratively expand patches",
+# and how many times is a guess. The CPU grid's TpTf family has two patch-expansion stages per
+# head (the second without an encoder block), since this ablation decided so for TpTf
+# (paper/cpu-scale.md, "two head stages against one"). This is the grid's
+# cpu-tptf-align-box-corner-10 run with the other variant: one stage and a 4x bilinear
+# upsampling, as configs/models/tptf.yaml has it (the CPU protocol otherwise: half width,
+# 10 demonstrations, 2 000 iterations, a checkpoint every 250, the same 20 test seeds).
+# `make ablation-head-stages` runs it.
+name: cpu-tptf-head-stages-1-align-box-corner-10
 task: align-box-corner
 scale: cpu
 runs_dir: runs
@@ -17,7 +17,7 @@ data:
   test_episodes: 20
 model:
   name: tptf
-  backbone: {dim: 288, head_stages: 2, head_block_stages: 1}
+  backbone: {dim: 288}
 train:
   n_demos: 10
   iterations: 2000

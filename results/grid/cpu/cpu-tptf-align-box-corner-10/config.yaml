@@ -1,7 +1,7 @@
-name: cpu-tptf-align-box-corner-10
+name: cpu-tptf-head-stages-2-align-box-corner-10
 task: align-box-corner
 scale: cpu
-runs_dir: /work/grid/cpu/runs
+runs_dir: /work/grid/ablation
 workers: 2
 data:
   root: /work/grid/data
@@ -17,8 +17,9 @@ model:
     dim: 288
     depth: 4
     mlp_ratio: 5
-    head_stages: 1
+    head_stages: 2
     head_blocks: 1
+    head_block_stages: 1
     head_mlp_ratio: 2
     feature_channels: 3
   attention:

@@ -1,10 +1,10 @@
-name: cpu-tptf-block-insertion
+name: cpu-tptf-head-stages-2-block-insertion-10
 task: block-insertion
 scale: cpu
-runs_dir: runs
+runs_dir: /work/grid/ablation
 workers: 2
 data:
-  root: data
+  root: /work/grid/data
   train_episodes: 10
   test_episodes: 20
   raw_images: false
@@ -17,8 +17,9 @@ model:
     dim: 288
     depth: 4
     mlp_ratio: 5
-    head_stages: 1
+    head_stages: 2
     head_blocks: 1
+    head_block_stages: 1
     head_mlp_ratio: 2
     feature_channels: 3
   attention:
