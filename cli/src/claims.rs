@@ -760,6 +760,53 @@ fn cost_section(cells: &mut Cells<'_>, settings: &[Setting]) -> Result<String> {
     ))
 }
 
+/// What the head-stage ablation's runs cost (they are not grid runs, but the machine spent
+/// them), per model, in the units of [`cost_section`]; empty when none is exported.
+fn ablation_cost(scale: Scale, ablation: &mut Ablation, demos: usize) -> Result<String> {
+    let mut rows = String::new();
+    let mut total = (0.0, 0.0, 0usize);
+    for model in HEAD_MODELS {
+        let mut sum = (0.0, 0.0, 0usize);
+        for (m, task) in ablation.planned.clone() {
+            if m != model {
+                continue;
+            }
+            let key = RunKey {
+                model: model.into(),
+                family: Family::SingleTask { task: task.clone() },
+                demos,
+            };
+            if let Some(c) = ablation.results.cost_at(scale, &key)? {
+                sum =
+                    (sum.0 + c.train_seconds / 3600.0, sum.1 + c.eval_seconds / 3600.0, sum.2 + 1);
+            }
+        }
+        if sum.2 > 0 {
+            rows.push_str(&format!(
+                "| {model} | {:.2} | {:.2} | {:.2} ({}) |\n",
+                sum.0,
+                sum.1,
+                sum.0 + sum.1,
+                sum.2
+            ));
+            total = (total.0 + sum.0, total.1 + sum.1, total.2 + sum.2);
+        }
+    }
+    if total.2 == 0 {
+        return Ok(String::new());
+    }
+    Ok(format!(
+        "\nThe head-stage ablation's runs (`results/ablation/head-stages/{}/`), counted the same \
+         way:\n\n| model | training h | evaluation h | total h (runs) |\n|---|---|---|---|\n{rows}\
+         | all | {:.2} | {:.2} | {:.2} ({}) |\n",
+        scale.label(),
+        total.0,
+        total.1,
+        total.0 + total.1,
+        total.2
+    ))
+}
+
 /// The claims at one scale: `paper/<scale>-scale.md` and its figure
 /// (`paper/figures/<scale>-scale.{svg,png}`).
 pub struct Claims {
@@ -1067,6 +1114,7 @@ pub fn document(
         head_stages_section(&mut cells, ablation, demos[0])?
     );
     out.push_str(&cost_section(&mut cells, &every)?);
+    out.push_str(&ablation_cost(cells.scale, ablation, demos[0])?);
     let _ = write!(
         out,
         "\nPer-task cells: `table-4.1.md` and `table-a.2.md` (single-task), `table-4.2.md` and \

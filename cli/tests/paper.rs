@@ -360,6 +360,11 @@ fn a_claim_is_pending_until_its_runs_exist_and_then_decided_by_its_interval() {
     // +10 points, but from two seeds of 20 (the same two at every checkpoint): paired by seed
     // the interval is [-3.5, +23.5], not above 0. Counting the 80 episodes
     // as independent would have put it at about ±6.6, above 0.
+    // The ablation's run is counted apart from the grid's: 4 rows of 900 s, 4 evaluations of 1 s.
+    assert!(
+        cost.contains("| tptf | 1.00 | 0.00 | 1.00 (1) |\n| all | 1.00 | 0.00 | 1.00 (1) |"),
+        "{cost}"
+    );
     let section = doc.split("## The weakest").nth(1).unwrap();
     assert!(
         section.contains("| tptf | block-insertion | 100.0 | 90.0 | +10.0 [-3.5, +23.5] |"),

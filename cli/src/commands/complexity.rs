@@ -226,8 +226,7 @@ fn peak_memory(cfg: &ModelConfig, h: i64, w: i64, dev: Device) -> Result<Memory>
 
 /// Runs `tptf complexity --model NAME --json` in a fresh process and returns its memory.
 fn peak_memory_in_child(name: &str, args: &Args) -> Result<Memory> {
-    let exe = std::env::current_exe().context("locating the tptf executable")?;
-    let out = std::process::Command::new(&exe)
+    let out = crate::commands::this_executable()?
         .args(["complexity", "--json", "--model", name, "--device"])
         .arg(
             clap::ValueEnum::to_possible_value(&args.device)
@@ -237,7 +236,7 @@ fn peak_memory_in_child(name: &str, args: &Args) -> Result<Memory> {
         .arg(&args.configs)
         .args(["--height", &args.height.to_string(), "--width", &args.width.to_string()])
         .output()
-        .with_context(|| format!("running {}", exe.display()))?;
+        .with_context(|| format!("running `tptf complexity --model {name}` in a child process"))?;
     if !out.status.success() {
         bail!("memory measurement of {name} failed: {}", String::from_utf8_lossy(&out.stderr));
     }

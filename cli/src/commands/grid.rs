@@ -421,7 +421,6 @@ fn collect(g: &Grid) -> Result<()> {
 /// The local executor: each unfinished run as a `tptf run` child process, `jobs` at a time,
 /// each with `cores / jobs` torch threads; a failed run is recorded and the others go on.
 fn run_local(g: &Grid, jobs: usize) -> Result<()> {
-    let exe = std::env::current_exe().context("locating the tptf executable")?;
     let cores = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
     let threads = (cores / jobs.max(1)).max(1);
     let mut todo = Vec::new();
@@ -463,7 +462,7 @@ fn run_local(g: &Grid, jobs: usize) -> Result<()> {
                 .append(true)
                 .open(&log)
                 .with_context(|| format!("opening {}", log.display()))?;
-            let child = std::process::Command::new(&exe)
+            let child = crate::commands::this_executable()?
                 .args(["run", "--quiet", "--config"])
                 .arg(g.config_path(cfg))
                 .arg("--results")
