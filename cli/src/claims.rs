@@ -616,11 +616,12 @@ fn head_stages_section(
             (None, None) => true,
         };
         let (two, one) = if variant_is_two { (&variant, &default) } else { (&default, &variant) };
+        // Seedwise two − one, on the tasks the ablation plans for this model only.
+        let mut paired = two.1.minus(&one.1);
         let mut missing = Vec::new();
-        let mut pooled =
-            (Sample(vec![None; cells.tasks.len()]), Sample(vec![None; cells.tasks.len()]));
         for (i, task) in cells.tasks.iter().enumerate() {
             if !tasks.contains(task) {
+                paired.0[i] = None;
                 continue;
             }
             let cell = |side: &(Vec<Option<crate::scores::Aggregate>>, Sample)| {
@@ -628,17 +629,10 @@ fn head_stages_section(
                     .as_ref()
                     .map_or("pending".to_string(), |a| format!("{:.1}", a.mean_percent))
             };
-            let task_of = |side: &Sample| {
-                let mut only = vec![None; side.0.len()];
-                only[i] = side.0[i].clone();
-                Sample(only)
-            };
-            let d = task_of(&two.1).minus(&task_of(&one.1)).estimate();
+            let d = Sample(vec![paired.0[i].clone()]).estimate();
             if d.is_none() {
                 missing.push(task.as_str());
             }
-            pooled.0 .0[i] = two.1 .0[i].clone();
-            pooled.1 .0[i] = one.1 .0[i].clone();
             body.push_str(&format!(
                 "| {model} | {task} | {} | {} | {} |\n",
                 cell(two),
@@ -646,8 +640,8 @@ fn head_stages_section(
                 d.map_or("-".to_string(), |d| d.text())
             ));
         }
-        let both = pooled.0.minus(&pooled.1);
-        if let Some(d) = both.estimate().filter(|d| d.tasks > 1) {
+        let pooled = paired.estimate();
+        if let Some(d) = pooled.filter(|d| d.tasks > 1) {
             body.push_str(&format!(
                 "| {model} | across {} task(s) | | | {} |\n",
                 d.tasks,
@@ -655,7 +649,7 @@ fn head_stages_section(
             ));
         }
         if model == "tptf" {
-            decision = Some((both.estimate(), missing.join(" and "), d_stages));
+            decision = Some((pooled, missing.join(" and "), d_stages));
         }
     }
     let text = match decision {
@@ -665,32 +659,25 @@ fn head_stages_section(
         }
         Some((None, _, _)) => "pending".to_string(),
         Some((Some(d), _, default)) => {
+            let numbers = format!("{} over {} task(s)", d.text(), d.tasks);
             let grid = format!("`configs/grid/{label}.yaml`");
-            match (d.beats(), default) {
-                (Verdict::Holds, Some(2)) => format!(
-                    "two stages are better beyond the interval ({} over {} task(s)): they are \
-                     the default, and the grid trains them ({grid})",
-                    d.text(),
-                    d.tasks
+            let grid_two = default == Some(2);
+            match (d.beats() == Verdict::Holds, grid_two) {
+                (true, true) => format!(
+                    "two stages are better beyond the interval ({numbers}): they are the \
+                     default, and the grid trains them ({grid})"
                 ),
-                (Verdict::Holds, _) => format!(
-                    "two stages are better beyond the interval ({} over {} task(s)): they \
-                     should be the default, but the grid still trains one stage ({grid})",
-                    d.text(),
-                    d.tasks
+                (true, false) => format!(
+                    "two stages are better beyond the interval ({numbers}): they should be the \
+                     default, but the grid still trains one stage ({grid})"
                 ),
-                (_, Some(2)) => format!(
-                    "the difference ({} over {} task(s)) is not outside the interval in favour \
-                     of two stages, yet the grid trains them: one stage should be the default \
-                     ({grid})",
-                    d.text(),
-                    d.tasks
+                (false, true) => format!(
+                    "the difference ({numbers}) is not outside the interval in favour of two \
+                     stages, yet the grid trains them: one stage should be the default ({grid})"
                 ),
-                _ => format!(
-                    "the difference ({} over {} task(s)) is not outside the interval in favour \
-                     of two stages: one stage stays the default ({grid})",
-                    d.text(),
-                    d.tasks
+                (false, false) => format!(
+                    "the difference ({numbers}) is not outside the interval in favour of two \
+                     stages: one stage stays the default ({grid})"
                 ),
             }
         }

@@ -58,7 +58,13 @@ pub fn cpu() -> (String, Vec<String>) {
 /// Whether the CPU has bfloat16 arithmetic units (AVX512-BF16 or AMX-BF16 among its flags),
 /// which make [`tptf_core::precision::Precision::Bf16`] faster than fp32 there.
 pub fn cpu_has_bf16() -> bool {
-    cpu().1.iter().any(|f| f == "avx512_bf16" || f == "amx_bf16")
+    flags_have_bf16(&cpu().1)
+}
+
+/// Whether CPU `flags` (as [`cpu`] lists them) include bfloat16 units: AVX512-BF16 or
+/// AMX-BF16.
+pub fn flags_have_bf16(flags: &[String]) -> bool {
+    flags.iter().any(|f| f == "avx512_bf16" || f == "amx_bf16")
 }
 
 /// The name of a machine's result files (`results/bench/<machine>/`,

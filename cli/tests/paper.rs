@@ -31,22 +31,11 @@ fn episode(seed: u64, percent: f64) -> EpisodeResult {
 /// Writes an exported single-task run of `model` on `task` at the paper scale whose
 /// checkpoints are given as (iteration, episode rewards in percent).
 fn fake_run(root: &Path, model: &str, task: &str, demos: usize, checkpoints: &[(u64, Vec<f64>)]) {
-    fake_run_at(root, "paper", model, task, demos, checkpoints);
+    fake_run_with(root, "paper", model, task, demos, checkpoints, |_| {});
 }
 
-/// [`fake_run`] at the scale of `configs/grid/<scale>.yaml`.
-fn fake_run_at(
-    root: &Path,
-    scale_name: &str,
-    model: &str,
-    task: &str,
-    demos: usize,
-    checkpoints: &[(u64, Vec<f64>)],
-) {
-    fake_run_with(root, scale_name, model, task, demos, checkpoints, |_| {});
-}
-
-/// [`fake_run_at`] of the grid's config changed by `edit`.
+/// [`fake_run`] at the scale of `configs/grid/<scale>.yaml`, the grid's config changed by
+/// `edit`.
 fn fake_run_with(
     root: &Path,
     scale_name: &str,
@@ -298,9 +287,9 @@ fn a_claim_is_pending_until_its_runs_exist_and_then_decided_by_its_interval() {
     let (one_stage, two_stages) = (stages(1), stages(2));
     for task in &tasks {
         fake_run_with(&root, "cpu", "tptf", task, 10, &checkpoints(18), one_stage);
-        fake_run_at(&root, "cpu", "transporter", task, 10, &checkpoints(17));
-        fake_run_at(&root, "cpu", "tptf-xs", task, 10, &checkpoints(8));
-        fake_run_at(&root, "cpu", "sptptf", task, 10, &checkpoints(18));
+        fake_run_with(&root, "cpu", "transporter", task, 10, &checkpoints(17), |_| {});
+        fake_run_with(&root, "cpu", "tptf-xs", task, 10, &checkpoints(8), |_| {});
+        fake_run_with(&root, "cpu", "sptptf", task, 10, &checkpoints(18), |_| {});
     }
     // The head-stage ablation on block-insertion only: two stages at 100% against the grid's
     // one stage at 90%.

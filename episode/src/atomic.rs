@@ -76,7 +76,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), EpisodeError> {
 }
 
 /// Replaces the directory `dir` as a whole: `fill` builds the new contents in a hidden sibling
-/// (`.<name>.tmp-<pid>`), which then takes `dir`'s place, and the old directory is removed. A
+/// (its [`temp_sibling`]), which then takes `dir`'s place, and the old directory is removed. A
 /// reader never sees old and new files mixed; a failed `fill` leaves `dir` as it was. Between
 /// the two renames of the swap, `dir` is briefly absent (its old contents sit in
 /// `.<name>.old-<pid>`).
@@ -85,7 +85,7 @@ pub fn replace_dir_with<E: From<EpisodeError>>(
     fill: impl FnOnce(&Path) -> Result<(), E>,
 ) -> Result<(), E> {
     let name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let staging = dir.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
+    let staging = temp_sibling(dir);
     let old = dir.with_file_name(format!(".{name}.old-{}", std::process::id()));
     let clear = |p: &Path| match std::fs::remove_dir_all(p) {
         Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(EpisodeError::io(p, e)),

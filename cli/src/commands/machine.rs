@@ -1,9 +1,9 @@
 //! `tptf machine`: what this machine is, as the results record it. The machine key names its
 //! result files (`results/bench/<machine>/`, `results/bridge/throughput-<machine>.json`,
 //! `results/complexity/table-4-3-<machine>.json`); the CPU's features decide whether bf16 is
-//! fast here ([`crate::provenance::cpu_has_bf16`]).
+//! fast here ([`crate::provenance::flags_have_bf16`]).
 
-use crate::provenance::{cpu_has_bf16, Provenance};
+use crate::provenance::{flags_have_bf16, Provenance};
 use anyhow::Result;
 
 /// Arguments of `tptf machine`.
@@ -44,7 +44,7 @@ pub fn run(args: &Args) -> Result<()> {
     );
     println!(
         "bf16      {}",
-        if cpu_has_bf16() {
+        if flags_have_bf16(&p.cpu_flags) {
             "bf16 units (AVX512-BF16 or AMX): --precision bf16 runs fast here"
         } else {
             "no bf16 units: --precision bf16 runs emulated, slower than fp32"
