@@ -169,7 +169,9 @@ pub fn train(cfg: &ExperimentConfig, quiet: bool) -> Result<Report> {
     let done = checkpoint::complete(&run_dir)?;
     if let Some(&last) = done.last().filter(|&&it| it >= cfg.train.iterations) {
         // Finished: nothing to train, and the loss log stays as it is (no line for a call
-        // that trained nothing).
+        // that trained nothing). Its last checkpoint is still read, so a damaged one is
+        // refused here rather than by the evaluation that loads it next.
+        agent.load_checkpoint(&CheckpointPaths::new(&run_dir, last))?;
         return Ok(Report { run_dir, resumed_from: last, iterations: 0, seconds: 0.0 });
     }
     let (start, mut rng, mut sampler) = match (done.last(), fresh_start) {
