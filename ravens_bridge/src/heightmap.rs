@@ -42,14 +42,16 @@ pub enum FusionError {
     },
 }
 
-/// One camera's precomputed world-frame rays.
+/// One camera's precomputed world-frame rays, one array per world axis (structure of arrays,
+/// so that the per-pixel pass of [`Fusion::bin`] reads each as a contiguous stream).
 #[derive(Debug, Clone)]
 struct Rays {
     /// Image pixels (H · W).
     pixels: usize,
-    /// Per pixel, row-major: `R · ((c − cx)/fx, (r − cy)/fy, 1)`, so that the world point is
-    /// `ray · depth + origin` (multiply, then add, unfused, as numpy does).
-    dirs: Vec<[f64; 3]>,
+    /// Per pixel, row-major: the world x, y and z components of `R · ((c − cx)/fx, (r − cy)/fy,
+    /// 1)`, so that the world point is `ray · depth + origin` (multiply, then add, unfused, as
+    /// numpy does).
+    dirs: [Vec<f64>; 3],
     /// Camera position.
     origin: [f64; 3],
 }
@@ -58,7 +60,7 @@ impl Rays {
     fn new(camera: &Camera) -> Self {
         let (h, w) = camera.image_size;
         let r = camera.rotation_matrix();
-        let mut dirs = Vec::with_capacity(h * w);
+        let mut dirs = [vec![0.0; h * w], vec![0.0; h * w], vec![0.0; h * w]];
         for row in 0..h {
             let b = (row as f64 - camera.cy) / camera.fy;
             for col in 0..w {
@@ -67,11 +69,9 @@ impl Rays {
                 // reference's `cam @ R.T`, whose OpenBLAS dgemm kernel accumulates over k with
                 // FMA. Plain mul-then-add differs by 1 ulp on ~20 % of the rays, which moves
                 // the winner of a few cells (different colour, same f32 height).
-                dirs.push([
-                    b.mul_add(r[(0, 1)], a * r[(0, 0)]) + r[(0, 2)],
-                    b.mul_add(r[(1, 1)], a * r[(1, 0)]) + r[(1, 2)],
-                    b.mul_add(r[(2, 1)], a * r[(2, 0)]) + r[(2, 2)],
-                ]);
+                for (j, axis) in dirs.iter_mut().enumerate() {
+                    axis[row * w + col] = b.mul_add(r[(j, 1)], a * r[(j, 0)]) + r[(j, 2)];
+                }
             }
         }
         let p = camera.position;
@@ -212,33 +212,62 @@ impl Fusion {
 
     /// docs/benchmark.md §4.1 steps 1–5 for one camera: for each cell, the highest kept point's z and pixel
     /// index (the later pixel wins ties). `best_z` must hold −∞ and `best_px` [`EMPTY`].
+    ///
+    /// Two passes over blocks of [`BLOCK`] pixels: the first computes every pixel's cell (or
+    /// [`DROPPED`]) and z without a branch on the data and without `floor` (a library call on
+    /// x86-64 without SSE4.1); the second scatters them into the cells in pixel order. Against one
+    /// pass that branches on every point and floors, the fusion takes about three quarters of
+    /// the time (`cargo bench -p ravens-bridge --bench fusion`, interleaved runs).
     fn bin(&self, rays: &Rays, depth: &[f32], best_z: &mut [f64], best_px: &mut [usize]) {
         if self.rows == 0 || self.cols == 0 {
             return;
         }
         let Workspace { x: [x0, x1], y: [y0, y1], z: [z0, z1], pixel_size: s } = self.bounds;
         let [ox, oy, oz] = rays.origin;
-        let (max_u, max_v) = (self.rows as i64 - 1, self.cols as i64 - 1);
-        for (px, (dir, &d)) in rays.dirs.iter().zip(depth).enumerate() {
-            let d = f64::from(d);
-            let x = dir[0] * d + ox;
-            let y = dir[1] * d + oy;
-            let z = dir[2] * d + oz;
-            // Written so that NaN coordinates are dropped, as numpy's comparisons drop them.
-            let keep = x >= x0 && x < x1 && y >= y0 && y < y1 && z >= z0 && z < z1;
-            if !keep {
-                continue;
+        let (max_u, max_v) = ((self.rows - 1) as f64, (self.cols - 1) as f64);
+        let mut cells = [DROPPED; BLOCK];
+        let mut zs = [0.0f64; BLOCK];
+        let [dx, dy, dz] = &rays.dirs;
+        for start in (0..rays.pixels).step_by(BLOCK) {
+            let end = (start + BLOCK).min(rays.pixels);
+            let n = end - start;
+            let (dx, dy, dz) = (&dx[start..end], &dy[start..end], &dz[start..end]);
+            let depth = &depth[start..end];
+            for i in 0..n {
+                let d = f64::from(depth[i]);
+                let x = dx[i] * d + ox;
+                let y = dy[i] * d + oy;
+                let z = dz[i] * d + oz;
+                zs[i] = z;
+                // Non-short-circuit `&` and a select; written so that NaN coordinates are
+                // dropped, as numpy's comparisons drop them.
+                let keep = (x >= x0) & (x < x1) & (y >= y0) & (y < y1) & (z >= z0) & (z < z1);
+                // For a kept point the quotients are ≥ 0, so truncation is numpy's floor, and
+                // clamping before the cast equals clamping the floored index. A dropped point's
+                // quotients may be anything (NaN included): `max` and `min` keep its indices in
+                // range, and its cell is discarded. The cast goes through `u32`: a saturating
+                // cast to `u64` costs several instructions without AVX-512 (the fusion took a
+                // third longer with it).
+                let v = ((x - x0) / s).max(0.0).min(max_v) as u32 as usize;
+                let u = ((y - y0) / s).max(0.0).min(max_u) as u32 as usize;
+                cells[i] = if keep { u * self.cols + v } else { DROPPED };
             }
-            let v = (((x - x0) / s).floor() as i64).clamp(0, max_v) as usize;
-            let u = (((y - y0) / s).floor() as i64).clamp(0, max_u) as usize;
-            let cell = u * self.cols + v;
-            if z >= best_z[cell] {
-                best_z[cell] = z;
-                best_px[cell] = px;
+            for (i, (&cell, &z)) in cells[..n].iter().zip(&zs[..n]).enumerate() {
+                if cell != DROPPED && z >= best_z[cell] {
+                    best_z[cell] = z;
+                    best_px[cell] = start + i;
+                }
             }
         }
     }
 }
+
+/// Pixels per block of [`Fusion::bin`]'s two passes: a block's cells and heights (16 KiB) stay in
+/// the L1 cache between them.
+const BLOCK: usize = 1024;
+
+/// "Dropped" in [`Fusion::bin`]'s per-pixel cell buffer.
+const DROPPED: usize = usize::MAX;
 
 fn check_len(buffer: &'static str, expected: usize, got: usize) -> Result<(), FusionError> {
     if expected == got {
