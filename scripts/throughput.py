@@ -6,7 +6,8 @@
 * Evaluation: `tptf eval` of one checkpoint of a finished run on N test episodes, with 1 and
   with 2 workers (episodes per minute from the evaluation summary).
 * Heightmap fusion: the criterion median of `fusion/rust_fuse` (cargo bench -p ravens-bridge
-  --bench fusion) and the numpy reference's median on the same recorded observation.
+  --bench fusion) and the numpy reference's median on the same recorded observation, in three
+  alternating rounds; the speed-up is the median of the rounds' ratios.
 
 Run on a quiet machine: every number is wall time. Usage:
     scripts/throughput.py --run runs/quickstart-sptptf-block-insertion [--n 10]
@@ -16,6 +17,7 @@ import argparse
 import json
 import re
 import shutil
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -67,18 +69,28 @@ def eval_rate(tmp, run, workers, n):
             "episodes_per_minute": summary["episodes_per_minute"]}
 
 
-def fusion_times():
-    """Criterion median of the Rust fusion and the numpy reference's median, both measured now."""
-    # A fresh fixture, so that numpy's time is measured now, on this machine.
-    shutil.rmtree(ROOT / "target/fusion-fixture", ignore_errors=True)
-    sh("cargo", "bench", "-p", "ravens-bridge", "--bench", "fusion")
-    est = json.loads((ROOT / "target/criterion/fusion_rust_fuse/new/estimates.json").read_text())
-    numpy = float((ROOT / "target/fusion-fixture/block-insertion-1/numpy_fuse_seconds.txt")
-                  .read_text())
-    rust = est["median"]["point_estimate"] / 1e9
+def fusion_times(rounds=3):
+    """Rust fusion (criterion median) against the numpy reference (its median), in `rounds`
+    alternating rounds: each round records a fresh fixture, so numpy is timed then, then runs
+    the bench. The speed-up is the median of the per-round ratios, so that a machine whose
+    speed drifts between the two measurements does not decide it."""
+    per_round = []
+    for _ in range(rounds):
+        shutil.rmtree(ROOT / "target/fusion-fixture", ignore_errors=True)
+        sh("cargo", "bench", "-p", "ravens-bridge", "--bench", "fusion")
+        est = json.loads((ROOT / "target/criterion/fusion_rust_fuse/new/estimates.json")
+                         .read_text())
+        numpy = float((ROOT / "target/fusion-fixture/block-insertion-1/numpy_fuse_seconds.txt")
+                      .read_text())
+        rust = est["median"]["point_estimate"] / 1e9
+        per_round.append({"rust_median_seconds": rust, "numpy_median_seconds": numpy,
+                          "speedup": numpy / rust})
     return {"observation": "block-insertion seed 1, three 480x640 RGB-D images",
-            "rust_median_seconds": rust, "numpy_median_seconds": numpy,
-            "speedup": numpy / rust}
+            "rounds": per_round,
+            "rust_median_seconds": statistics.median(r["rust_median_seconds"] for r in per_round),
+            "numpy_median_seconds": statistics.median(r["numpy_median_seconds"]
+                                                      for r in per_round),
+            "speedup": statistics.median(r["speedup"] for r in per_round)}
 
 
 def main():
