@@ -90,7 +90,9 @@ fn a_killed_worker_is_restarted_and_its_episode_rerun() {
 
 #[test]
 fn a_worker_that_stops_answering_is_killed_at_the_timeout_and_its_episode_rerun() {
-    let timeout = std::time::Duration::from_millis(1500);
+    // Several times a quiet reset (about 0.5 s): at 1.5 s a loaded machine (a training run
+    // beside the tests) timed out a healthy worker's reset too.
+    let timeout = std::time::Duration::from_millis(4000);
     let pool = Pool::new(WorkerConfig { timeout, ..config() }, 1);
     let attempts = AtomicUsize::new(0);
     let mut results = Vec::new();
