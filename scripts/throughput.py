@@ -85,12 +85,10 @@ def fusion_times(rounds=3):
         rust = est["median"]["point_estimate"] / 1e9
         per_round.append({"rust_median_seconds": rust, "numpy_median_seconds": numpy,
                           "speedup": numpy / rust})
+    keys = ("rust_median_seconds", "numpy_median_seconds", "speedup")
     return {"observation": "block-insertion seed 1, three 480x640 RGB-D images",
             "rounds": per_round,
-            "rust_median_seconds": statistics.median(r["rust_median_seconds"] for r in per_round),
-            "numpy_median_seconds": statistics.median(r["numpy_median_seconds"]
-                                                      for r in per_round),
-            "speedup": statistics.median(r["speedup"] for r in per_round)}
+            **{k: statistics.median(r[k] for r in per_round) for k in keys}}
 
 
 def main():
