@@ -11,7 +11,7 @@ TPTF := target/release/tptf
 ## after the binary is built.
 MACHINE ?= $(shell $(TPTF) machine --key)
 
-.PHONY: ablation-head-stages hotpath setup build test check fmt-check clippy doc cargo-test pytest pytest-all ruff quickstart smoke \
+.PHONY: ablation-head-stages hotpath setup build test check fmt-check clippy doc cargo-test pytest pytest-all ruff quickstart quickstart-bf16 smoke \
 	throughput complexity bench bench-parts gpu-check clean-venv test-slow reproduce grid-reproduce paper reproduce-smoke
 
 ## Create .venv with the pinned torch/numpy/pybullet and install ravens_sim (idempotent, fast).
@@ -65,6 +65,12 @@ ruff: setup
 ## wall times) in results/quickstart/.
 quickstart: build
 	$(TPTF) run --config configs/cpu/quickstart.yaml --results results/quickstart
+
+## The same run in bf16 (configs/cpu/quickstart-bf16.yaml): does bf16 learn as well, to the same
+## 80% bar? Into results/quickstart-bf16/. Fast only on a CPU with bf16 units (`tptf machine`)
+## or a GPU; elsewhere emulated, several times slower than fp32.
+quickstart-bf16: build
+	$(TPTF) run --config configs/cpu/quickstart-bf16.yaml --results results/quickstart-bf16
 
 ## The same pipeline at the smoke config (1 demo, 4 iterations, 1 test episode).
 smoke: build

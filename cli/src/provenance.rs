@@ -1,6 +1,7 @@
-//! Where a result came from: commit, machine, device, command line. The keys are the same as
-//! those of the Python helper `ravens_sim.provenance.provenance`, so every result file of the
-//! project, whichever language wrote it, carries one record.
+//! Where a result came from: commit, machine, device, command line. The keys are those of the
+//! Python helper `ravens_sim.provenance.provenance`, so every result file of the project,
+//! whichever language wrote it, carries one record, plus the one only a binary has: the
+//! commit it was built from (`build_commit`).
 
 use serde::{Deserialize, Serialize};
 use std::process::Command;
@@ -8,8 +9,16 @@ use std::process::Command;
 /// Provenance stored with every result.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Provenance {
-    /// `git rev-parse HEAD`, with `-dirty` when the work tree has uncommitted changes.
+    /// `git rev-parse HEAD` of the work tree when the result was written, with `-dirty` when
+    /// it has uncommitted changes: the commit of the configs and the Python simulator read at
+    /// run time.
     pub commit: String,
+    /// The commit the `tptf` binary that wrote the result was built from (`build/cli.rs`:
+    /// `-dirty` when its Rust sources differed from it, `unknown` outside a checkout). It
+    /// differs from `commit` when the work tree moved on during a long run. Absent in files of
+    /// older versions.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub build_commit: Option<String>,
     /// The command line that produced the result.
     pub command: String,
     /// Host name.
@@ -69,10 +78,13 @@ pub fn flags_have_bf16(flags: &[String]) -> bool {
 
 /// The name of a machine's result files (`results/bench/<machine>/`,
 /// `results/bridge/throughput-<machine>.json`): the CPU model, lower-case, without trademark
-/// signs and the words "processor" and "cpu" or the clock, and the logical cores:
-/// `"AMD EPYC"`, 2 → `amd-epyc-2c`; `"Intel(R) Xeon(R) Processor"`, 2 → `intel-xeon-2c`. Host
-/// names do not tell machines apart (every VM of this project is `vm`), CPUs do.
-pub fn machine_key(cpu: &str, cores: usize) -> String {
+/// signs and the words "processor" and "cpu" or the clock, its bfloat16 units (`-amx` for
+/// AMX-BF16, else `-bf16` for AVX512-BF16, nothing without either) and the logical cores:
+/// `"AMD EPYC"`, no bf16, 2 → `amd-epyc-2c`; with `avx512_bf16` → `amd-epyc-bf16-2c`;
+/// `"Intel(R) Xeon(R) Processor"` with `amx_bf16`, 2 → `intel-xeon-amx-2c`. Host names do
+/// not tell machines apart (every VM of this project is `vm`), CPUs do; and virtual CPUs of
+/// one model name differ in exactly the units that decide bf16's speed.
+pub fn machine_key(cpu: &str, flags: &[String], cores: usize) -> String {
     let cpu = cpu.to_lowercase().replace("(r)", " ").replace("(tm)", " ");
     let cpu = cpu.split('@').next().unwrap_or_default();
     let words: Vec<String> = cpu
@@ -81,13 +93,21 @@ pub fn machine_key(cpu: &str, cores: usize) -> String {
         .map(str::to_string)
         .collect();
     let model = if words.is_empty() { "unknown-cpu".to_string() } else { words.join("-") };
-    format!("{model}-{cores}c")
+    let has = |flag: &str| flags.iter().any(|f| f == flag);
+    let units = if has("amx_bf16") {
+        "-amx"
+    } else if has("avx512_bf16") {
+        "-bf16"
+    } else {
+        ""
+    };
+    format!("{model}{units}-{cores}c")
 }
 
 impl Provenance {
     /// This machine's [`machine_key`].
     pub fn machine(&self) -> String {
-        machine_key(&self.cpu, self.cores)
+        machine_key(&self.cpu, &self.cpu_flags, self.cores)
     }
 
     /// Collects provenance for a result computed on `device`.
@@ -108,6 +128,7 @@ impl Provenance {
         let known = commit != "unknown";
         Self {
             commit: if dirty && known { format!("{commit}-dirty") } else { commit },
+            build_commit: Some(env!("TPTF_BUILD_COMMIT").to_string()),
             command: command_line(),
             hostname: output("hostname", &[]).unwrap_or_else(|| "unknown".into()),
             cpu,
@@ -130,14 +151,45 @@ mod tests {
     use super::*;
 
     #[test]
-    fn a_machine_is_named_by_its_cpu_model_and_cores_not_its_host() {
-        assert_eq!(machine_key("AMD EPYC", 2), "amd-epyc-2c");
-        assert_eq!(machine_key("Intel(R) Xeon(R) Processor", 2), "intel-xeon-2c");
+    fn a_machine_is_named_by_its_cpu_model_bf16_units_and_cores_not_its_host() {
+        let none: [String; 0] = [];
+        assert_eq!(machine_key("AMD EPYC", &none, 2), "amd-epyc-2c");
+        assert_eq!(machine_key("Intel(R) Xeon(R) Processor", &none, 2), "intel-xeon-2c");
         assert_eq!(
-            machine_key("Intel(R) Xeon(R) Platinum 8480+ CPU @ 2.00GHz", 16),
+            machine_key("Intel(R) Xeon(R) Platinum 8480+ CPU @ 2.00GHz", &none, 16),
             "intel-xeon-platinum-8480-16c"
         );
-        assert_eq!(machine_key("AMD EPYC 7B13 64-Core Processor", 4), "amd-epyc-7b13-64-core-4c");
-        assert_eq!(machine_key("", 1), "unknown-cpu-1c");
+        assert_eq!(
+            machine_key("AMD EPYC 7B13 64-Core Processor", &none, 4),
+            "amd-epyc-7b13-64-core-4c"
+        );
+        assert_eq!(machine_key("", &none, 1), "unknown-cpu-1c");
+        let flags = |f: &[&str]| f.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        // Two VMs that report the same model name, one with AVX512-BF16: two keys.
+        assert_eq!(
+            machine_key("AMD EPYC", &flags(&["avx2", "avx512_bf16"]), 2),
+            "amd-epyc-bf16-2c"
+        );
+        // AMX names the machine whether or not AVX512-BF16 is listed beside it.
+        assert_eq!(
+            machine_key("Intel(R) Xeon(R) Processor", &flags(&["amx_bf16", "avx512_bf16"]), 2),
+            "intel-xeon-amx-2c"
+        );
+    }
+
+    #[test]
+    fn the_binary_records_the_commit_it_was_built_from() {
+        let p = Provenance::collect(tch::Device::Cpu);
+        let build = p.build_commit.clone().expect("a binary always knows its build");
+        let head = build.trim_end_matches("-dirty");
+        assert!(
+            head == "unknown" || (head.len() == 40 && head.chars().all(|c| c.is_ascii_hexdigit())),
+            "{build}"
+        );
+        // Records of older versions, and the Python helper's, have no build commit and still parse.
+        let mut v = serde_json::to_value(&p).unwrap();
+        v.as_object_mut().unwrap().remove("build_commit");
+        let old: Provenance = serde_json::from_value(v).unwrap();
+        assert_eq!(old.build_commit, None);
     }
 }

@@ -1,0 +1,71 @@
+//! Build script of the `tptf` binary: the link arguments of `libtorch.rs`, and the commit the
+//! binary is built from, as the compile-time variable `TPTF_BUILD_COMMIT`
+//! (`cli/src/provenance.rs` records it in every result).
+//!
+//! The commit is `git rev-parse HEAD` of the workspace, with `-dirty` when a file the binary
+//! is compiled from (the manifests, the lock file, a crate's `src/`, this directory) differs
+//! from it, and `unknown` outside a git checkout. The script reruns when any of those files
+//! or the checked-out commit changes, so the value is never that of an earlier build; edits
+//! elsewhere (configs, results, Python) do not change the binary and do not make it dirty.
+
+use std::path::Path;
+use std::process::Command;
+
+#[path = "libtorch.rs"]
+mod libtorch;
+
+/// What the binary is compiled from, relative to the workspace root: the crates it links
+/// (the workspace's members but `tests`), the manifests and the build scripts.
+const INPUTS: [&str; 10] = [
+    "Cargo.toml",
+    "Cargo.lock",
+    "build",
+    "cli/src",
+    "core/src",
+    "episode/src",
+    "baselines/src",
+    "tptf/src",
+    "sptptf/src",
+    "ravens_bridge/src",
+];
+
+fn git(root: &Path, args: &[&str]) -> Option<String> {
+    let out = Command::new("git").arg("-C").arg(root).args(args).output().ok()?;
+    out.status.success().then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
+}
+
+fn main() {
+    libtorch::link();
+    let manifest = std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR");
+    let root = Path::new(&manifest).parent().expect("cli/ lies in the workspace root");
+    for input in INPUTS {
+        println!("cargo:rerun-if-changed={}", root.join(input).display());
+    }
+    let commit = match git(root, &["rev-parse", "HEAD"]) {
+        Some(head) => {
+            // The checked-out commit moves with HEAD (a branch switch) or with the branch's
+            // ref (a commit on it); watch both.
+            if let Some(git_dir) = git(root, &["rev-parse", "--absolute-git-dir"]) {
+                let git_dir = Path::new(&git_dir);
+                let mut watched = vec![git_dir.join("HEAD"), git_dir.join("packed-refs")];
+                if let Some(branch) = git(root, &["symbolic-ref", "-q", "HEAD"]) {
+                    watched.push(git_dir.join(branch));
+                }
+                // A path that does not exist would rerun the script on every build.
+                for path in watched.iter().filter(|p| p.exists()) {
+                    println!("cargo:rerun-if-changed={}", path.display());
+                }
+            }
+            let mut status = vec!["status", "--porcelain", "--untracked-files=no", "--"];
+            status.extend(INPUTS);
+            let dirty = git(root, &status).is_some_and(|s| !s.is_empty());
+            if dirty {
+                format!("{head}-dirty")
+            } else {
+                head
+            }
+        }
+        None => "unknown".to_string(),
+    };
+    println!("cargo:rustc-env=TPTF_BUILD_COMMIT={commit}");
+}
