@@ -4,7 +4,8 @@
 * Demonstrations: `tptf demos` for N block-insertion train episodes into a fresh dataset root,
   with 1 and with 2 workers (episodes attempted per minute, as the command reports them).
 * Evaluation: `tptf eval` of one checkpoint of a finished run on N test episodes, with 1 and
-  with 2 workers (episodes per minute from the evaluation summary).
+  with 2 workers (episodes per minute from the evaluation summary), in three rounds of one
+  worker then two; the speed-up is the median of the rounds' ratios.
 * Heightmap fusion: the criterion median of `fusion/rust_fuse` (cargo bench -p ravens-bridge
   --bench fusion) and the numpy reference's median on the same recorded observation, in three
   alternating rounds; the speed-up is the median of the rounds' ratios.
@@ -50,13 +51,14 @@ def demos_rate(tmp, workers, n):
             "episodes_per_minute": float(m[3])}
 
 
-def eval_rate(tmp, run, workers, n):
-    """`tptf eval` of the last checkpoint of `run` (copied) on n test episodes: its rate."""
+def eval_rate(tmp, run, workers, n, tag):
+    """`tptf eval` of the last checkpoint of `run` (copied afresh under `tag`) on n test
+    episodes: its rate."""
     checkpoints = sorted((run / "checkpoints").glob("iter-*.json"))
     if not checkpoints:
         sys.exit(f"{run} has no checkpoint")
     last = checkpoints[-1].name[: -len(".json")]
-    copy = Path(tmp) / f"eval-w{workers}" / run.name
+    copy = Path(tmp) / f"eval-{tag}-w{workers}" / run.name
     (copy / "checkpoints").mkdir(parents=True)
     shutil.copy(run / "config.yaml", copy / "config.yaml")
     shutil.copy(run / "loss.csv", copy / "loss.csv")
@@ -67,6 +69,18 @@ def eval_rate(tmp, run, workers, n):
     (it, score), = summary["checkpoints"]
     return {"workers": workers, "episodes": score["episodes"], "checkpoint": it,
             "episodes_per_minute": summary["episodes_per_minute"]}
+
+
+def eval_rounds(tmp, run, n, rounds=3):
+    """Evaluation with 1 then 2 workers, `rounds` times: each round's rates and their ratio;
+    the speed-up is the median of the rounds' ratios (as for fusion, so that the machine's
+    drift between two measurements does not decide it)."""
+    per_round = []
+    for r in range(rounds):
+        one, two = (eval_rate(tmp, run, w, n, f"round{r}") for w in (1, 2))
+        per_round.append({"one_worker": one, "two_workers": two,
+                          "speedup": two["episodes_per_minute"] / one["episodes_per_minute"]})
+    return {"rounds": per_round, "speedup": statistics.median(r["speedup"] for r in per_round)}
 
 
 def fusion_times(rounds=3):
@@ -107,7 +121,7 @@ def main():
             "provenance": provenance(command=" ".join(["scripts/throughput.py", *sys.argv[1:]]),
                                      device="cpu"),
             "demos": [demos_rate(tmp, w, args.n) for w in (1, 2)],
-            "eval": [eval_rate(tmp, args.run.resolve(), w, args.n) for w in (1, 2)],
+            "eval": eval_rounds(tmp, args.run.resolve(), args.n),
             "fusion": fusion_times(),
         }
     write_json_atomic(args.out, report)
