@@ -24,7 +24,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from ravens_sim.provenance import provenance, write_json_atomic
+from ravens_sim.provenance import cpu_times, provenance, steal_fraction, write_json_atomic
 
 ROOT = Path(__file__).resolve().parent.parent
 TPTF = ROOT / "target" / "release" / "tptf"
@@ -116,6 +116,7 @@ def main():
                              "the key of `tptf machine --key`)")
     args = parser.parse_args()
     sh("cargo", "build", "--release", "-p", "tptf-cli")
+    before = cpu_times()
     with tempfile.TemporaryDirectory() as tmp:
         report = {
             "provenance": provenance(command=" ".join(["scripts/throughput.py", *sys.argv[1:]]),
@@ -124,6 +125,9 @@ def main():
             "eval": eval_rounds(tmp, args.run.resolve(), args.n),
             "fusion": fusion_times(),
         }
+    # The share of the machine's time the hypervisor stole while measuring: above a few
+    # percent the rates timed the host's other guests as much as this machine.
+    report["steal_fraction"] = steal_fraction(before, cpu_times())
     write_json_atomic(args.out, report)
     print(json.dumps(report, indent=2))
 

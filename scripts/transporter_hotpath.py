@@ -35,7 +35,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from ravens_sim.provenance import provenance, write_json_atomic
+from ravens_sim.provenance import cpu_times, provenance, steal_fraction, write_json_atomic
 
 ROOT = Path(__file__).resolve().parent.parent
 # The observation the project's `tptf bench` times: rows x columns (docs/benchmark.md §3).
@@ -206,8 +206,10 @@ def main():
     parser.add_argument("--out", type=Path, required=True, help="output JSON")
     args = parser.parse_args()
     ours, ours_prov = ours_seconds(args.ours)
+    before = cpu_times()
     eager = eager_step_seconds(args.iterations, base_width=64)
     rates = measured_rates()
+    stolen = steal_fraction(before, cpu_times())
     gflops = true_step_gflops()
     eager_median = statistics.median(eager)
     best_rate = max(rates.values())
@@ -217,6 +219,9 @@ def main():
         "what": "Transporter training step (paper size, 320x160, fp32, batch 1): ours against "
                 "eager PyTorch and against the floor (true-step FLOPs / best measured fp32 rate)",
         "eager_pytorch": {"seconds": eager, "median_s": eager_median, "torch": torch.__version__},
+        # The share of the machine's time the hypervisor stole while the eager steps and the
+        # rates were timed (ours: the rows' own steal_fraction in the bench report).
+        "steal_fraction": stolen,
         "ours": {"median_s": ours, "report": str(args.ours), "report_provenance": ours_prov},
         "rates": rates,
         "true_step_total_gflops": gflops,

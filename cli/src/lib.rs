@@ -1,6 +1,7 @@
 //! Library half of the `tptf` command: configs, provenance and the subcommands, so that
 //! integration tests can call them directly.
 
+pub mod bench;
 pub mod claims;
 pub mod commands;
 pub mod config;

@@ -76,6 +76,47 @@ pub fn flags_have_bf16(flags: &[String]) -> bool {
     flags.iter().any(|f| f == "avx512_bf16" || f == "amx_bf16")
 }
 
+/// This machine's CPU time so far, summed over its cores (`/proc/stat`'s `cpu` line, in clock
+/// ticks): every state, and the part the hypervisor gave to other guests while this one
+/// wanted to run ("steal"). On a shared VM, steal slows every wall-time measurement without
+/// showing in the process's own counters; [`CpuTimes::steal_fraction_since`] says how much.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CpuTimes {
+    /// All ticks (user, nice, system, idle, iowait, irq, softirq, steal).
+    pub total: u64,
+    /// Stolen ticks.
+    pub steal: u64,
+}
+
+impl CpuTimes {
+    /// The counters now; `None` where `/proc/stat` cannot be read (not Linux).
+    pub fn now() -> Option<Self> {
+        Self::parse(&std::fs::read_to_string("/proc/stat").ok()?)
+    }
+
+    /// The `cpu` line of a `/proc/stat` text.
+    pub fn parse(stat: &str) -> Option<Self> {
+        let line = stat.lines().find(|l| l.split_whitespace().next() == Some("cpu"))?;
+        let ticks: Vec<u64> = line
+            .split_whitespace()
+            .skip(1)
+            .take(8)
+            .map(|t| t.parse().ok())
+            .collect::<Option<_>>()?;
+        // user nice system idle iowait irq softirq steal (guest time is inside user).
+        let &[.., steal] = &ticks[..] else { return None };
+        (ticks.len() == 8).then(|| Self { total: ticks.iter().sum(), steal })
+    }
+
+    /// The share of the machine's time stolen between `earlier` and these counters (0 to 1;
+    /// `None` when no tick passed).
+    pub fn steal_fraction_since(&self, earlier: &Self) -> Option<f64> {
+        let total = self.total.checked_sub(earlier.total)?;
+        let steal = self.steal.checked_sub(earlier.steal)?;
+        (total > 0).then(|| steal as f64 / total as f64)
+    }
+}
+
 /// The name of a machine's result files (`results/bench/<machine>/`,
 /// `results/bridge/throughput-<machine>.json`): the CPU model, lower-case, without trademark
 /// signs and the words "processor" and "cpu" or the clock, its bfloat16 units (`-amx` for
@@ -175,6 +216,19 @@ mod tests {
             machine_key("Intel(R) Xeon(R) Processor", &flags(&["amx_bf16", "avx512_bf16"]), 2),
             "intel-xeon-amx-2c"
         );
+    }
+
+    #[test]
+    fn steal_is_read_from_the_cpu_line_of_proc_stat() {
+        let before = "cpu  100 0 50 800 10 0 5 35 0 0\ncpu0 50 0 25 400 5 0 2 18 0 0\n";
+        let after = "cpu  160 0 60 830 10 0 5 135 0 0\ncpu0 80 0 30 415 5 0 2 68 0 0\n";
+        let (a, b) = (CpuTimes::parse(before).unwrap(), CpuTimes::parse(after).unwrap());
+        assert_eq!(a, CpuTimes { total: 1000, steal: 35 });
+        // 200 ticks passed, 100 of them stolen.
+        assert_eq!(b.steal_fraction_since(&a), Some(0.5));
+        assert_eq!(a.steal_fraction_since(&a), None);
+        assert_eq!(CpuTimes::parse("cpu0 1 2 3\n"), None);
+        assert!(CpuTimes::now().is_some(), "this project runs on Linux");
     }
 
     #[test]

@@ -31,7 +31,8 @@ seed: 0
 workers: 2
 cost:
   # `make bench BENCH_SCALE=cpu` on a quiet 2-core machine: the fp32 batch-1 step of every
-  # model as this scale builds it, on two torch threads (how `make reproduce SCALE=cpu` runs).
-  step_iterations: results/bench/amd-epyc-2c/iterations-cpu.json
+  # model as this scale builds it (two head stages for the TpTf family), on two torch threads
+  # (how `make reproduce SCALE=cpu` runs). amd-epyc-2c/iterations-cpu.json is older: one stage.
+  step_iterations: results/bench/amd-epyc-bf16-2c/iterations-cpu.json
   step_runs: "results/grid/cpu/cpu-{model}-block-insertion-10"
   episode_runs: "results/grid/cpu/cpu-{model}-block-insertion-10"

@@ -4,14 +4,15 @@
 //! the median of the timed ones. On a CPU without bf16 units, bf16 is timed at batch 1 only
 //! (emulated, and a batch runs its samples in turn; the report says so). The report (with the CPU's flags, the device and the torch
 //! threads in its provenance) is rewritten after every row, so an interrupted bench keeps what
-//! it measured; `tptf grid plan` reads a GPU report as the paper scale's step time.
+//! it measured; `tptf grid plan` reads a GPU report as the paper scale's step time. The
+//! report's format is [`crate::bench`].
 
+use crate::bench::{median, Report, Row, STEAL_WARNING};
 use crate::experiment::{DeviceChoice, PrecisionArg};
 use crate::grid::{self, ScaleSpec};
-use crate::provenance::Provenance;
+use crate::provenance::{CpuTimes, Provenance};
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use tptf_core::decode::Labels;
@@ -53,55 +54,6 @@ pub struct Args {
     /// The report (JSON), rewritten atomically after every row.
     #[arg(long)]
     pub out: PathBuf,
-}
-
-/// One model, precision and batch size.
-#[derive(Debug, Clone, Serialize)]
-pub struct Row {
-    /// Model name.
-    pub model: String,
-    /// `fp32` or `bf16`.
-    pub precision: &'static str,
-    /// Samples per iteration.
-    pub batch: usize,
-    /// Wall time of each timed iteration, seconds.
-    pub seconds: Vec<f64>,
-    /// Their median.
-    pub median_s: f64,
-    /// `batch / median_s`.
-    pub samples_per_s: f64,
-}
-
-/// The report of `tptf bench`.
-#[derive(Debug, Clone, Serialize)]
-pub struct Report {
-    /// What was timed.
-    pub what: String,
-    /// The scale whose model sizes were timed.
-    pub scale: String,
-    /// Observation rows.
-    pub height: i64,
-    /// Observation columns.
-    pub width: i64,
-    /// Whether the CPU has bf16 units (AVX512-BF16 or AMX); bf16 is emulated without them.
-    pub cpu_bf16: bool,
-    /// Every row measured so far.
-    pub rows: Vec<Row>,
-    /// Rows not measured, and why.
-    pub skipped: Vec<String>,
-    /// Where and how.
-    pub provenance: Provenance,
-}
-
-fn median(values: &[f64]) -> f64 {
-    let mut v = values.to_vec();
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        (v[n / 2 - 1] + v[n / 2]) / 2.0
-    }
 }
 
 /// The model configs the grid trains at `scale`.
@@ -187,7 +139,11 @@ pub fn run(args: &Args) -> Result<Report> {
                     observations.iter().zip(&labels).map(|(o, l)| (o.shallow_clone(), l)).collect();
                 let _precision = autocast(precision);
                 let mut seconds = Vec::with_capacity(args.iterations);
+                let mut cpu_before = None;
                 for i in 0..=args.iterations {
+                    if i == 1 {
+                        cpu_before = CpuTimes::now();
+                    }
                     let t = Instant::now();
                     train::train_batch_step(model.as_ref(), &mut opt, &batch)?;
                     if i > 0 {
@@ -195,13 +151,28 @@ pub fn run(args: &Args) -> Result<Report> {
                     }
                 }
                 let median_s = median(&seconds);
+                let steal_fraction = cpu_before
+                    .zip(CpuTimes::now())
+                    .and_then(|(before, after)| after.steal_fraction_since(&before));
+                if let Some(f) = steal_fraction.filter(|&f| f > STEAL_WARNING) {
+                    bar.suspend(|| {
+                        eprintln!(
+                            "warning: {} {} batch {b}: {:.0}% of the CPU time was stolen by the \
+                             hypervisor while timing; rerun on a quiet host",
+                            cfg.name(),
+                            precision.name(),
+                            100.0 * f
+                        )
+                    });
+                }
                 report.rows.push(Row {
                     model: cfg.name().to_string(),
-                    precision: precision.name(),
+                    precision: precision.name().to_string(),
                     batch: b,
                     seconds,
                     median_s,
                     samples_per_s: b as f64 / median_s,
+                    steal_fraction,
                 });
                 write_atomic(&args.out, serde_json::to_string_pretty(&report)?.as_bytes())?;
                 bar.inc(1);
@@ -212,20 +183,4 @@ pub fn run(args: &Args) -> Result<Report> {
     // Rows skipped after the last measured one are recorded too.
     write_atomic(&args.out, serde_json::to_string_pretty(&report)?.as_bytes())?;
     Ok(report)
-}
-
-impl Report {
-    /// Prints the rows as a table.
-    pub fn print(&self) {
-        println!(
-            "{:<12} {:>5} {:>6} {:>12} {:>10}",
-            "model", "prec", "batch", "s/iteration", "samples/s"
-        );
-        for r in &self.rows {
-            println!(
-                "{:<12} {:>5} {:>6} {:>12.3} {:>10.2}",
-                r.model, r.precision, r.batch, r.median_s, r.samples_per_s
-            );
-        }
-    }
 }

@@ -211,18 +211,10 @@ fn bench_step(path: &Path, name: &str, model: &str) -> Option<(f64, String)> {
 
 /// Seconds per training iteration from a `tptf bench` report: the model's fp32 row at batch 1.
 fn bench_report_step(path: &Path, model: &str) -> Option<(f64, String)> {
-    let text = std::fs::read_to_string(path).ok()?;
-    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
-    let row = v["rows"].as_array()?.iter().find(|r| {
-        r["model"] == model && r["precision"] == "fp32" && r["batch"].as_u64() == Some(1)
-    })?;
-    let s = row["median_s"].as_f64()?;
-    let p = &v["provenance"];
-    let on = format!(
-        "device {}, {}",
-        p["device"].as_str().unwrap_or("unknown"),
-        p["cpu"].as_str().unwrap_or("unknown CPU")
-    );
+    let report = crate::bench::Report::read(path).ok()?;
+    let s = report.row(model, "fp32", 1)?.median_s;
+    let p = &report.provenance;
+    let on = format!("device {}, {}", p.device, p.cpu);
     Some((s, format!("{model}: {s:.3} s/iteration, tptf bench in {} ({on})", path.display())))
 }
 

@@ -15,7 +15,7 @@ pub struct Args {
     /// The configs directory (holding `tables/`).
     #[arg(long, default_value = "configs")]
     pub configs: PathBuf,
-    /// The results directory (holding `grid/<scale>/` and `complexity/`).
+    /// The results directory (holding `grid/<scale>/`, `complexity/` and `bench/`).
     #[arg(long, default_value = "results")]
     pub results: PathBuf,
     /// Where the tables go.
@@ -119,6 +119,14 @@ pub fn run(args: &Args) -> Result<()> {
                 png.display()
             ));
         }
+    }
+    let bench = crate::bench::find_reports(&args.results.join("bench"))?;
+    if let Some(md) = crate::bench::render_speed(&bench) {
+        outputs.push((args.out.join("speed.md"), md.into_bytes()));
+        index.push_str(
+            "\nTraining speed per machine, model, precision and batch, bf16 beside fp32 (from \
+             `make bench`): [speed.md](speed.md).\n",
+        );
     }
     let viz = viz_figures(&args.results.join("viz"))?;
     if !viz.is_empty() {

@@ -5,8 +5,9 @@ cached asset) is written with `write_atomic`: a reader, a concurrent writer
 or an interrupted run never sees a partial file.
 
 `provenance()` says where a result came from. Its keys are those of the Rust
-side's `Provenance` struct (`cli/src/provenance.rs`), so that every result
-file in `results/` carries the same record:
+side's `Provenance` struct (`cli/src/provenance.rs`; the `tptf` binary adds
+`build_commit`, the commit it was built from), so that every result file in
+`results/` carries the same record:
 
     commit         `git rev-parse HEAD` of the repository holding this package,
                    with "-dirty" when tracked files have uncommitted changes;
@@ -35,6 +36,8 @@ from typing import Any
 
 #: Where Linux describes the CPU.
 CPUINFO = Path("/proc/cpuinfo")
+#: Where Linux counts the machine's CPU time.
+PROC_STAT = Path("/proc/stat")
 #: Permissions of a file made by `write_atomic` (mkstemp would leave 0600).
 FILE_MODE = 0o644
 
@@ -148,6 +151,36 @@ def cpu_model_and_flags(cpuinfo: Path = CPUINFO) -> tuple[str, list[str]]:
             present = set(value.split())
             flags = sorted(present)
     return model, flags
+
+
+def cpu_times(stat: Path = PROC_STAT) -> tuple[int, int] | None:
+    """The machine's CPU time so far, summed over its cores, in clock ticks.
+
+    The `cpu` line of /proc/stat, as the Rust side's `CpuTimes` reads it: on a
+    shared VM the hypervisor's "steal" slows every wall-time measurement without
+    showing in the process's own counters.
+
+    Returns:
+        (all ticks: user, nice, system, idle, iowait, irq, softirq, steal;
+        the stolen ones), or None where the file cannot be read or parsed.
+    """
+    try:
+        line = next(row for row in stat.read_text().splitlines() if row.split()[:1] == ["cpu"])
+        ticks = [int(t) for t in line.split()[1:9]]
+    except (OSError, StopIteration, ValueError):
+        return None
+    return (sum(ticks), ticks[7]) if len(ticks) == 8 else None
+
+
+def steal_fraction(before: tuple[int, int] | None,
+                   after: tuple[int, int] | None) -> float | None:
+    """The share (0 to 1) of the machine's time stolen between two `cpu_times()`.
+
+    None when either is unknown or no tick passed.
+    """
+    if before is None or after is None or after[0] <= before[0]:
+        return None
+    return (after[1] - before[1]) / (after[0] - before[0])
 
 
 def utc_now() -> str:

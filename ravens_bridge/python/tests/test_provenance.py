@@ -118,3 +118,18 @@ def test_cpu_model_and_all_flags_of_the_first_processor_come_from_cpuinfo(tmp_pa
         "Test CPU @ 2GHz",
         ["amx_tile", "avx2", "avx512_bf16", "avx512bw", "avx512f", "fma", "fpu", "sse2"])
     assert prov.cpu_model_and_flags(tmp_path / "missing") == ("unknown", [])
+
+
+def test_steal_is_the_stolen_share_of_the_ticks_between_two_readings(tmp_path):
+    stat = tmp_path / "stat"
+    stat.write_text("cpu  100 0 50 800 10 0 5 35 0 0\ncpu0 50 0 25 400 5 0 2 18 0 0\n")
+    before = prov.cpu_times(stat)
+    assert before == (1000, 35)
+    stat.write_text("cpu  160 0 60 830 10 0 5 135 0 0\n")
+    # 200 ticks passed, 100 of them stolen.
+    assert prov.steal_fraction(before, prov.cpu_times(stat)) == 0.5
+    assert prov.steal_fraction(before, before) is None
+    assert prov.steal_fraction(None, before) is None
+    stat.write_text("cpu0 1 2 3\n")
+    assert prov.cpu_times(stat) is None
+    assert prov.cpu_times(tmp_path / "absent") is None
