@@ -35,4 +35,7 @@ cost:
   # (how `make reproduce SCALE=cpu` runs). amd-epyc-2c/iterations-cpu.json is older: one stage.
   step_iterations: results/bench/amd-epyc-bf16-2c/iterations-cpu.json
   step_runs: "results/grid/cpu/cpu-{model}-block-insertion-10"
-  episode_runs: "results/grid/cpu/cpu-{model}-block-insertion-10"
+  # Evaluation episodes per task: each model's run of the task, else the other models' mean,
+  # else the oracle's (a lower bound) until some model has run the task.
+  episode_runs: "results/grid/cpu/cpu-{model}-{task}-10"
+  episode_oracle: "results/ravens/oracle/{task}.json"

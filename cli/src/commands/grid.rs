@@ -218,9 +218,11 @@ fn bench_report_step(path: &Path, model: &str) -> Option<(f64, String)> {
     Some((s, format!("{model}: {s:.3} s/iteration, tptf bench in {} ({on})", path.display())))
 }
 
-/// Seconds per evaluation episode of an exported run (its `eval/iter-*.json` wall times).
-fn measured_episode(template: &str, model: &str) -> Option<(f64, String)> {
-    let dir = PathBuf::from(template.replace("{model}", model)).join("eval");
+/// Seconds per evaluation episode of an exported run (its `eval/iter-*.json` wall times):
+/// the run of `model` on `task` that `template` names, with its seconds and episodes.
+fn measured_episode(template: &str, model: &str, task: &str) -> Option<(f64, usize, PathBuf)> {
+    let dir =
+        PathBuf::from(template.replace("{model}", model).replace("{task}", task)).join("eval");
     let (mut seconds, mut episodes) = (0.0, 0usize);
     for entry in std::fs::read_dir(&dir).ok()? {
         let path = entry.ok()?.path();
@@ -233,16 +235,57 @@ fn measured_episode(template: &str, model: &str) -> Option<(f64, String)> {
         seconds += v["seconds"].as_f64()?;
         episodes += v["episodes"].as_array()?.len();
     }
-    (episodes > 0).then(|| {
-        let s = seconds / episodes as f64;
-        (
+    (episodes > 0).then(|| (seconds / episodes as f64, episodes, dir))
+}
+
+/// Seconds per oracle episode of `task` from its report (`template`, `{task}` replaced).
+fn oracle_episode(template: &str, task: &str) -> Option<(f64, PathBuf)> {
+    let path = PathBuf::from(template.replace("{task}", task));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).ok()?).ok()?;
+    Some((v["summary"]["mean_time_per_episode"]["total"].as_f64()?, path))
+}
+
+/// Seconds per evaluation episode of `model` on `task`, and where it comes from (see
+/// [`grid::CostSource::episode_runs`]): the model's own run of the task, else the mean of the
+/// other models' runs of it, else the oracle's episodes.
+fn episode_cost(c: &grid::CostSource, model: &str, task: &str) -> Option<(f64, String)> {
+    if let Some((s, n, dir)) = measured_episode(&c.episode_runs, model, task) {
+        return Some((
             s,
             format!(
-                "{model}: {s:.2} s/evaluation episode, {} ({episodes} episodes)",
+                "{model} on {task}: {s:.2} s/evaluation episode, {} ({n} episodes)",
                 dir.display()
             ),
-        )
-    })
+        ));
+    }
+    let others: Vec<(f64, String)> = crate::config::MODEL_NAMES
+        .iter()
+        .filter(|m| **m != model)
+        .filter_map(|m| {
+            measured_episode(&c.episode_runs, m, task).map(|(s, _, _)| (s, m.to_string()))
+        })
+        .collect();
+    if c.episode_runs.contains("{task}") && !others.is_empty() {
+        let s = others.iter().map(|(s, _)| s).sum::<f64>() / others.len() as f64;
+        let names: Vec<&str> = others.iter().map(|(_, m)| m.as_str()).collect();
+        return Some((
+            s,
+            format!(
+                "{model} on {task}: {s:.2} s/evaluation episode, the mean of the runs of {} on it \
+                 (none of its own yet)",
+                names.join(", ")
+            ),
+        ));
+    }
+    let (s, path) = oracle_episode(c.episode_oracle.as_deref()?, task)?;
+    Some((
+        s,
+        format!(
+            "{model} on {task}: {s:.2} s/evaluation episode, the oracle's in {} (no run of the task \
+             yet; a lower bound: a failing policy takes more steps)",
+            path.display()
+        ),
+    ))
 }
 
 fn provenance_cpu(run_json: &Path) -> String {
@@ -281,17 +324,27 @@ pub fn make_plan(g: &Grid) -> Plan {
                 })
             })
             .to_owned();
-        let episode = episode_of
-            .entry(key.model.clone())
-            .or_insert_with(|| {
-                measured_episode(&cost?.episode_runs, &key.model).map(|(s, why)| {
-                    basis.push(why);
-                    s
-                })
-            })
-            .to_owned();
         let checkpoints = checkpoint::schedule(cfg.train.iterations, cfg.train.interval).len();
-        let eval_episodes = checkpoints * cfg.eval.episodes * cfg.tasks().len();
+        let per_task = checkpoints * cfg.eval.episodes;
+        let eval_episodes = per_task * cfg.tasks().len();
+        // Every task's episodes at that task's cost: a multi-step task's take several times a
+        // one-step task's.
+        let eval_seconds = cfg
+            .tasks()
+            .iter()
+            .map(|task| {
+                let s = episode_of
+                    .entry((key.model.clone(), task.clone()))
+                    .or_insert_with(|| {
+                        episode_cost(cost?, &key.model, task).map(|(s, why)| {
+                            basis.push(why);
+                            s
+                        })
+                    })
+                    .to_owned();
+                s.map(|s| s * per_task as f64)
+            })
+            .sum::<Option<f64>>();
         runs.push(PlannedRun {
             name: cfg.name.clone(),
             model: key.model.clone(),
@@ -306,7 +359,7 @@ pub fn make_plan(g: &Grid) -> Plan {
             checkpoints,
             eval_episodes,
             train_seconds: step.map(|s| s * cfg.train.iterations as f64),
-            eval_seconds: episode.map(|s| s * eval_episodes as f64),
+            eval_seconds,
         });
     }
     let hours = runs
@@ -495,4 +548,58 @@ fn run_local(g: &Grid, jobs: usize) -> Result<()> {
     }
     println!("{} runs finished; results in {}", g.runs.len(), g.results_dir.display());
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An exported run's evaluation: `checkpoints` files of `episodes` episodes taking `seconds`.
+    fn fake_eval(dir: &Path, checkpoints: usize, episodes: usize, seconds: f64) {
+        std::fs::create_dir_all(dir.join("eval")).unwrap();
+        for k in 0..checkpoints {
+            let v = serde_json::json!({
+                "iteration": k,
+                "seconds": seconds,
+                "episodes": vec![serde_json::json!({}); episodes],
+            });
+            std::fs::write(dir.join(format!("eval/iter-{k:06}.json")), v.to_string()).unwrap();
+        }
+    }
+
+    #[test]
+    fn an_episode_costs_its_own_run_else_the_other_models_mean_else_the_oracles() {
+        let dir = std::env::temp_dir().join(format!("tptf-episode-cost-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        // tptf's and sptptf's block-insertion runs: 2 s and 4 s per episode.
+        fake_eval(&dir.join("tptf-block-insertion"), 2, 10, 20.0);
+        fake_eval(&dir.join("sptptf-block-insertion"), 1, 5, 20.0);
+        std::fs::write(
+            dir.join("oracle-towers-of-hanoi.json"),
+            r#"{"summary": {"mean_time_per_episode": {"total": 11.5}}}"#,
+        )
+        .unwrap();
+        let c = grid::CostSource {
+            step_iterations: None,
+            step_runs: None,
+            step_bench: None,
+            bench_names: Default::default(),
+            episode_runs: format!("{}/{{model}}-{{task}}", dir.display()),
+            episode_oracle: Some(format!("{}/oracle-{{task}}.json", dir.display())),
+        };
+        let cost = |model, task| episode_cost(&c, model, task).map(|(s, _)| s);
+        assert_eq!(cost("tptf", "block-insertion"), Some(2.0));
+        assert_eq!(cost("sptptf", "block-insertion"), Some(4.0));
+        // No run of its own: the mean of the models that ran the task.
+        let (s, why) = episode_cost(&c, "transporter", "block-insertion").unwrap();
+        assert_eq!(s, 3.0);
+        assert!(why.contains("mean of the runs of tptf, sptptf"), "{why}");
+        // No model ran the task: the oracle's episodes, flagged as a lower bound.
+        let (s, why) = episode_cost(&c, "tptf", "towers-of-hanoi").unwrap();
+        assert_eq!(s, 11.5);
+        assert!(why.contains("lower bound"), "{why}");
+        // Neither a run nor an oracle report: unknown.
+        assert_eq!(cost("tptf", "align-box-corner"), None);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

@@ -187,9 +187,16 @@ pub struct CostSource {
     /// The `group/bench` name of each model in `step_bench`.
     #[serde(default)]
     pub bench_names: BTreeMap<String, String>,
-    /// Seconds per evaluation episode: an exported run per model (`{model}` replaced), from its
-    /// `eval/iter-*.json` wall times.
+    /// Seconds per evaluation episode: an exported run per model and task (`{model}` and
+    /// `{task}` replaced; a template without `{task}` serves every task), from its
+    /// `eval/iter-*.json` wall times. A task the model has no run of takes the mean over the
+    /// other models' runs of it: the simulator, not the policy, takes most of an episode.
     pub episode_runs: String,
+    /// Seconds per evaluation episode of a task no model has a run of yet: the oracle's
+    /// report of it (`{task}` replaced; `python -m ravens_sim oracle --json`), its mean wall
+    /// time per episode. A lower bound: a policy that fails takes more steps than the oracle.
+    #[serde(default)]
+    pub episode_oracle: Option<String>,
 }
 
 impl ScaleSpec {
