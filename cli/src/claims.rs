@@ -692,6 +692,8 @@ fn cost_section(cells: &mut Cells<'_>, settings: &[Setting]) -> Result<String> {
     let mut rows = String::new();
     let mut cpus = std::collections::BTreeSet::new();
     let mut total = (0.0, 0.0, 0usize);
+    // Training seconds with a steal record, and the stolen part of them, over every run.
+    let mut steal = (0.0, 0.0);
     for model in MODELS {
         let mut cols = Vec::new();
         let mut sum = (0.0, 0.0, 0usize);
@@ -710,6 +712,7 @@ fn cost_section(cells: &mut Cells<'_>, settings: &[Setting]) -> Result<String> {
                     sum.0 += c.train_seconds / 3600.0;
                     sum.1 += c.eval_seconds / 3600.0;
                     sum.2 += 1;
+                    steal = (steal.0 + c.steal_recorded_seconds, steal.1 + c.stolen_seconds);
                     cpus.extend(c.cpus);
                 }
             }
@@ -729,11 +732,22 @@ fn cost_section(cells: &mut Cells<'_>, settings: &[Setting]) -> Result<String> {
         return Ok(String::new());
     }
     let heads: Vec<String> = settings.iter().map(|s| short(&s.label())).collect();
+    let stolen = if steal.0 > 0.0 {
+        format!(
+            " Of the {:.2} training hours whose loss logs record the hypervisor's steal, {:.2} \
+             ({:.0}%) were stolen: on a shared VM those hours measure the host's other guests.",
+            steal.0 / 3600.0,
+            steal.1 / 3600.0,
+            100.0 * steal.1 / steal.0
+        )
+    } else {
+        String::new()
+    };
     Ok(format!(
         "\n## What the runs cost\n\nHours of the machine that ran each run (every run used all \
          of its cores), from the runs' own files: the loss log's per-iteration times of the \
          iterations kept (over every call that trained the run) and every checkpoint \
-         evaluation's time. Per setting: hours (runs exported). CPUs: {}.\n\n\
+         evaluation's time. Per setting: hours (runs exported). CPUs: {}.{stolen}\n\n\
          | model | {} | training h | evaluation h | total h (runs) |\n|---|{}---|---|---|\n{rows}\
          | all | {} | {:.2} | {:.2} | {:.2} ({}) |\n",
         cpus.into_iter().collect::<Vec<_>>().join("; "),

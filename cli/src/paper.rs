@@ -194,6 +194,12 @@ pub struct RunCost {
     pub eval_seconds: f64,
     /// The CPUs that ran it.
     pub cpus: std::collections::BTreeSet<String>,
+    /// Training seconds that the loss log's steal records cover
+    /// ([`crate::commands::train::steal_comment`]; none in logs written before them).
+    pub steal_recorded_seconds: f64,
+    /// The part of those seconds the hypervisor stole: each checkpoint interval's seconds times
+    /// its recorded share. Wall time on a busy host overstates the machine's work by this.
+    pub stolen_seconds: f64,
 }
 
 /// The exported runs found under `results/grid/<scale>/`, read once.
@@ -289,8 +295,12 @@ impl Results {
         let text = std::fs::read_to_string(&path)
             .with_context(|| format!("reading {}", path.display()))?;
         let mut seconds_column = None;
+        let mut steal = Vec::new();
+        let mut seconds_of = std::collections::BTreeMap::new();
         for line in text.lines() {
-            if let Some(comment) = line.strip_prefix('#') {
+            if let Some(record) = crate::commands::train::parse_steal_comment(line) {
+                steal.push(record);
+            } else if let Some(comment) = line.strip_prefix('#') {
                 // `# tptf train from iteration N: commit C, host H, cpu CPU (K cores, …` or an
                 // export's `# loss log of the run in run.json: commit C, host H, cpu CPU; …`.
                 if let Some((_, rest)) = comment.split_once(", cpu ") {
@@ -303,10 +313,19 @@ impl Results {
                 seconds_column = line.split(',').position(|c| c == "seconds");
             } else if let Some(col) = seconds_column {
                 let field = line.split(',').nth(col).unwrap_or_default();
-                cost.train_seconds += field.parse::<f64>().with_context(|| {
+                let seconds = field.parse::<f64>().with_context(|| {
                     format!("{}: seconds {field:?} of row {line:?}", path.display())
                 })?;
+                cost.train_seconds += seconds;
+                if let Some(it) = line.split(',').next().and_then(|i| i.parse::<u64>().ok()) {
+                    seconds_of.insert(it, seconds);
+                }
             }
+        }
+        for (first, last, fraction) in steal {
+            let covered: f64 = seconds_of.range(first..=last).map(|(_, s)| s).sum();
+            cost.steal_recorded_seconds += covered;
+            cost.stolen_seconds += fraction * covered;
         }
         if seconds_column.is_none() {
             anyhow::bail!("{}: no header row with a `seconds` column", path.display());

@@ -394,3 +394,40 @@ fn a_claim_is_pending_until_its_runs_exist_and_then_decided_by_its_interval() {
     check("must hold the other variant");
     std::fs::remove_dir_all(&root).unwrap();
 }
+
+#[test]
+fn a_runs_cost_counts_the_stolen_share_of_each_interval_its_loss_log_records() {
+    let root = std::env::temp_dir().join(format!("tptf-paper-steal-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&root);
+    let checkpoints = [(1, vec![100.0]), (2, vec![100.0]), (3, vec![100.0]), (4, vec![100.0])];
+    fake_run_with(&root, "cpu", "tptf", "block-insertion", 10, &checkpoints, |_| {});
+    let dir = root.join("grid/cpu/cpu-tptf-block-insertion-10");
+    // Iterations 1-2 with half the machine's time stolen, 3-4 with none, as `tptf train`
+    // writes them at its checkpoints (a resumed call's records sit above the header).
+    use tptf_cli::commands::train::steal_comment;
+    let loss = format!(
+        "# tptf train from iteration 0: commit c, host h, cpu Test(R) CPU (2 cores, 2 torch \
+         threads), device cpu, precision fp32, t; config: config.yaml\n{}\n\
+         iteration,pick_loss,place_loss,seconds\n1,1.0,1.0,100.0\n2,1.0,1.0,300.0\n{}\n\
+         3,1.0,1.0,50.0\n4,1.0,1.0,50.0\n",
+        steal_comment(1, 2, 0.5),
+        steal_comment(3, 4, 0.0),
+    );
+    write_atomic(&dir.join("loss.csv"), loss.as_bytes()).unwrap();
+    assert_eq!(
+        tptf_cli::commands::train::parse_steal_comment(&steal_comment(3, 4, 0.125)),
+        Some((3, 4, 0.125))
+    );
+    let key = RunKey {
+        model: "tptf".into(),
+        family: Family::SingleTask { task: "block-insertion".into() },
+        demos: 10,
+    };
+    let mut results = Results::new(&root.join("grid"));
+    let cost = results.cost_at(tptf_cli::experiment::Scale::Cpu, &key).unwrap().unwrap();
+    assert_eq!(cost.train_seconds, 500.0);
+    assert_eq!(cost.steal_recorded_seconds, 500.0);
+    // Half of iterations 1-2's 400 s.
+    assert_eq!(cost.stolen_seconds, 200.0);
+    std::fs::remove_dir_all(&root).unwrap();
+}

@@ -56,6 +56,11 @@ fn smoke_config_runs_demos_train_and_eval_end_to_end() {
     let losses = std::fs::read_to_string(run.join("loss.csv")).unwrap();
     assert!(losses.starts_with("# tptf train from iteration 0: commit "), "{losses}");
     assert_eq!(losses.lines().filter(|l| !l.starts_with('#')).count(), 5, "{losses}");
+    // Each checkpoint records the CPU time the hypervisor stole over its iterations.
+    let steal: Vec<_> =
+        losses.lines().filter_map(tptf_cli::commands::train::parse_steal_comment).collect();
+    assert_eq!(steal.iter().map(|&(a, b, _)| (a, b)).collect::<Vec<_>>(), [(1, 2), (3, 4)]);
+    assert!(steal.iter().all(|&(_, _, f)| (0.0..=1.0).contains(&f)), "{losses}");
     for it in [2, 4] {
         for ext in ["safetensors", "adam.safetensors", "json"] {
             assert!(run.join(format!("checkpoints/iter-{it:06}.{ext}")).exists(), "{it} {ext}");
@@ -480,7 +485,7 @@ fn the_device_comes_from_the_config_or_the_flag_and_a_run_resumes_on_another_dev
     run_ok(&mut train(&["--device", "auto"]));
     let log = std::fs::read_to_string(run.join("loss.csv")).unwrap();
     let expected = if tch::Cuda::is_available() { "device cuda" } else { "device cpu" };
-    let last_call = log.lines().rfind(|l| l.starts_with('#')).unwrap();
+    let last_call = log.lines().rfind(|l| l.starts_with("# tptf train from")).unwrap();
     assert!(last_call.contains(expected), "the resumed call's device: {log}");
     // A config's `device:` field is read, and a run directory does not belong to one device.
     let text = std::fs::read_to_string(&config)

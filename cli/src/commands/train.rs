@@ -14,10 +14,13 @@
 //! initial weights.
 //!
 //! The loss log `loss.csv` has the columns `iteration,pick_loss,place_loss,seconds`; a
-//! multi-task run's has `iteration,task,pick_loss,place_loss,seconds`.
+//! multi-task run's has `iteration,task,pick_loss,place_loss,seconds`. At every checkpoint a
+//! comment ([`steal_comment`]) records the share of the machine's CPU time the hypervisor
+//! stole since the previous one: on a shared VM the `seconds` are wall time, not the
+//! machine's work.
 
 use crate::experiment::ExperimentConfig;
-use crate::provenance::Provenance;
+use crate::provenance::{CpuTimes, Provenance};
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
@@ -101,6 +104,26 @@ pub struct Report {
 pub const LOSS_HEADER: &str = "iteration,pick_loss,place_loss,seconds";
 /// The loss log's header of a multi-task run.
 pub const MULTI_TASK_LOSS_HEADER: &str = "iteration,task,pick_loss,place_loss,seconds";
+
+/// The loss log's comment at a checkpoint: the share of the machine's CPU time stolen by the
+/// hypervisor ([`CpuTimes`]) while iterations `first..=last` trained, e.g.
+/// `# cpu steal over iterations 1-250: 12.5% of the machine's time`.
+pub fn steal_comment(first: u64, last: u64, fraction: f64) -> String {
+    format!(
+        "# cpu steal over iterations {first}-{last}: {:.1}% of the machine's time",
+        100.0 * fraction
+    )
+}
+
+/// The iterations and stolen share (0 to 1) of a [`steal_comment`] line; `None` for any other
+/// line.
+pub fn parse_steal_comment(line: &str) -> Option<(u64, u64, f64)> {
+    let rest = line.strip_prefix("# cpu steal over iterations ")?;
+    let (range, rest) = rest.split_once(": ")?;
+    let (first, last) = range.split_once('-')?;
+    let percent = rest.strip_suffix("% of the machine's time")?;
+    Some((first.parse().ok()?, last.parse().ok()?, percent.parse::<f64>().ok()? / 100.0))
+}
 
 /// The episode sampler of a run and its checkpointed state.
 enum Sampler {
@@ -215,6 +238,8 @@ pub fn train(cfg: &ExperimentConfig, quiet: bool) -> Result<Report> {
     bar.reset_eta();
     let began = Instant::now();
     let (mut pick_sum, mut place_sum, mut since) = (0.0, 0.0, 0u64);
+    // The CPU counters at the first iteration since the last checkpoint (steal_comment).
+    let mut steal_from = (start + 1, CpuTimes::now());
     for it in start + 1..=total {
         let t = Instant::now();
         // A batch of `batch_size` draws, each episode then its sample, in the order a batch of
@@ -276,6 +301,17 @@ pub fn train(cfg: &ExperimentConfig, quiet: bool) -> Result<Report> {
             };
             agent.save_checkpoint(&CheckpointPaths::new(&run_dir, it), &state)?;
             (pick_sum, place_sum, since) = (0.0, 0.0, 0);
+            let now = CpuTimes::now();
+            // No tick passed (a very short interval): nothing was stolen.
+            let stolen = steal_from.1.zip(now).map(|(a, b)| b.steal_fraction_since(&a));
+            if let Some(f) = stolen.map(|f| f.unwrap_or(0.0)) {
+                writeln!(log, "{}", steal_comment(steal_from.0, it, f))
+                    .and_then(|()| log.flush())
+                    .with_context(|| {
+                        format!("appending to {}", run_dir.join("loss.csv").display())
+                    })?;
+            }
+            steal_from = (it + 1, now);
         }
     }
     bar.finish_and_clear();
@@ -322,7 +358,14 @@ fn open_loss_log(
     if path.exists() {
         let text =
             std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        comments.extend(text.lines().filter(|l| l.starts_with('#')).map(str::to_string));
+        // A steal record of iterations past `keep` (a newer checkpoint that did not survive)
+        // goes with their rows.
+        comments.extend(
+            text.lines()
+                .filter(|l| l.starts_with('#'))
+                .filter(|l| parse_steal_comment(l).is_none_or(|(_, last, _)| last <= keep))
+                .map(str::to_string),
+        );
         rows.extend(
             text.lines()
                 .skip(1)
@@ -354,4 +397,39 @@ fn open_loss_log(
         .append(true)
         .open(path)
         .with_context(|| format!("opening {}", path.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_resumed_loss_log_drops_the_rows_and_steal_records_past_its_checkpoint() {
+        let dir = std::env::temp_dir().join(format!("tptf-loss-log-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("loss.csv");
+        // Checkpoints at 2 and 4 were written, but the run resumes from 2 (4 was damaged).
+        let log = format!(
+            "# tptf train from iteration 0: commit c\n{LOSS_HEADER}\n1,1,1,0.5\n2,1,1,0.5\n{}\n\
+             3,1,1,0.5\n4,1,1,0.5\n{}\n",
+            steal_comment(1, 2, 0.25),
+            steal_comment(3, 4, 0.5),
+        );
+        std::fs::write(&path, log).unwrap();
+        drop(open_loss_log(&path, LOSS_HEADER, 2, tch::Device::Cpu, Default::default()).unwrap());
+        let text = std::fs::read_to_string(&path).unwrap();
+        let steal: Vec<_> = text.lines().filter_map(parse_steal_comment).collect();
+        assert_eq!(steal, [(1, 2, 0.25)], "{text}");
+        let rows: Vec<&str> = text.lines().filter(|l| !l.starts_with('#')).skip(1).collect();
+        assert_eq!(rows, ["1,1,1,0.5", "2,1,1,0.5"]);
+        assert_eq!(text.lines().filter(|l| l.starts_with("# tptf train from")).count(), 2);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_steal_comment_reads_back_and_nothing_else_does() {
+        assert_eq!(parse_steal_comment(&steal_comment(251, 500, 0.125)), Some((251, 500, 0.125)));
+        assert_eq!(parse_steal_comment("# tptf train from iteration 0: commit c"), None);
+        assert_eq!(parse_steal_comment("1,1,1,0.5"), None);
+    }
 }
