@@ -692,7 +692,7 @@ fn cost_section(cells: &mut Cells<'_>, settings: &[Setting]) -> Result<String> {
     let mut rows = String::new();
     let mut cpus = std::collections::BTreeSet::new();
     let mut total = (0.0, 0.0, 0usize);
-    // Training seconds with a steal record, and the stolen part of them, over every run.
+    // Seconds with a steal record, and the stolen part of them, over every run.
     let mut steal = (0.0, 0.0);
     for model in MODELS {
         let mut cols = Vec::new();
@@ -734,8 +734,8 @@ fn cost_section(cells: &mut Cells<'_>, settings: &[Setting]) -> Result<String> {
     let heads: Vec<String> = settings.iter().map(|s| short(&s.label())).collect();
     let stolen = if steal.0 > 0.0 {
         format!(
-            " Of the {:.2} training hours whose loss logs record the hypervisor's steal, {:.2} \
-             ({:.0}%) were stolen: on a shared VM those hours measure the host's other guests.",
+            " Of the {:.2} hours whose files record the hypervisor's steal, {:.2} ({:.0}%) \
+             were stolen: on a shared VM those hours measure the host's other guests too.",
             steal.0 / 3600.0,
             steal.1 / 3600.0,
             100.0 * steal.1 / steal.0

@@ -194,11 +194,13 @@ pub struct RunCost {
     pub eval_seconds: f64,
     /// The CPUs that ran it.
     pub cpus: std::collections::BTreeSet<String>,
-    /// Training seconds that the loss log's steal records cover
-    /// ([`crate::commands::train::steal_comment`]; none in logs written before them).
+    /// Training and evaluation seconds that a steal record covers: the loss log's
+    /// ([`crate::commands::train::steal_comment`]) and the evaluation files'
+    /// (`steal_fraction`); none in files written before them.
     pub steal_recorded_seconds: f64,
-    /// The part of those seconds the hypervisor stole: each checkpoint interval's seconds times
-    /// its recorded share. Wall time on a busy host overstates the machine's work by this.
+    /// The part of those seconds the hypervisor stole: each checkpoint interval's (and each
+    /// evaluation's) seconds times its recorded share. Wall time on a busy host overstates the
+    /// machine's work by this.
     pub stolen_seconds: f64,
 }
 
@@ -333,6 +335,10 @@ impl Results {
         for task in cfg.tasks() {
             for e in task_evals(&dir, &cfg, &task)? {
                 cost.eval_seconds += e.seconds;
+                if let Some(f) = e.steal_fraction {
+                    cost.steal_recorded_seconds += e.seconds;
+                    cost.stolen_seconds += f * e.seconds;
+                }
                 if let Some(p) = e.provenance {
                     cost.cpus.insert(p.cpu);
                 }

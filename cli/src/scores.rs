@@ -112,6 +112,10 @@ pub struct CheckpointEval {
     pub score: Score,
     /// Wall time of the evaluation in seconds.
     pub seconds: f64,
+    /// The share of the machine's CPU time the hypervisor stole during it
+    /// ([`crate::provenance::CpuTimes`]; absent in files of older versions).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub steal_fraction: Option<f64>,
     /// Every episode, by seed.
     pub episodes: Vec<EpisodeResult>,
     /// Where and how this checkpoint was evaluated (absent in files of older versions).

@@ -73,6 +73,7 @@ fn fake_run_with(
             iteration: *it,
             score: Score::of(&episodes),
             seconds: 1.0,
+            steal_fraction: None,
             episodes,
             provenance: None,
         };
@@ -396,7 +397,7 @@ fn a_claim_is_pending_until_its_runs_exist_and_then_decided_by_its_interval() {
 }
 
 #[test]
-fn a_runs_cost_counts_the_stolen_share_of_each_interval_its_loss_log_records() {
+fn a_runs_cost_counts_the_stolen_share_its_loss_log_and_evaluations_record() {
     let root = std::env::temp_dir().join(format!("tptf-paper-steal-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&root);
     let checkpoints = [(1, vec![100.0]), (2, vec![100.0]), (3, vec![100.0]), (4, vec![100.0])];
@@ -423,11 +424,17 @@ fn a_runs_cost_counts_the_stolen_share_of_each_interval_its_loss_log_records() {
         family: Family::SingleTask { task: "block-insertion".into() },
         demos: 10,
     };
+    // The first checkpoint's evaluation (1 s) had a quarter of the machine's time stolen.
+    let eval_path = dir.join("eval/iter-000001.json");
+    let mut eval: CheckpointEval =
+        serde_json::from_str(&std::fs::read_to_string(&eval_path).unwrap()).unwrap();
+    eval.steal_fraction = Some(0.25);
+    write_atomic(&eval_path, serde_json::to_string(&eval).unwrap().as_bytes()).unwrap();
     let mut results = Results::new(&root.join("grid"));
     let cost = results.cost_at(tptf_cli::experiment::Scale::Cpu, &key).unwrap().unwrap();
-    assert_eq!(cost.train_seconds, 500.0);
-    assert_eq!(cost.steal_recorded_seconds, 500.0);
-    // Half of iterations 1-2's 400 s.
-    assert_eq!(cost.stolen_seconds, 200.0);
+    assert_eq!((cost.train_seconds, cost.eval_seconds), (500.0, 4.0));
+    assert_eq!(cost.steal_recorded_seconds, 501.0);
+    // Half of iterations 1-2's 400 s, and a quarter of the evaluation's second.
+    assert_eq!(cost.stolen_seconds, 200.25);
     std::fs::remove_dir_all(&root).unwrap();
 }

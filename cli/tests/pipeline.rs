@@ -68,6 +68,9 @@ fn smoke_config_runs_demos_train_and_eval_end_to_end() {
         // Evaluation: one episode per checkpoint with its rewards.
         let eval = json(&run.join(format!("eval/iter-{it:06}.json")));
         assert!(eval["provenance"]["commit"].is_string(), "evaluation without provenance");
+        // With the share of the machine's time the hypervisor stole while it ran.
+        let stolen = eval["steal_fraction"].as_f64().expect("evaluation without steal");
+        assert!((0.0..=1.0).contains(&stolen), "{stolen}");
         assert_eq!(eval["episodes"][0]["seed"], 1);
         let score = eval["score"]["mean_percent"].as_f64().unwrap();
         assert!((0.0..=100.0).contains(&score), "{score}");

@@ -42,6 +42,7 @@ fn checkpoint(iteration: u64, rewards: &[f64]) -> CheckpointEval {
         iteration,
         score: Score::of(&episodes),
         seconds: 0.0,
+        steal_fraction: None,
         episodes,
         provenance: None,
     }
