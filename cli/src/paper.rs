@@ -303,8 +303,9 @@ impl Results {
             if let Some(record) = crate::commands::train::parse_steal_comment(line) {
                 steal.push(record);
             } else if let Some(comment) = line.strip_prefix('#') {
-                // `# tptf train from iteration N: commit C, host H, cpu CPU (K cores, …` or an
-                // export's `# loss log of the run in run.json: commit C, host H, cpu CPU; …`.
+                // `# tptf train from iteration N: commit C, binary B, host H, cpu CPU (K cores,
+                // …` or an export's `# loss log of the run in run.json: commit C, host H, cpu
+                // CPU; …`.
                 if let Some((_, rest)) = comment.split_once(", cpu ") {
                     // The CPU's own name may hold parentheses ("Intel(R) Xeon(R)"), never " (".
                     let rest = rest.split(';').next().unwrap_or(rest);

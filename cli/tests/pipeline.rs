@@ -55,6 +55,8 @@ fn smoke_config_runs_demos_train_and_eval_end_to_end() {
     assert!(resolved.contains(&elsewhere.join("data").display().to_string()), "{resolved}");
     let losses = std::fs::read_to_string(run.join("loss.csv")).unwrap();
     assert!(losses.starts_with("# tptf train from iteration 0: commit "), "{losses}");
+    // The call names the binary's build commit beside the work tree's.
+    assert!(losses.lines().next().unwrap().contains(", binary "), "{losses}");
     assert_eq!(losses.lines().filter(|l| !l.starts_with('#')).count(), 5, "{losses}");
     // Each checkpoint records the CPU time the hypervisor stole over its iterations.
     let steal: Vec<_> =

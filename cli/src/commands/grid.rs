@@ -281,8 +281,8 @@ fn episode_cost(c: &grid::CostSource, model: &str, task: &str) -> Option<(f64, S
     Some((
         s,
         format!(
-            "{model} on {task}: {s:.2} s/evaluation episode, the oracle's in {} (no run of the task \
-             yet; a lower bound: a failing policy takes more steps)",
+            "{model} on {task}: {s:.2} s/evaluation episode, the oracle's in {} (no run of the \
+             task yet; a lower bound: a failing policy takes more steps)",
             path.display()
         ),
     ))

@@ -380,9 +380,10 @@ fn open_loss_log(
         );
     }
     comments.push(format!(
-        "# tptf train from iteration {keep}: commit {}, host {}, cpu {} ({} cores, {} torch \
-         threads), device {}, precision {}, {}; config: config.yaml",
+        "# tptf train from iteration {keep}: commit {}, binary {}, host {}, cpu {} ({} cores, {} \
+         torch threads), device {}, precision {}, {}; config: config.yaml",
         p.commit,
+        p.build_commit.as_deref().unwrap_or("unknown"),
         p.hostname,
         p.cpu,
         p.cores,
