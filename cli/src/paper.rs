@@ -315,12 +315,13 @@ impl Results {
             } else if line.starts_with("iteration") {
                 seconds_column = line.split(',').position(|c| c == "seconds");
             } else if let Some(col) = seconds_column {
-                let field = line.split(',').nth(col).unwrap_or_default();
+                let fields: Vec<&str> = line.split(',').collect();
+                let field = fields.get(col).copied().unwrap_or_default();
                 let seconds = field.parse::<f64>().with_context(|| {
                     format!("{}: seconds {field:?} of row {line:?}", path.display())
                 })?;
                 cost.train_seconds += seconds;
-                if let Some(it) = line.split(',').next().and_then(|i| i.parse::<u64>().ok()) {
+                if let Ok(it) = fields[0].parse::<u64>() {
                     seconds_of.insert(it, seconds);
                 }
             }

@@ -104,8 +104,7 @@ impl CpuTimes {
             .map(|t| t.parse().ok())
             .collect::<Option<_>>()?;
         // user nice system idle iowait irq softirq steal (guest time is inside user).
-        let &[.., steal] = &ticks[..] else { return None };
-        (ticks.len() == 8).then(|| Self { total: ticks.iter().sum(), steal })
+        (ticks.len() == 8).then(|| Self { total: ticks.iter().sum(), steal: ticks[7] })
     }
 
     /// The share of the machine's time stolen between `earlier` and these counters (0 to 1;
@@ -114,6 +113,30 @@ impl CpuTimes {
         let total = self.total.checked_sub(earlier.total)?;
         let steal = self.steal.checked_sub(earlier.steal)?;
         (total > 0).then(|| steal as f64 / total as f64)
+    }
+}
+
+/// The stolen share of the machine's time over successive intervals (a bench row, a
+/// checkpoint evaluation, a checkpoint interval of training): [`StealMeter::lap`] ends one
+/// and starts the next from the same reading.
+#[derive(Debug, Clone, Copy)]
+pub struct StealMeter {
+    last: Option<CpuTimes>,
+}
+
+impl StealMeter {
+    /// A meter whose first interval starts now.
+    pub fn start() -> Self {
+        Self { last: CpuTimes::now() }
+    }
+
+    /// The share (0 to 1) stolen since the start or the previous lap; 0 when no tick passed
+    /// (nothing could be stolen); `None` where `/proc/stat` cannot be read.
+    pub fn lap(&mut self) -> Option<f64> {
+        let now = CpuTimes::now();
+        let share = self.last.zip(now).map(|(a, b)| b.steal_fraction_since(&a).unwrap_or(0.0));
+        self.last = now;
+        share
     }
 }
 
@@ -229,6 +252,11 @@ mod tests {
         assert_eq!(a.steal_fraction_since(&a), None);
         assert_eq!(CpuTimes::parse("cpu0 1 2 3\n"), None);
         assert!(CpuTimes::now().is_some(), "this project runs on Linux");
+        // A meter's laps are shares of the machine's time, even where no tick passed.
+        let mut meter = StealMeter::start();
+        for _ in 0..2 {
+            assert!(meter.lap().is_some_and(|f| (0.0..=1.0).contains(&f)));
+        }
     }
 
     #[test]

@@ -10,7 +10,7 @@
 use crate::bench::{median, Report, Row, STEAL_WARNING};
 use crate::experiment::{DeviceChoice, PrecisionArg};
 use crate::grid::{self, ScaleSpec};
-use crate::provenance::{CpuTimes, Provenance};
+use crate::provenance::{Provenance, StealMeter};
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
@@ -139,10 +139,11 @@ pub fn run(args: &Args) -> Result<Report> {
                     observations.iter().zip(&labels).map(|(o, l)| (o.shallow_clone(), l)).collect();
                 let _precision = autocast(precision);
                 let mut seconds = Vec::with_capacity(args.iterations);
-                let mut cpu_before = None;
+                // Started after the warm-up iteration, with the timed ones.
+                let mut steal = None;
                 for i in 0..=args.iterations {
                     if i == 1 {
-                        cpu_before = CpuTimes::now();
+                        steal = Some(StealMeter::start());
                     }
                     let t = Instant::now();
                     train::train_batch_step(model.as_ref(), &mut opt, &batch)?;
@@ -151,9 +152,7 @@ pub fn run(args: &Args) -> Result<Report> {
                     }
                 }
                 let median_s = median(&seconds);
-                let steal_fraction = cpu_before
-                    .zip(CpuTimes::now())
-                    .and_then(|(before, after)| after.steal_fraction_since(&before));
+                let steal_fraction = steal.as_mut().and_then(StealMeter::lap);
                 if let Some(f) = steal_fraction.filter(|&f| f > STEAL_WARNING) {
                     bar.suspend(|| {
                         eprintln!(

@@ -21,7 +21,7 @@
 //! and as SD the mean over tasks of the task SDs (thesis convention).
 
 use crate::experiment::ExperimentConfig;
-use crate::provenance::{CpuTimes, Provenance};
+use crate::provenance::{Provenance, StealMeter};
 use crate::scores::{Aggregate, CheckpointEval, CrossTask, Score};
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -276,7 +276,7 @@ pub fn evaluate(
             }
             agent.load_weights(&CheckpointPaths::new(&run_dir, it))?;
             let started = Instant::now();
-            let cpu_before = CpuTimes::now();
+            let mut steal = StealMeter::start();
             let shared = Mutex::new(agent);
             let mut episodes: Vec<EpisodeResult> = Vec::new();
             let mut failure: Option<BridgeError> = None;
@@ -314,16 +314,13 @@ pub fn evaluate(
             }
             episodes.sort_by_key(|e| e.seed);
             let seconds = started.elapsed().as_secs_f64();
-            let steal_fraction = cpu_before
-                .zip(CpuTimes::now())
-                .map(|(a, b)| b.steal_fraction_since(&a).unwrap_or(0.0));
             ran += episodes.len();
             ran_seconds += seconds;
             let eval = CheckpointEval {
                 iteration: it,
                 score: Score::of(&episodes),
                 seconds,
-                steal_fraction,
+                steal_fraction: steal.lap(),
                 episodes,
                 provenance: Some(eval_provenance(cfg)?),
             };

@@ -258,16 +258,19 @@ fn episode_cost(c: &grid::CostSource, model: &str, task: &str) -> Option<(f64, S
             ),
         ));
     }
-    let others: Vec<(f64, String)> = crate::config::MODEL_NAMES
-        .iter()
-        .filter(|m| **m != model)
-        .filter_map(|m| {
-            measured_episode(&c.episode_runs, m, task).map(|(s, _, _)| (s, m.to_string()))
-        })
-        .collect();
-    if c.episode_runs.contains("{task}") && !others.is_empty() {
+    // The other models' runs of the task: only a template naming the task has them.
+    let others: Vec<(f64, &str)> = if c.episode_runs.contains("{task}") {
+        crate::config::MODEL_NAMES
+            .iter()
+            .filter(|m| **m != model)
+            .filter_map(|m| measured_episode(&c.episode_runs, m, task).map(|(s, _, _)| (s, *m)))
+            .collect()
+    } else {
+        Vec::new()
+    };
+    if !others.is_empty() {
         let s = others.iter().map(|(s, _)| s).sum::<f64>() / others.len() as f64;
-        let names: Vec<&str> = others.iter().map(|(_, m)| m.as_str()).collect();
+        let names: Vec<&str> = others.iter().map(|(_, m)| *m).collect();
         return Some((
             s,
             format!(

@@ -20,7 +20,7 @@
 //! machine's work.
 
 use crate::experiment::ExperimentConfig;
-use crate::provenance::{CpuTimes, Provenance};
+use crate::provenance::{Provenance, StealMeter};
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
@@ -106,7 +106,7 @@ pub const LOSS_HEADER: &str = "iteration,pick_loss,place_loss,seconds";
 pub const MULTI_TASK_LOSS_HEADER: &str = "iteration,task,pick_loss,place_loss,seconds";
 
 /// The loss log's comment at a checkpoint: the share of the machine's CPU time stolen by the
-/// hypervisor ([`CpuTimes`]) while iterations `first..=last` trained, e.g.
+/// hypervisor ([`StealMeter`]) while iterations `first..=last` trained, e.g.
 /// `# cpu steal over iterations 1-250: 12.5% of the machine's time`.
 pub fn steal_comment(first: u64, last: u64, fraction: f64) -> String {
     format!(
@@ -238,8 +238,8 @@ pub fn train(cfg: &ExperimentConfig, quiet: bool) -> Result<Report> {
     bar.reset_eta();
     let began = Instant::now();
     let (mut pick_sum, mut place_sum, mut since) = (0.0, 0.0, 0u64);
-    // The CPU counters at the first iteration since the last checkpoint (steal_comment).
-    let mut steal_from = (start + 1, CpuTimes::now());
+    // The steal over each checkpoint interval, from its first iteration (steal_comment).
+    let (mut steal, mut steal_first) = (StealMeter::start(), start + 1);
     for it in start + 1..=total {
         let t = Instant::now();
         // A batch of `batch_size` draws, each episode then its sample, in the order a batch of
@@ -301,17 +301,14 @@ pub fn train(cfg: &ExperimentConfig, quiet: bool) -> Result<Report> {
             };
             agent.save_checkpoint(&CheckpointPaths::new(&run_dir, it), &state)?;
             (pick_sum, place_sum, since) = (0.0, 0.0, 0);
-            let now = CpuTimes::now();
-            // No tick passed (a very short interval): nothing was stolen.
-            let stolen = steal_from.1.zip(now).map(|(a, b)| b.steal_fraction_since(&a));
-            if let Some(f) = stolen.map(|f| f.unwrap_or(0.0)) {
-                writeln!(log, "{}", steal_comment(steal_from.0, it, f))
+            if let Some(f) = steal.lap() {
+                writeln!(log, "{}", steal_comment(steal_first, it, f))
                     .and_then(|()| log.flush())
                     .with_context(|| {
                         format!("appending to {}", run_dir.join("loss.csv").display())
                     })?;
             }
-            steal_from = (it + 1, now);
+            steal_first = it + 1;
         }
     }
     bar.finish_and_clear();
