@@ -131,25 +131,59 @@ fn a_batch_step_follows_the_mean_loss_of_its_samples() {
     }
 }
 
-/// The tolerance of a bf16 loss against fp32's, relative. bf16 keeps 8 significant bits (0.4%
-/// per rounding); the TpTf family's losses move by well under 1% here, the Transporter's place
-/// loss by 2.2%: its raw correlation logits reach the hundreds, so 0.4% of a logit is most of
-/// a unit of loss. The correlation itself is summed in fp32 (`tptf_core::correlate`).
-const BF16_LOSS_TOLERANCE: f64 = 0.05;
+/// How far bf16 logits may drift from fp32's, as a share of the fp32 logits' norm. bf16 keeps 8
+/// significant bits (a rounding of 2^-8 = 0.4% per product); through the smoke models' layers
+/// the drift measured 0.3–1.8% on an AVX512-BF16 CPU, and CPUs' bf16 kernels round
+/// differently. A tenth is several times that and far below a broken cast or layer (order 1).
+/// A loss is not a fair measure: the Transporter's raw correlation logits reach the hundreds,
+/// so its place loss moved by 2.2% on one CPU and 5.1% on another.
+const BF16_LOGIT_TOLERANCE: f64 = 0.1;
+
+/// `(‖b − a‖₂ / ‖a‖₂, ‖b − a‖∞)` of two logit maps, in fp32: the drift of `b` from `a`.
+fn drift(a: &Tensor, b: &Tensor) -> (f64, f64) {
+    let (a, b) = (a.to_kind(Kind::Float), b.to_kind(Kind::Float));
+    let d = &b - &a;
+    (d.norm().double_value(&[]) / a.norm().double_value(&[]), d.abs().max().double_value(&[]))
+}
 
 #[test]
-fn a_bf16_step_stays_within_five_percent_of_fp32_over_fp32_master_weights() {
+fn a_bf16_step_keeps_logits_within_bf16_rounding_of_fp32_over_fp32_master_weights() {
     let obs = observation(64, 32, 4);
+    let labels = labels(1);
     for (name, build) in smoke_models() {
+        // The logits of one training forward pass in each precision, each on fresh weights (a
+        // training pass may update normalisation statistics).
+        let forward = |precision| {
+            let model = build();
+            let _guard = autocast(precision);
+            tch::no_grad(|| model.forward_t(&obs, Some(labels.pick), true).unwrap())
+        };
+        let (z32, z16) = (forward(Precision::Fp32), forward(Precision::Bf16));
+        let mut sup = Vec::new();
+        for (what, a, b) in [("pick", &z32.pick, &z16.pick), ("place", &z32.place, &z16.place)] {
+            let (relative, largest) = drift(a, b);
+            assert!(
+                relative <= BF16_LOGIT_TOLERANCE,
+                "{name}: bf16 {what} logits drift {relative} of their norm from fp32's"
+            );
+            sup.push(largest);
+        }
         let ((a, mut opt_a), (b, mut opt_b)) = (trainable(&build), trainable(&build));
-        let fp32 = train::train_step(a.as_ref(), &mut opt_a, &obs, &labels(1)).unwrap();
+        let fp32 = train::train_step(a.as_ref(), &mut opt_a, &obs, &labels).unwrap();
         let bf16 = {
             let _bf16 = autocast(Precision::Bf16);
-            train::train_step(b.as_ref(), &mut opt_b, &obs, &labels(1)).unwrap()
+            train::train_step(b.as_ref(), &mut opt_b, &obs, &labels).unwrap()
         };
-        for (what, x, y) in [("pick", fp32.pick, bf16.pick), ("place", fp32.place, bf16.place)] {
-            let rel = (x - y).abs() / x.abs();
-            assert!(rel < BF16_LOSS_TOLERANCE, "{name}: bf16 {what} loss {y} against fp32 {x}");
+        // Softmax cross-entropy, log-sum-exp less one logit, moves by at most twice the
+        // largest change of a logit; the losses are computed in fp32 (`tptf_core::loss`).
+        for ((what, x, y), largest) in
+            [("pick", fp32.pick, bf16.pick), ("place", fp32.place, bf16.place)].into_iter().zip(sup)
+        {
+            let allowed = 2.0 * largest + 1e-4 * (1.0 + x.abs());
+            assert!(
+                (x - y).abs() <= allowed,
+                "{name}: bf16 {what} loss {y} against fp32 {x}, more than twice its logits' drift"
+            );
         }
         assert_ne!(fp32, bf16, "{name}: the bf16 step must compute in bf16");
         for (n, t) in weights(b.as_ref()) {
