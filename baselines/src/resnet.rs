@@ -3,12 +3,16 @@
 //!
 //! Widths scale with [`ResNet43Config::base_width`] (64 in the original): stages use
 //! `b, b, 2b, 4b, 8b, 4b, 2b, b` channels and the last stage `b/4` inner channels.
+//!
+//! The network lays its input out channels-last ([`tptf_core::layers::channels_last`]), which
+//! every layer after it keeps: the same function (up to the order of floating-point sums),
+//! computed faster by CPU convolutions.
 
 use serde::{Deserialize, Serialize};
 use tch::nn::{self, Module};
 use tch::Tensor;
 use tptf_core::complexity::ConvSpec;
-use tptf_core::layers::{Conv2d, ConvInit};
+use tptf_core::layers::{channels_last, Conv2d, ConvInit};
 use tptf_core::CoreError;
 
 /// Hyper-parameters of one ResNet43-8s.
@@ -203,7 +207,7 @@ impl ResNet43 {
 
 impl nn::ModuleT for ResNet43 {
     fn forward_t(&self, xs: &Tensor, _train: bool) -> Tensor {
-        let x = self.stem.forward(xs).relu();
+        let x = self.stem.forward(&channels_last(xs)).relu();
         self.stages.iter().fold(x, |x, s| s.forward(&x))
     }
 }

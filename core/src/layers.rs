@@ -72,6 +72,16 @@ impl nn::Module for Conv2d {
     }
 }
 
+/// `xs` `[N, C, H, W]` laid out channels-last (NHWC strides): the same shape and values, in the
+/// memory order oneDNN's CPU convolutions run fastest in (`make hotpath` times the
+/// Transporter's step, whose three ResNet43-8s use it). A convolution of
+/// such a tensor returns one laid out the same way, and so do ReLUs, sums and bilinear
+/// upsamplings, so converting a network's input once carries the layout through the network.
+pub fn channels_last(xs: &Tensor) -> Tensor {
+    // [N, C, H, W] -> [N, H, W, C] (contiguous) -> [N, C, H, W] with strides (HWC, 1, WC, C)
+    xs.permute([0, 2, 3, 1]).contiguous().permute([0, 3, 1, 2])
+}
+
 /// A linear layer over the last dimension of `[.., in_features]`, countable.
 ///
 /// Initialisation is libtorch's default (Kaiming uniform weights, uniform biases), as

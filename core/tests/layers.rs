@@ -1,13 +1,14 @@
-//! The token layers (linear, layer norm) and the crop-after-the-network place helper.
+//! The token layers (linear, layer norm), the channels-last layout of the convolutional
+//! backbones and the crop-after-the-network place helper.
 
 use tch::nn::Module;
 use tch::{nn, Kind, Tensor};
-use tptf_core::complexity::{Complexity, Convention, Counter, Shape};
+use tptf_core::complexity::{Complexity, ConvSpec, Convention, Counter, Shape};
 use tptf_core::correlate::{correlate, CorrelationMethod};
 use tptf_core::count::count_place_from_maps;
 use tptf_core::geometry::{rotated_crops, rotation_angles, CropStrategy, Interp};
 use tptf_core::heads::{place_from_maps, TransportConfig};
-use tptf_core::layers::{LayerNorm, Linear};
+use tptf_core::layers::{channels_last, Conv2d, ConvInit, LayerNorm, Linear};
 use tptf_episode::Pixel;
 
 #[test]
@@ -93,4 +94,22 @@ fn inv_sqrt_d_divides_the_place_logits_by_the_root_of_the_products_summed() {
     let d = (3 * 8 * 8) as f64; // feature channels × crop²
     assert!((b * d.sqrt() - a).abs().max().double_value(&[]) < 1e-3);
     assert_eq!(LogitScale::None.factor(3, 8), 1.0);
+}
+
+#[test]
+fn channels_last_keeps_shape_and_values_and_a_convolution_keeps_the_layout() {
+    tch::manual_seed(0);
+    let x = Tensor::randn([2, 3, 5, 4], (Kind::Float, tch::Device::Cpu));
+    let y = channels_last(&x);
+    assert_eq!(y.size(), x.size());
+    // NHWC strides: channels adjacent, then columns, rows, images.
+    assert_eq!(y.stride(), [5 * 4 * 3, 1, 4 * 3, 3]);
+    assert!(y.equal(&x));
+    let vs = nn::VarStore::new(tch::Device::Cpu);
+    let spec =
+        ConvSpec { out_channels: 6, kernel: 3, stride: 1, padding: 1, groups: 1, bias: true };
+    let conv = Conv2d::new(vs.root() / "conv", 3, spec, ConvInit::GlorotUniform);
+    let (a, b) = (conv.forward(&x), conv.forward(&y));
+    assert_eq!(b.stride(), [5 * 4 * 6, 1, 4 * 6, 6], "the output stays channels-last");
+    assert!((a - b).abs().max().double_value(&[]) < 1e-5);
 }
