@@ -56,15 +56,27 @@ impl Conv2d {
 impl nn::Module for Conv2d {
     /// The convolution, in the thread's [`crate::precision`] (bf16: input, kernel and bias cast,
     /// output bf16).
+    ///
+    /// A strided 1×1 convolution without padding reads every `stride`-th pixel, so it runs as
+    /// that subsampling followed by a 1×1 convolution of stride 1: the same values, and it
+    /// keeps clear of libtorch 2.11's oneDNN kernel for the weight gradient of strided 1×1
+    /// convolutions of channels-last inputs, which writes out of bounds for some channel
+    /// counts (8 or 12 input channels at 64×48 crashed the process; 4, 16 and more did not).
     fn forward(&self, xs: &Tensor) -> Tensor {
-        if precision::current() == Precision::Fp32 {
+        let s = self.spec;
+        let (xs, stride) = if s.kernel == 1 && s.stride > 1 && s.padding == 0 {
+            // [N, C, H, W] -> [N, C, ⌈H/s⌉, ⌈W/s⌉]
+            (xs.slice(2, 0, None, s.stride).slice(3, 0, None, s.stride), 1)
+        } else {
+            (xs.shallow_clone(), s.stride)
+        };
+        if precision::current() == Precision::Fp32 && stride == s.stride {
             return xs.apply(&self.conv);
         }
-        let s = self.spec;
-        precision::cast(xs).conv2d(
+        precision::cast(&xs).conv2d(
             &precision::cast(&self.conv.ws),
             self.conv.bs.as_ref().map(precision::cast).as_ref(),
-            [s.stride, s.stride],
+            [stride, stride],
             [s.padding, s.padding],
             [1, 1],
             s.groups,

@@ -113,3 +113,28 @@ fn channels_last_keeps_shape_and_values_and_a_convolution_keeps_the_layout() {
     assert_eq!(b.stride(), [5 * 4 * 6, 1, 4 * 6, 6], "the output stays channels-last");
     assert!((a - b).abs().max().double_value(&[]) < 1e-5);
 }
+
+#[test]
+fn a_strided_one_by_one_convolution_of_a_channels_last_input_matches_the_strided_reference() {
+    // 8 input channels at 64×48: the shape whose channels-last weight gradient crashed
+    // libtorch 2.11's strided 1×1 kernel.
+    tch::manual_seed(0);
+    let vs = nn::VarStore::new(tch::Device::Cpu);
+    let spec =
+        ConvSpec { out_channels: 16, kernel: 1, stride: 2, padding: 0, groups: 1, bias: true };
+    let conv = Conv2d::new(vs.root() / "conv", 8, spec, ConvInit::GlorotUniform);
+    let x = Tensor::randn([1, 8, 64, 48], (Kind::Float, tch::Device::Cpu)).set_requires_grad(true);
+    let y = conv.forward(&channels_last(&x));
+    assert_eq!(y.size(), [1, 16, 32, 24]);
+    let vars = vs.variables();
+    let (w, b) = (&vars["conv.weight"], &vars["conv.bias"]);
+    let reference = x.conv2d(w, Some(b), [2, 2], [0, 0], [1, 1], 1);
+    assert!((&y - &reference).abs().max().double_value(&[]) < 1e-5);
+    let grads = |t: &Tensor| {
+        let g = Tensor::run_backward(&[t.sum(Kind::Float)], &[&x, w], false, false);
+        (g[0].copy(), g[1].copy())
+    };
+    let ((gx, gw), (rx, rw)) = (grads(&y), grads(&reference));
+    assert!((gx - rx).abs().max().double_value(&[]) < 1e-5);
+    assert!((gw - rw).abs().max().double_value(&[]) < 1e-4);
+}
