@@ -20,5 +20,5 @@ pub mod worker;
 pub use error::{BridgeError, Episode};
 pub use pool::{Flow, Job, Pool};
 pub use rollout::{EpisodeJob, EpisodeResult};
-pub use types::{Observation, Step};
+pub use types::{Observation, Observe, Step};
 pub use worker::{Renderer, Worker, WorkerConfig};

@@ -4,7 +4,7 @@
 use crate::error::{BridgeError, Episode as Where};
 use crate::heightmap::{Fusion, Heightmap};
 use crate::pool::Job;
-use crate::types::{Observation, Step};
+use crate::types::{Observation, Observe, Step};
 use crate::worker::Worker;
 use serde::{Deserialize, Serialize};
 use tptf_episode::{Episode, PickPlace, Split, Step as Entry};
@@ -24,10 +24,19 @@ impl Job for EpisodeJob {
     }
 }
 
-fn fuse(fusion: &Fusion, obs: &Observation, job: &EpisodeJob) -> Result<Heightmap, BridgeError> {
+/// The fused heightmap of a step that was observed.
+fn fuse(fusion: &Fusion, step: &Step, job: &EpisodeJob) -> Result<Heightmap, BridgeError> {
+    let obs = observed(step, job)?;
     fusion
         .fuse(&obs.color, &obs.depth)
         .map_err(|e| BridgeError::Job(format!("{}: {e}", job.episode())))
+}
+
+/// The images of a step that was to be observed (the worker checks that they came).
+fn observed<'a>(step: &'a Step, job: &EpisodeJob) -> Result<&'a Observation, BridgeError> {
+    step.obs.as_ref().ok_or_else(|| {
+        BridgeError::Job(format!("{}: a step to act on has no images", job.episode()))
+    })
 }
 
 /// Records the oracle on `job` as the original's collection loop does (docs/benchmark.md §10.1): entry k holds
@@ -44,8 +53,8 @@ pub fn record_oracle_episode(
 ) -> Result<Episode, BridgeError> {
     let mut step = worker.reset(&job.task, job.seed)?;
     let entry = |step: &Step, action, reward, info| -> Result<Entry, BridgeError> {
-        let map = fuse(fusion, &step.obs, job)?;
-        let raw = raw_images.then(|| step.obs.clone());
+        let map = fuse(fusion, step, job)?;
+        let raw = if raw_images { Some(observed(step, job)?.clone()) } else { None };
         Ok(Entry { map, action, reward, info, raw })
     };
     let mut steps = Vec::new();
@@ -105,9 +114,12 @@ pub fn run_policy_episode(
         done: false,
         timed_out: false,
     };
-    for _ in 0..step.max_steps {
-        let action = act(&fuse(fusion, &step.obs, job)?)?;
-        step = worker.step(Some(&action))?;
+    let max_steps = step.max_steps;
+    for i in 0..max_steps {
+        let action = act(&fuse(fusion, &step, job)?)?;
+        // No images of the state an episode ends in: nothing acts on them.
+        let observe = if i + 1 == max_steps { Observe::Never } else { Observe::UnlessDone };
+        step = worker.step_observing(Some(&action), observe)?;
         result.steps += 1;
         result.rewards.push(step.reward);
         result.total_reward += step.reward;

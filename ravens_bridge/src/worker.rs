@@ -14,7 +14,7 @@
 use crate::camera::agent_cameras;
 use crate::error::{BridgeError, Episode};
 use crate::protocol::{self, Frame, ReadError};
-use crate::types::{Observation, Step, IMAGE_COLS, IMAGE_ROWS, N_CAMERAS};
+use crate::types::{Observation, Observe, Step, IMAGE_COLS, IMAGE_ROWS, N_CAMERAS};
 use serde::de::DeserializeOwned;
 use serde::Deserialize;
 use serde_json::{json, Value};
@@ -28,7 +28,7 @@ use std::time::{Duration, Instant};
 use tptf_episode::{ObjectState, PickPlace, Pose, AGENT};
 
 /// Protocol version this crate speaks (`ravens_sim.worker.PROTOCOL_VERSION`).
-pub const PROTOCOL_VERSION: u64 = 2;
+pub const PROTOCOL_VERSION: u64 = 3;
 
 /// The `hello` reply: protocol, process, and the benchmark constants of the Python side.
 #[derive(Debug, Clone, Default, PartialEq, Deserialize)]
@@ -346,14 +346,25 @@ impl Worker {
     pub fn reset(&mut self, task: &str, seed: u64) -> Result<Step, BridgeError> {
         self.episode = Episode { task: Some(task.to_string()), seed: Some(seed) };
         let frame = self.request(&json!({"op": "reset", "task": task, "seed": seed}))?;
-        self.step_result(frame)
+        self.step_result(frame, Observe::Always)
     }
 
-    /// Runs one primitive (`None`: a no-op step).
+    /// Runs one primitive (`None`: a no-op step); the reply carries the images after it.
     pub fn step(&mut self, action: Option<&PickPlace>) -> Result<Step, BridgeError> {
+        self.step_observing(action, Observe::Always)
+    }
+
+    /// Runs one primitive, with images after it as `observe` says (a policy needs none of the
+    /// state its episode ends in: one render of three cameras fewer per episode).
+    pub fn step_observing(
+        &mut self,
+        action: Option<&PickPlace>,
+        observe: Observe,
+    ) -> Result<Step, BridgeError> {
         let action = action.map(WireAction::from);
-        let frame = self.request(&json!({"op": "step", "action": action}))?;
-        self.step_result(frame)
+        let request = json!({"op": "step", "action": action, "observe": observe.wire()});
+        let frame = self.request(&request)?;
+        self.step_result(frame, observe)
     }
 
     /// The scripted oracle's next action (docs/benchmark.md §7.6); `None` when it gives up.
@@ -435,20 +446,28 @@ impl Worker {
             .map_err(|e| self.protocol(format!("malformed {what} reply: {e}")))
     }
 
-    fn step_result(&self, mut frame: Frame) -> Result<Step, BridgeError> {
+    /// A step reply, whose images must be there exactly when `observe` asked for them.
+    fn step_result(&self, mut frame: Frame, observe: Observe) -> Result<Step, BridgeError> {
         let pixels = N_CAMERAS * IMAGE_ROWS * IMAGE_COLS;
-        let color = frame
-            .take_array("color")
-            .filter(|a| a.bytes.len() == pixels * 3)
-            .ok_or_else(|| self.protocol("missing or mis-sized \"color\" array".into()))?;
-        let depth = frame
-            .take_array("depth")
-            .and_then(|a| a.to_f32())
-            .filter(|d| d.len() == pixels)
-            .ok_or_else(|| self.protocol("missing or mis-sized \"depth\" array".into()))?;
+        let (color, depth) = (frame.take_array("color"), frame.take_array("depth"));
         let reply: StepReply = self.header(frame, "step")?;
+        let obs = if observe.expects_images(reply.done) {
+            let color = color
+                .filter(|a| a.bytes.len() == pixels * 3)
+                .ok_or_else(|| self.protocol("missing or mis-sized \"color\" array".into()))?;
+            let depth = depth
+                .and_then(|a| a.to_f32())
+                .filter(|d| d.len() == pixels)
+                .ok_or_else(|| self.protocol("missing or mis-sized \"depth\" array".into()))?;
+            Some(Observation { color: color.bytes, depth })
+        } else if color.is_some() || depth.is_some() {
+            let message = format!("images in a step reply not to be observed ({observe:?})");
+            return Err(self.protocol(message));
+        } else {
+            None
+        };
         Ok(Step {
-            obs: Observation { color: color.bytes, depth },
+            obs,
             reward: reply.reward,
             done: reply.done,
             timed_out: reply.timed_out,

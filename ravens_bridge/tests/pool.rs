@@ -4,7 +4,7 @@
 
 use ravens_bridge::heightmap::Fusion;
 use ravens_bridge::rollout::{record_oracle_episode, run_policy_episode, EpisodeJob};
-use ravens_bridge::{BridgeError, Flow, Pool, Worker, WorkerConfig};
+use ravens_bridge::{BridgeError, Flow, Observe, Pool, Worker, WorkerConfig};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -27,15 +27,34 @@ fn worker_returns_typed_steps_and_the_oracle_solves_block_insertion() {
     let mut w = Worker::spawn(&config()).unwrap();
     let first = w.reset("block-insertion", 1).unwrap();
     assert_eq!((first.reward, first.done, first.max_steps), (0.0, false, 3));
-    assert_eq!(first.obs.color.len(), 3 * 480 * 640 * 3);
-    assert_eq!(first.obs.depth.len(), 3 * 480 * 640);
+    let obs = first.obs.as_ref().expect("a reset observes");
+    assert_eq!(obs.color.len(), 3 * 480 * 640 * 3);
+    assert_eq!(obs.depth.len(), 3 * 480 * 640);
     assert_eq!(first.info.len(), 2, "fixture and block");
     let action = w.oracle().unwrap().expect("the oracle acts");
     let step = w.step(Some(&action)).unwrap();
     assert!((step.reward - 1.0).abs() < 1e-9 && step.done, "reward {}", step.reward);
+    assert!(step.obs.is_some(), "a plain step observes the state it ends in");
     // The same seed gives the same scene, bit for bit.
     let again = w.reset("block-insertion", 1).unwrap();
     assert_eq!(again.obs, first.obs);
+    w.close().unwrap();
+}
+
+#[test]
+fn a_step_carries_images_only_as_asked_and_the_outcome_does_not_depend_on_it() {
+    let mut w = Worker::spawn(&config()).unwrap();
+    let first = w.reset("block-insertion", 1).unwrap();
+    let going = w.step_observing(None, Observe::UnlessDone).unwrap();
+    assert!(!going.done && going.obs == first.obs, "a no-op step sees the same scene");
+    let blind = w.step_observing(None, Observe::Never).unwrap();
+    assert!(!blind.done && blind.obs.is_none());
+    let action = w.oracle().unwrap().expect("the oracle acts");
+    let last = w.step_observing(Some(&action), Observe::UnlessDone).unwrap();
+    assert!(last.done && last.obs.is_none(), "no images once the episode has ended");
+    w.reset("block-insertion", 1).unwrap();
+    let observed = w.step(Some(&action)).unwrap();
+    assert_eq!((observed.reward, observed.done, &observed.info), (last.reward, true, &last.info));
     w.close().unwrap();
 }
 

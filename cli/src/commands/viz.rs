@@ -77,8 +77,9 @@ fn json_beside(png: &Path) -> PathBuf {
 
 fn first_scene(worker: &mut Worker, fusion: &Fusion, task: &str, seed: u64) -> Result<Heightmap> {
     let step = worker.reset(task, seed)?;
+    let obs = step.obs.context("a reset always observes")?;
     fusion
-        .fuse(&step.obs.color, &step.obs.depth)
+        .fuse(&obs.color, &obs.depth)
         .map_err(|e| anyhow::anyhow!("{task} seed {seed}: fusing the cameras: {e}"))
 }
 

@@ -6,7 +6,8 @@ end-effector bodies 3-4, task objects from 5) and `step(action)` runs one
 motion primitive, waits for the rigid objects to settle, and returns plain
 data (dicts of NumPy arrays, floats and bools) for the Rust bridge:
 
-    {"obs": {"color": uint8 (3, 480, 640, 3), "depth": float32 (3, 480, 640)},
+    {"obs": {"color": uint8 (3, 480, 640, 3), "depth": float32 (3, 480, 640)} or None
+             (not rendered: see `step`'s `observe`),
      "reward": float, "done": bool, "timed_out": bool,
      "info": {body_id: (position[3], quaternion xyzw[4], dimensions[3])}}
 
@@ -257,12 +258,16 @@ class Environment:
         self.task.reset(self)
         return self.step(None)
 
-    def step(self, action: dict[str, Any] | None = None) -> dict[str, Any]:
+    def step(self, action: dict[str, Any] | None = None,
+             observe: str = "always") -> dict[str, Any]:
         """Execute one primitive and report the outcome (docs/benchmark.md §2.6).
 
         Args:
             action: {"pose0": (position[3], quaternion[4]), "pose1": (...)}, or
                 None for a no-op step (used at reset and when the oracle gives up).
+            observe: when to render the agent cameras afterwards: "always",
+                "unless-done" (not when the episode has ended) or "never". Rendering
+                does not touch the simulation, so the choice changes nothing else.
 
         Returns:
             {"obs", "reward", "done", "timed_out", "info"}; see the module docstring.
@@ -285,7 +290,9 @@ class Environment:
             self._settle()
             reward = float(self.task.reward(self)) if action is not None else 0.0
             done = bool(self.task.done())
-        return {"obs": self.observation() if self.render_observations else None,
+        render = self.render_observations and (
+            observe == "always" or (observe == "unless-done" and not done))
+        return {"obs": self.observation() if render else None,
                 "reward": reward, "done": done, "timed_out": timed_out, "info": self.info()}
 
     def info(self) -> dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]]:

@@ -15,7 +15,7 @@ Requests (header "op"):
   the benchmark constants that the Rust side also uses, so that it can check
   its own against them (`hello_reply`):
 
-      {"ok": true, "protocol": 2, "pid": int,
+      {"ok": true, "protocol": 3, "pid": int,
        "tasks": [str, ...],                        sorted names of `tasks.TASKS`
        "workspace": {"bounds": [[x0, x1], [y0, y1], [z0, z1]],  AGENT_BOUNDS
                      "pixel_size": float,                        PIXEL_SIZE
@@ -29,7 +29,10 @@ Requests (header "op"):
 * {"op": "reset", "task": str, "seed": int}: starts an episode; replies with a
   step result.
 * {"op": "step", "action": {"pose0": [[x, y, z], [qx, qy, qz, qw]],
-  "pose1": [...]} | null}: one primitive; replies with a step result.
+  "pose1": [...]} | null, "observe": "always" | "unless-done" | "never"}: one
+  primitive; replies with a step result. "observe" (default "always") says
+  whether the agent cameras are rendered after it: a policy needs no image of
+  the state an episode ends in, while a demonstration records it.
 * {"op": "oracle"}: the scripted demonstrator's next action for the current
   state: {"ok": true, "action": {...} | null} (null = the oracle gives up).
 * {"op": "close"}: replies {"ok": true} and exits.
@@ -37,7 +40,8 @@ Requests (header "op"):
 A step result is {"ok": true, "reward": float, "done": bool,
 "timed_out": bool, "info": {"<body id>": {"position", "orientation",
 "dimensions"}}, "max_steps": int} with two arrays, "color" uint8
-(3, 480, 640, 3) and "depth" float32 (3, 480, 640) (docs/benchmark.md §2.7).
+(3, 480, 640, 3) and "depth" float32 (3, 480, 640) (docs/benchmark.md §2.7),
+unless the step was not to be observed: then it has no arrays.
 
 Any exception while serving a request is reported, and the worker carries on:
 {"ok": false, "error": {"type": "KeyError", "message": str, "traceback": str}}.
@@ -61,8 +65,10 @@ import numpy as np
 from .constants import AGENT_BOUNDS, AGENT_CAMERAS, HEIGHTMAP_SHAPE, PIXEL_SIZE
 from .tasks import TASKS
 
-#: Version 2 added the constants to the hello reply.
-PROTOCOL_VERSION = 2
+#: Version 2 added the constants to the hello reply, version 3 the step's "observe".
+PROTOCOL_VERSION = 3
+#: The values of a step request's "observe" (`Environment.step`).
+OBSERVE = ("always", "unless-done", "never")
 DTYPES = {"u8": np.uint8, "f32": np.float32, "f64": np.float64}
 
 
@@ -175,11 +181,13 @@ class Server:
     def __init__(self, env) -> None:
         self.env = env
 
-    def _step_reply(self, result: dict) -> tuple[dict, dict[str, np.ndarray]]:
+    def _step_reply(self, result: dict) -> tuple[dict, dict[str, np.ndarray] | None]:
         header = {"ok": True, "reward": float(result["reward"]), "done": bool(result["done"]),
                   "timed_out": bool(result["timed_out"]), "info": _info_json(result["info"]),
                   "max_steps": int(self.env.task.max_steps)}
         obs = result["obs"]
+        if obs is None:
+            return header, None
         return header, {"color": obs["color"], "depth": obs["depth"]}
 
     def handle(self, request: dict) -> tuple[dict, dict[str, np.ndarray] | None]:
@@ -205,7 +213,11 @@ class Server:
         if op == "step":
             if "action" not in request:
                 raise ValueError("step needs 'action' (an action object or null)")
-            return self._step_reply(self.env.step(request["action"]))
+            observe = request.get("observe", "always")
+            if observe not in OBSERVE:
+                raise ValueError(f"step's 'observe' must be one of {', '.join(OBSERVE)}; "
+                                 f"got {observe!r}")
+            return self._step_reply(self.env.step(request["action"], observe=observe))
         if op == "oracle":
             if self.env.task is None:
                 raise RuntimeError("call reset before oracle")

@@ -63,7 +63,7 @@ def test_hello_reply_carries_the_shared_constants_exactly():
     reply, arrays = Server(env=None).handle({"op": "hello"})
     assert arrays is None
     assert list(reply) == ["ok", "protocol", "pid", "tasks", "workspace", "cameras"]
-    assert reply["ok"] is True and reply["protocol"] == PROTOCOL_VERSION == 2
+    assert reply["ok"] is True and reply["protocol"] == PROTOCOL_VERSION == 3
     assert reply["tasks"] == sorted(TASKS) and len(reply["tasks"]) == 10
     assert reply["workspace"] == {"bounds": AGENT_BOUNDS.tolist(), "pixel_size": PIXEL_SIZE,
                                   "heightmap_shape": list(HEIGHTMAP_SHAPE)}
@@ -97,8 +97,22 @@ def test_worker_serves_an_oracle_episode_and_reports_errors(assets_root):
         assert len(reset["info"]) == 2  # the fixture and the block
         oracle, _ = _request(proc, {"op": "oracle"})
         assert len(oracle["action"]["pose0"][0]) == 3 and len(oracle["action"]["pose1"][1]) == 4
-        step, _ = _request(proc, {"op": "step", "action": oracle["action"]})
+        step, arrays = _request(proc, {"op": "step", "action": oracle["action"]})
         assert step["ok"] and step["reward"] == pytest.approx(1.0) and step["done"]
+        assert arrays["color"].shape == (3, 480, 640, 3), "observe defaults to always"
+        bad_observe, _ = _request(proc, {"op": "step", "action": None, "observe": "maybe"})
+        assert bad_observe["error"]["type"] == "ValueError"
+        assert "unless-done" in bad_observe["error"]["message"]
+        # A policy's step: images while the episode goes on, none once it has ended.
+        _request(proc, {"op": "reset", "task": "block-insertion", "seed": 1})
+        going, arrays = _request(proc, {"op": "step", "action": None, "observe": "unless-done"})
+        assert not going["done"] and arrays["depth"].shape == (3, 480, 640)
+        blind, arrays = _request(proc, {"op": "step", "action": None, "observe": "never"})
+        assert blind["ok"] and "arrays" not in blind and arrays == {}
+        oracle, _ = _request(proc, {"op": "oracle"})
+        last, arrays = _request(proc, {"op": "step", "action": oracle["action"],
+                                       "observe": "unless-done"})
+        assert last["done"] and last["reward"] == step["reward"] and arrays == {}
         bad, _ = _request(proc, {"op": "reset", "task": "no-such-task", "seed": 1})
         assert not bad["ok"] and bad["error"]["type"] == "KeyError"
         assert "no-such-task" in bad["error"]["message"]
