@@ -77,9 +77,11 @@ smoke: build
 	$(TPTF) run --config configs/smoke/block-insertion.yaml
 
 ## Demo-generation and evaluation throughput with 1 and 2 simulator workers, and heightmap
-## fusion in Rust vs numpy, into results/bridge/ (needs a trained quickstart run).
+## fusion in Rust vs numpy, into results/bridge/. The evaluation runs the last checkpoint of
+## THROUGHPUT_RUN (default the quickstart's run; any trained block-insertion run will do).
+THROUGHPUT_RUN ?= runs/quickstart-sptptf-block-insertion
 throughput: build
-	$(VENV)/bin/python scripts/throughput.py --run runs/quickstart-sptptf-block-insertion \
+	$(VENV)/bin/python scripts/throughput.py --run $(THROUGHPUT_RUN) \
 	  --out results/bridge/throughput-$(MACHINE).json
 
 ## Thesis Table 4.3 for every model, written to results/complexity/ with provenance.
