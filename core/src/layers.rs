@@ -70,9 +70,6 @@ impl nn::Module for Conv2d {
         } else {
             (xs.shallow_clone(), s.stride)
         };
-        if precision::current() == Precision::Fp32 && stride == s.stride {
-            return xs.apply(&self.conv);
-        }
         precision::cast(&xs).conv2d(
             &precision::cast(&self.conv.ws),
             self.conv.bs.as_ref().map(precision::cast).as_ref(),

@@ -24,9 +24,7 @@ impl Job for EpisodeJob {
     }
 }
 
-/// The fused heightmap of a step that was observed.
-fn fuse(fusion: &Fusion, step: &Step, job: &EpisodeJob) -> Result<Heightmap, BridgeError> {
-    let obs = observed(step, job)?;
+fn fuse(fusion: &Fusion, obs: &Observation, job: &EpisodeJob) -> Result<Heightmap, BridgeError> {
     fusion
         .fuse(&obs.color, &obs.depth)
         .map_err(|e| BridgeError::Job(format!("{}: {e}", job.episode())))
@@ -53,8 +51,9 @@ pub fn record_oracle_episode(
 ) -> Result<Episode, BridgeError> {
     let mut step = worker.reset(&job.task, job.seed)?;
     let entry = |step: &Step, action, reward, info| -> Result<Entry, BridgeError> {
-        let map = fuse(fusion, step, job)?;
-        let raw = if raw_images { Some(observed(step, job)?.clone()) } else { None };
+        let obs = observed(step, job)?;
+        let map = fuse(fusion, obs, job)?;
+        let raw = raw_images.then(|| obs.clone());
         Ok(Entry { map, action, reward, info, raw })
     };
     let mut steps = Vec::new();
@@ -116,7 +115,7 @@ pub fn run_policy_episode(
     };
     let max_steps = step.max_steps;
     for i in 0..max_steps {
-        let action = act(&fuse(fusion, &step, job)?)?;
+        let action = act(&fuse(fusion, observed(&step, job)?, job)?)?;
         // No images of the state an episode ends in: nothing acts on them.
         let observe = if i + 1 == max_steps { Observe::Never } else { Observe::UnlessDone };
         step = worker.step_observing(Some(&action), observe)?;
