@@ -42,41 +42,87 @@ pub enum FusionError {
     },
 }
 
-/// One camera's precomputed world-frame rays, one array per world axis (structure of arrays,
-/// so that the per-pixel pass of [`Fusion::bin`] reads each as a contiguous stream).
+/// One camera's precomputed world-frame rays, for the pixels whose rays can reach the bounds.
+///
+/// Per image row, only the columns from the first to the last pixel whose ray line comes
+/// within [`SPAN_MARGIN`] of the bounds (a box) are kept ([`Rays::spans`]); the other pixels'
+/// points lie outside the bounds at every depth, so the binning skips them without reading
+/// their depth, and the per-pixel streams hold a little over half of an agent camera's pixels.
 #[derive(Debug, Clone)]
 struct Rays {
     /// Image pixels (H · W).
     pixels: usize,
-    /// Per pixel, row-major: the world x, y and z components of `R · ((c − cx)/fx, (r − cy)/fy,
-    /// 1)`, so that the world point is `ray · depth + origin` (multiply, then add, unfused, as
-    /// numpy does).
+    /// Image width W.
+    width: usize,
+    /// Per image row, the kept columns `[start, end)` (`start == end`: none).
+    spans: Vec<(usize, usize)>,
+    /// Per kept pixel, in row-major order: the world x, y and z components of
+    /// `R · ((c − cx)/fx, (r − cy)/fy, 1)`, so that the world point is `ray · depth + origin`
+    /// (multiply, then add, unfused, as numpy does).
     dirs: [Vec<f64>; 3],
     /// Camera position.
     origin: [f64; 3],
 }
 
 impl Rays {
-    fn new(camera: &Camera) -> Self {
+    fn new(camera: &Camera, bounds: &Workspace) -> Self {
         let (h, w) = camera.image_size;
         let r = camera.rotation_matrix();
-        let mut dirs = [vec![0.0; h * w], vec![0.0; h * w], vec![0.0; h * w]];
+        let p = camera.position;
+        let origin = [p.x, p.y, p.z];
+        let lo = [bounds.x[0], bounds.y[0], bounds.z[0]].map(|v| v - SPAN_MARGIN);
+        let hi = [bounds.x[1], bounds.y[1], bounds.z[1]].map(|v| v + SPAN_MARGIN);
+        let mut spans = Vec::with_capacity(h);
+        let mut dirs = [Vec::new(), Vec::new(), Vec::new()];
+        let mut row_dirs = Vec::with_capacity(w);
         for row in 0..h {
             let b = (row as f64 - camera.cy) / camera.fy;
-            for col in 0..w {
+            row_dirs.clear();
+            row_dirs.extend((0..w).map(|col| {
                 let a = (col as f64 - camera.cx) / camera.fx;
                 // `b·R[j,1] + a·R[j,0]` fused, then `+ R[j,2]`: the rounding of the numpy
                 // reference's `cam @ R.T`, whose OpenBLAS dgemm kernel accumulates over k with
                 // FMA. Plain mul-then-add differs by 1 ulp on ~20 % of the rays, which moves
                 // the winner of a few cells (different colour, same f32 height).
-                for (j, axis) in dirs.iter_mut().enumerate() {
-                    axis[row * w + col] = b.mul_add(r[(j, 1)], a * r[(j, 0)]) + r[(j, 2)];
+                [0, 1, 2].map(|j| b.mul_add(r[(j, 1)], a * r[(j, 0)]) + r[(j, 2)])
+            }));
+            let meets = |d: &[f64; 3]| line_meets_box(origin, *d, lo, hi);
+            let span = match row_dirs.iter().position(meets) {
+                Some(start) => (start, w - row_dirs.iter().rev().position(meets).unwrap_or(0)),
+                None => (0, 0),
+            };
+            for d in &row_dirs[span.0..span.1] {
+                for (axis, &v) in dirs.iter_mut().zip(d) {
+                    axis.push(v);
                 }
             }
+            spans.push(span);
         }
-        let p = camera.position;
-        Self { pixels: h * w, dirs, origin: [p.x, p.y, p.z] }
+        Self { pixels: h * w, width: w, spans, dirs, origin }
     }
+}
+
+/// How far outside the bounds (m) a pixel's ray line may pass and still be binned. Far larger
+/// than the rounding of `ray · depth + origin` (about 1e-15 m for a point inside the bounds),
+/// so a skipped pixel's point is outside the bounds at every depth, NaN and ±∞ included.
+const SPAN_MARGIN: f64 = 1e-3;
+
+/// Whether the line `origin + t · dir` (t any real number) meets the box `[lo, hi]` (slab
+/// test).
+fn line_meets_box(origin: [f64; 3], dir: [f64; 3], lo: [f64; 3], hi: [f64; 3]) -> bool {
+    let (mut t0, mut t1) = (f64::NEG_INFINITY, f64::INFINITY);
+    for j in 0..3 {
+        if dir[j] == 0.0 {
+            if origin[j] < lo[j] || origin[j] > hi[j] {
+                return false;
+            }
+        } else {
+            let (a, b) = ((lo[j] - origin[j]) / dir[j], (hi[j] - origin[j]) / dir[j]);
+            t0 = t0.max(a.min(b));
+            t1 = t1.min(a.max(b));
+        }
+    }
+    t0 <= t1
 }
 
 /// Sentinel for "no point in this cell" in the per-cell winner buffer.
@@ -97,7 +143,7 @@ impl Fusion {
     /// Fusion of `cameras` (in observation order) onto the grid of `bounds`.
     pub fn new(cameras: &[Camera], bounds: &Workspace) -> Self {
         Self {
-            rays: cameras.iter().map(Rays::new).collect(),
+            rays: cameras.iter().map(|c| Rays::new(c, bounds)).collect(),
             bounds: *bounds,
             rows: bounds.rows().max(0) as usize,
             cols: bounds.cols().max(0) as usize,
@@ -213,7 +259,8 @@ impl Fusion {
     /// docs/benchmark.md §4.1 steps 1–5 for one camera: for each cell, the highest kept point's z and pixel
     /// index (the later pixel wins ties). `best_z` must hold −∞ and `best_px` [`EMPTY`].
     ///
-    /// Two passes over blocks of [`BLOCK`] pixels: the first computes every pixel's cell (or
+    /// Each row's span of pixels that can reach the bounds ([`Rays`]) is done in blocks of at
+    /// most [`BLOCK`] pixels, in two passes: the first computes every pixel's cell (or
     /// [`DROPPED`]) and z without a branch on the data and without `floor` (a library call on
     /// x86-64 without SSE4.1); the second scatters them into the cells in pixel order. Against one
     /// pass that branches on every point and floors, the fusion takes about three quarters of
@@ -228,36 +275,43 @@ impl Fusion {
         let mut cells = [DROPPED; BLOCK];
         let mut zs = [0.0f64; BLOCK];
         let [dx, dy, dz] = &rays.dirs;
-        for start in (0..rays.pixels).step_by(BLOCK) {
-            let end = (start + BLOCK).min(rays.pixels);
-            let n = end - start;
-            let (dx, dy, dz) = (&dx[start..end], &dy[start..end], &dz[start..end]);
-            let depth = &depth[start..end];
-            for i in 0..n {
-                let d = f64::from(depth[i]);
-                let x = dx[i] * d + ox;
-                let y = dy[i] * d + oy;
-                let z = dz[i] * d + oz;
-                zs[i] = z;
-                // Non-short-circuit `&` and a select; written so that NaN coordinates are
-                // dropped, as numpy's comparisons drop them.
-                let keep = (x >= x0) & (x < x1) & (y >= y0) & (y < y1) & (z >= z0) & (z < z1);
-                // For a kept point the quotients are ≥ 0, so truncation is numpy's floor, and
-                // clamping before the cast equals clamping the floored index. A dropped point's
-                // quotients may be anything (NaN included): `max` and `min` keep its indices in
-                // range, and its cell is discarded. The cast goes through `u32`: a saturating
-                // cast to `u64` costs several instructions without AVX-512 (the fusion took a
-                // third longer with it).
-                let v = ((x - x0) / s).max(0.0).min(max_v) as u32 as usize;
-                let u = ((y - y0) / s).max(0.0).min(max_u) as u32 as usize;
-                cells[i] = if keep { u * self.cols + v } else { DROPPED };
-            }
-            for (i, (&cell, &z)) in cells[..n].iter().zip(&zs[..n]).enumerate() {
-                if cell != DROPPED && z >= best_z[cell] {
-                    best_z[cell] = z;
-                    best_px[cell] = start + i;
+        // Index of the span's first pixel in `dirs`.
+        let mut kept = 0;
+        for (row, &(span_start, span_end)) in rays.spans.iter().enumerate() {
+            for start in (span_start..span_end).step_by(BLOCK) {
+                let n = (start + BLOCK).min(span_end) - start;
+                let ray = kept + start - span_start;
+                let (dx, dy, dz) = (&dx[ray..ray + n], &dy[ray..ray + n], &dz[ray..ray + n]);
+                // Index of the block's first pixel in the image.
+                let pixel = row * rays.width + start;
+                let depth = &depth[pixel..pixel + n];
+                for i in 0..n {
+                    let d = f64::from(depth[i]);
+                    let x = dx[i] * d + ox;
+                    let y = dy[i] * d + oy;
+                    let z = dz[i] * d + oz;
+                    zs[i] = z;
+                    // Non-short-circuit `&` and a select; written so that NaN coordinates are
+                    // dropped, as numpy's comparisons drop them.
+                    let keep = (x >= x0) & (x < x1) & (y >= y0) & (y < y1) & (z >= z0) & (z < z1);
+                    // For a kept point the quotients are ≥ 0, so truncation is numpy's floor,
+                    // and clamping before the cast equals clamping the floored index. A dropped
+                    // point's quotients may be anything (NaN included): `max` and `min` keep its
+                    // indices in range, and its cell is discarded. The cast goes through `u32`:
+                    // a saturating cast to `u64` costs several instructions without AVX-512
+                    // (the fusion took a third longer with it).
+                    let v = ((x - x0) / s).max(0.0).min(max_v) as u32 as usize;
+                    let u = ((y - y0) / s).max(0.0).min(max_u) as u32 as usize;
+                    cells[i] = if keep { u * self.cols + v } else { DROPPED };
+                }
+                for (i, (&cell, &z)) in cells[..n].iter().zip(&zs[..n]).enumerate() {
+                    if cell != DROPPED && z >= best_z[cell] {
+                        best_z[cell] = z;
+                        best_px[cell] = pixel + i;
+                    }
                 }
             }
+            kept += span_end - span_start;
         }
     }
 }

@@ -93,6 +93,74 @@ fn highest_point_wins_and_later_pixel_wins_ties() {
     assert!(map.height.iter().all(|&h| h == 0.0));
 }
 
+/// docs/benchmark.md §4.1 for one camera, pixel by pixel over the whole image, with the ray
+/// rounding of `Fusion` (see `Rays::new`): the reference for the binning's skipped pixels.
+fn reconstruct_every_pixel(camera: &Camera, color: &[u8], depth: &[f32]) -> Heightmap {
+    let b = AGENT;
+    let (rows, cols) = (b.rows() as usize, b.cols() as usize);
+    let (h, w) = camera.image_size;
+    let r = camera.rotation_matrix();
+    let o = [camera.position.x, camera.position.y, camera.position.z];
+    let mut best = vec![(f64::NEG_INFINITY, usize::MAX); rows * cols];
+    for (px, &depth) in depth.iter().enumerate().take(h * w) {
+        let (row, col) = ((px / w) as f64, (px % w) as f64);
+        let (a, bb) = ((col - camera.cx) / camera.fx, (row - camera.cy) / camera.fy);
+        let d = f64::from(depth);
+        let p: Vec<f64> =
+            (0..3).map(|j| (bb.mul_add(r[(j, 1)], a * r[(j, 0)]) + r[(j, 2)]) * d + o[j]).collect();
+        let inside = (p[0] >= b.x[0] && p[0] < b.x[1])
+            && (p[1] >= b.y[0] && p[1] < b.y[1])
+            && (p[2] >= b.z[0] && p[2] < b.z[1]);
+        if inside {
+            let v = (((p[0] - b.x[0]) / b.pixel_size).floor() as usize).min(cols - 1);
+            let u = (((p[1] - b.y[0]) / b.pixel_size).floor() as usize).min(rows - 1);
+            if p[2] >= best[u * cols + v].0 {
+                best[u * cols + v] = (p[2], px);
+            }
+        }
+    }
+    let mut map =
+        Heightmap { rows, cols, color: vec![0; rows * cols * 3], height: vec![0.0; rows * cols] };
+    for (cell, &(z, px)) in best.iter().enumerate() {
+        if px != usize::MAX {
+            map.height[cell] = (z - b.z[0]) as f32;
+            map.color[3 * cell..3 * cell + 3].copy_from_slice(&color[3 * px..3 * px + 3]);
+        }
+    }
+    map
+}
+
+#[test]
+fn pixels_whose_rays_miss_the_bounds_are_skipped_without_changing_the_map() {
+    // Random depths (0-3 m, and NaN, ±∞, negative, huge) through the agent cameras: the binning,
+    // which reads only each row's span of pixels whose rays can reach the bounds, must give the
+    // map of a pass over every pixel. A fixed-seed LCG keeps the test deterministic.
+    let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+    let mut next = move || {
+        state =
+            state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+        (state >> 33) as u32
+    };
+    let fusion = Fusion::agent();
+    for (index, camera) in agent_cameras().iter().enumerate() {
+        let pixels = camera.image_size.0 * camera.image_size.1;
+        let depth: Vec<f32> = (0..pixels)
+            .map(|_| match next() % 1000 {
+                0 => f32::NAN,
+                1 => f32::INFINITY,
+                2 => f32::NEG_INFINITY,
+                3 => -0.5,
+                4 => 1e30,
+                k => (k as f32) * 0.003,
+            })
+            .collect();
+        let color: Vec<u8> = (0..3 * pixels).map(|_| (next() % 256) as u8).collect();
+        let map = fusion.reconstruct(index, &color, &depth).unwrap();
+        assert!(covered(&map).len() > 1000, "camera {index}: few cells covered");
+        assert_eq!(map, reconstruct_every_pixel(camera, &color, &depth), "camera {index}");
+    }
+}
+
 #[test]
 fn fused_height_is_max_and_black_counts_as_missing() {
     // Three 1-pixel cameras seeing the same cell at different heights.
