@@ -14,20 +14,40 @@ use std::process::Command;
 #[path = "libtorch.rs"]
 mod libtorch;
 
-/// What the binary is compiled from, relative to the workspace root: the crates it links
-/// (the workspace's members but `tests`), the manifests and the build scripts.
-const INPUTS: [&str; 10] = [
-    "Cargo.toml",
-    "Cargo.lock",
-    "build",
-    "cli/src",
-    "core/src",
-    "episode/src",
-    "baselines/src",
-    "tptf/src",
-    "sptptf/src",
-    "ravens_bridge/src",
-];
+/// What the binary is compiled from besides the crates' sources, relative to the workspace
+/// root: the manifests and the build scripts.
+const FIXED_INPUTS: [&str; 3] = ["Cargo.toml", "Cargo.lock", "build"];
+
+/// The workspace member that the binary does not link (the integration tests).
+const NOT_LINKED: &str = "tests";
+
+/// What the binary is compiled from, relative to the workspace root: [`FIXED_INPUTS`] and the
+/// `src/` of every member of the root manifest's `[workspace] members` but [`NOT_LINKED`]. The
+/// members are read from the manifest, so that a new crate is watched without an edit here.
+fn inputs(root: &Path) -> Vec<String> {
+    let manifest = root.join("Cargo.toml");
+    let text = std::fs::read_to_string(&manifest)
+        .unwrap_or_else(|e| panic!("cannot read {}: {e}", manifest.display()));
+    let members = text
+        .lines()
+        .find_map(|line| line.trim().strip_prefix("members"))
+        .and_then(|rest| rest.trim_start().strip_prefix('='))
+        .and_then(|rest| rest.trim().strip_prefix('['))
+        .and_then(|rest| rest.split_once(']'))
+        .map(|(list, _)| list)
+        .unwrap_or_else(|| {
+            panic!("{}: no one-line `members = [...]` in [workspace]", manifest.display())
+        });
+    let mut inputs: Vec<String> = FIXED_INPUTS.iter().map(|s| s.to_string()).collect();
+    inputs.extend(
+        members
+            .split(',')
+            .map(|m| m.trim().trim_matches('"'))
+            .filter(|m| !m.is_empty() && *m != NOT_LINKED)
+            .map(|m| format!("{m}/src")),
+    );
+    inputs
+}
 
 fn git(root: &Path, args: &[&str]) -> Option<String> {
     let out = Command::new("git").arg("-C").arg(root).args(args).output().ok()?;
@@ -38,7 +58,8 @@ fn main() {
     libtorch::link();
     let manifest = std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR");
     let root = Path::new(&manifest).parent().expect("cli/ lies in the workspace root");
-    for input in INPUTS {
+    let inputs = inputs(root);
+    for input in &inputs {
         println!("cargo:rerun-if-changed={}", root.join(input).display());
     }
     let commit = match git(root, &["rev-parse", "HEAD"]) {
@@ -57,7 +78,7 @@ fn main() {
                 }
             }
             let mut status = vec!["status", "--porcelain", "--untracked-files=no", "--"];
-            status.extend(INPUTS);
+            status.extend(inputs.iter().map(String::as_str));
             let dirty = git(root, &status).is_some_and(|s| !s.is_empty());
             if dirty {
                 format!("{head}-dirty")
