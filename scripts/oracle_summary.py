@@ -130,19 +130,23 @@ def alone_section() -> list[str]:
     Returns:
         Markdown lines (none when the directory holds no report).
     """
+    reports = [json.loads(path.read_text()) for path in (DIR / "alone").glob("*.json")]
+    reports.sort(key=lambda d: (d["scale"]["task"], d["scale"]["renderer"], origin(d)["utc"]))
     rows = []
-    for path in sorted((DIR / "alone").glob("*.json")):
-        d = json.loads(path.read_text())
+    for d in reports:
         s, t = d["summary"], d["summary"]["mean_time_per_episode"]
         task, where = d["scale"]["task"], origin(d)
         original = ORIGINAL_ALONE.get(task)
         ratio = f"{t['total'] / original:.3f}" if original else "-"
+        steps = sum(e["physics_steps"] for e in d["episodes"])
+        per_step = sum(e["time"]["physics"] for e in d["episodes"]) / steps * 1e3
         rows.append(
             f"| {task} | {d['scale']['renderer']} | {sum(e['success'] for e in d['episodes'])}/"
             f"{s['episodes']} | {s['mean_steps']:.2f} | {t['total']:.2f} "
             f"| {t['total'] / s['mean_steps']:.2f} | {t['physics']:.2f} / {t['ik']:.2f} / "
             f"{t['render_agent']:.2f} / {t['render_oracle']:.2f} / {t['other']:.2f} "
-            f"| {original if original else '-'} | {ratio} | {where['cpu']}, {where['commit'][:7]} |")
+            f"| {per_step:.3f} | {original if original else '-'} | {ratio} "
+            f"| {where['cpu']}, {where['commit'][:7]}, {where['utc'][:10]} |")
     if not rows:
         return []
     return [
@@ -150,14 +154,20 @@ def alone_section() -> list[str]:
         "",
         "One oracle process on an otherwise idle 2-core machine, the first 10 test seeds",
         "(`python -m ravens_sim oracle --task T --split test --n 10 --renderer R --json",
-        "results/ravens/oracle/alone/R-T.json`). `original` is the original Ravens code's wall time",
-        "per episode, also alone on a machine of this kind (block-insertion: the fact sheet's",
-        "about 7 s); `ratio` is ours over it. Episodes in which the oracle fails take more steps,",
-        "so s/step is given too. Breakdown: physics / IK / agent cameras / oracle renders / other.",
+        "results/ravens/oracle/alone/R-T.json`; files with a commit in their name are earlier",
+        "runs, kept for comparison). `original` is the original Ravens code's wall time per",
+        "episode, alone on a 2-core VM of this kind but another host, on another day",
+        "(block-insertion: the fact sheet's about 7 s); `ratio` is ours over it. Hosts of this",
+        "kind differ: `ms/physics step` is one `stepSimulation` of the same simulation (the",
+        "episodes' physics-step counts do not depend on the host), so where it differs between",
+        "rows of one task the ratio compares hosts as much as code; only the original run on",
+        "the same host, in the same hour, decides \"half the original's time\". Episodes in",
+        "which the oracle fails take more steps, so s/step is given too. Breakdown: physics /",
+        "IK / agent cameras / oracle renders / other.",
         "",
-        "| task | renderer | success | mean steps | s/episode | s/step | breakdown | original "
-        "s/episode | ratio | machine, commit |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| task | renderer | success | mean steps | s/episode | s/step | breakdown "
+        "| ms/physics step | original s/episode | ratio | machine, commit, day |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
         *rows,
         "",
     ]
