@@ -1,4 +1,6 @@
-//! Heightmap fusion (docs/benchmark.md §4.2) on a real recorded observation: `fusion/rust_fuse`.
+//! Heightmap fusion (docs/benchmark.md §4.2) on a real recorded observation: `fusion/rust_fuse`
+//! (the binning built for this CPU's features where it has them, as the pipeline runs it) and
+//! `fusion/rust_fuse_portable` (the portable build).
 //!
 //! The observation (block-insertion, seed 1) is written once by `tests/fixture.py` into
 //! `target/fusion-fixture/` (Python: `TPTF_PYTHON`, else `<workspace>/.venv/bin/python`); the
@@ -49,6 +51,10 @@ fn bench(c: &mut Criterion) {
     let fusion = Fusion::agent();
     c.bench_function("fusion/rust_fuse", |b| {
         b.iter(|| fusion.fuse(black_box(&colors), black_box(&depths)).unwrap())
+    });
+    let portable = Fusion::agent().portable();
+    c.bench_function("fusion/rust_fuse_portable", |b| {
+        b.iter(|| portable.fuse(black_box(&colors), black_box(&depths)).unwrap())
     });
 }
 

@@ -42,24 +42,31 @@ pub enum FusionError {
     },
 }
 
-/// One camera's precomputed world-frame rays, for the pixels whose rays can reach the bounds.
+/// One camera's world-frame rays, for the pixels whose rays can reach the bounds.
 ///
-/// Per image row, only the columns from the first to the last pixel whose ray line comes
-/// within [`SPAN_MARGIN`] of the bounds (a box) are kept ([`Rays::spans`]); the other pixels'
-/// points lie outside the bounds at every depth, so the binning skips them without reading
-/// their depth, and the per-pixel streams hold a little over half of an agent camera's pixels.
+/// The direction of pixel (row, col) is `R · ((col − cx)/fx, (row − cy)/fy, 1)`, so that the
+/// world point is `ray · depth + origin`; it is kept factored, one term per row and one per
+/// column and axis ([`Rays::dir`]), so the binning streams only the depth image and a few
+/// kilobytes that stay in the L1 cache. Per image row, only the columns from the first to the
+/// last pixel whose ray line comes within [`SPAN_MARGIN`] of the bounds (a box) are binned
+/// ([`Rays::spans`], a little over half of an agent camera's pixels); the other pixels'
+/// points lie outside the bounds at every depth.
 #[derive(Debug, Clone)]
 struct Rays {
     /// Image pixels (H · W).
     pixels: usize,
     /// Image width W.
     width: usize,
-    /// Per image row, the kept columns `[start, end)` (`start == end`: none).
+    /// Per image row, the binned columns `[start, end)` (`start == end`: none).
     spans: Vec<(usize, usize)>,
-    /// Per kept pixel, in row-major order: the world x, y and z components of
-    /// `R · ((c − cx)/fx, (r − cy)/fy, 1)`, so that the world point is `ray · depth + origin`
-    /// (multiply, then add, unfused, as numpy does).
-    dirs: [Vec<f64>; 3],
+    /// Per image row: `b = (row − cy)/fy`.
+    row_terms: Vec<f64>,
+    /// Per world axis j, per column: `a · R[j,0]` with `a = (col − cx)/fx`.
+    col_terms: [Vec<f64>; 3],
+    /// Per world axis j: `R[j,1]`.
+    row_axis: [f64; 3],
+    /// Per world axis j: `R[j,2]`.
+    optical_axis: [f64; 3],
     /// Camera position.
     origin: [f64; 3],
 }
@@ -69,36 +76,41 @@ impl Rays {
         let (h, w) = camera.image_size;
         let r = camera.rotation_matrix();
         let p = camera.position;
-        let origin = [p.x, p.y, p.z];
+        let mut rays = Self {
+            pixels: h * w,
+            width: w,
+            spans: Vec::with_capacity(h),
+            row_terms: (0..h).map(|row| (row as f64 - camera.cy) / camera.fy).collect(),
+            col_terms: [0, 1, 2].map(|j| {
+                (0..w).map(|col| (col as f64 - camera.cx) / camera.fx * r[(j, 0)]).collect()
+            }),
+            row_axis: [r[(0, 1)], r[(1, 1)], r[(2, 1)]],
+            optical_axis: [r[(0, 2)], r[(1, 2)], r[(2, 2)]],
+            origin: [p.x, p.y, p.z],
+        };
         let lo = [bounds.x[0], bounds.y[0], bounds.z[0]].map(|v| v - SPAN_MARGIN);
         let hi = [bounds.x[1], bounds.y[1], bounds.z[1]].map(|v| v + SPAN_MARGIN);
-        let mut spans = Vec::with_capacity(h);
-        let mut dirs = [Vec::new(), Vec::new(), Vec::new()];
-        let mut row_dirs = Vec::with_capacity(w);
-        for row in 0..h {
-            let b = (row as f64 - camera.cy) / camera.fy;
-            row_dirs.clear();
-            row_dirs.extend((0..w).map(|col| {
-                let a = (col as f64 - camera.cx) / camera.fx;
-                // `b·R[j,1] + a·R[j,0]` fused, then `+ R[j,2]`: the rounding of the numpy
-                // reference's `cam @ R.T`, whose OpenBLAS dgemm kernel accumulates over k with
-                // FMA. Plain mul-then-add differs by 1 ulp on ~20 % of the rays, which moves
-                // the winner of a few cells (different colour, same f32 height).
-                [0, 1, 2].map(|j| b.mul_add(r[(j, 1)], a * r[(j, 0)]) + r[(j, 2)])
-            }));
-            let meets = |d: &[f64; 3]| line_meets_box(origin, *d, lo, hi);
-            let span = match row_dirs.iter().position(meets) {
-                Some(start) => (start, w - row_dirs.iter().rev().position(meets).unwrap_or(0)),
+        for &b in &rays.row_terms {
+            let meets = |col: usize| {
+                line_meets_box(rays.origin, [0, 1, 2].map(|j| rays.dir(j, b, col)), lo, hi)
+            };
+            let span = match (0..w).find(|&col| meets(col)) {
+                Some(start) => (start, (start..w).rfind(|&col| meets(col)).unwrap_or(start) + 1),
                 None => (0, 0),
             };
-            for d in &row_dirs[span.0..span.1] {
-                for (axis, &v) in dirs.iter_mut().zip(d) {
-                    axis.push(v);
-                }
-            }
-            spans.push(span);
+            rays.spans.push(span);
         }
-        Self { pixels: h * w, width: w, spans, dirs, origin }
+        rays
+    }
+
+    /// World axis `j` of the direction of the pixel in the row of term `b` and column `col`:
+    /// `b·R[j,1] + a·R[j,0]` fused, then `+ R[j,2]`. This is the rounding of the numpy
+    /// reference's `cam @ R.T`, whose OpenBLAS dgemm kernel accumulates over k with FMA; plain
+    /// mul-then-add differs by 1 ulp on ~20 % of the rays, which moves the winner of a few
+    /// cells (different colour, same f32 height).
+    #[inline(always)]
+    fn dir(&self, j: usize, b: f64, col: usize) -> f64 {
+        b.mul_add(self.row_axis[j], self.col_terms[j][col]) + self.optical_axis[j]
     }
 }
 
@@ -137,6 +149,8 @@ pub struct Fusion {
     bounds: Workspace,
     rows: usize,
     cols: usize,
+    /// Whether [`Fusion::bin`] may use its build for the CPU's features.
+    cpu_dispatch: bool,
 }
 
 impl Fusion {
@@ -147,7 +161,15 @@ impl Fusion {
             bounds: *bounds,
             rows: bounds.rows().max(0) as usize,
             cols: bounds.cols().max(0) as usize,
+            cpu_dispatch: true,
         }
+    }
+
+    /// The same fusion that never uses the binning's build for the CPU's features (FMA and
+    /// AVX2 on x86-64), only the portable one: the maps are the same, so this is for tests and
+    /// timings that compare the two.
+    pub fn portable(self) -> Self {
+        Self { cpu_dispatch: false, ..self }
     }
 
     /// The agent's fusion: [`agent_cameras`] with the agent bounds [`AGENT`] (z-max 0.28).
@@ -259,37 +281,80 @@ impl Fusion {
     /// docs/benchmark.md §4.1 steps 1–5 for one camera: for each cell, the highest kept point's z and pixel
     /// index (the later pixel wins ties). `best_z` must hold −∞ and `best_px` [`EMPTY`].
     ///
-    /// Each row's span of pixels that can reach the bounds ([`Rays`]) is done in blocks of at
-    /// most [`BLOCK`] pixels, in two passes: the first computes every pixel's cell (or
-    /// [`DROPPED`]) and z without a branch on the data and without `floor` (a library call on
-    /// x86-64 without SSE4.1); the second scatters them into the cells in pixel order. Against one
-    /// pass that branches on every point and floors, the fusion takes about three quarters of
-    /// the time (`cargo bench -p ravens-bridge --bench fusion`, interleaved runs).
+    /// [`Fusion::bin_spans`], compiled for the CPU's fused multiply-add where it has one: the
+    /// rays' `mul_add` is then one instruction instead of a call into the C library (same
+    /// value: an FMA rounds once either way), and the loop may use AVX2.
     fn bin(&self, rays: &Rays, depth: &[f32], best_z: &mut [f64], best_px: &mut [usize]) {
+        #[cfg(target_arch = "x86_64")]
+        if self.cpu_dispatch
+            && std::arch::is_x86_feature_detected!("fma")
+            && std::arch::is_x86_feature_detected!("avx2")
+        {
+            // SAFETY: `bin_spans_fma` is only compiled for FMA and AVX2, which the running
+            // CPU has (checked on the line above); it does nothing else unsafe.
+            #[allow(unsafe_code)]
+            unsafe {
+                self.bin_spans_fma(rays, depth, best_z, best_px);
+            }
+            return;
+        }
+        self.bin_spans(rays, depth, best_z, best_px);
+    }
+
+    /// [`Fusion::bin_spans`] compiled for FMA and AVX2.
+    ///
+    /// # Safety
+    ///
+    /// The CPU must support FMA and AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "fma,avx2")]
+    #[allow(unsafe_code)]
+    unsafe fn bin_spans_fma(
+        &self,
+        rays: &Rays,
+        depth: &[f32],
+        best_z: &mut [f64],
+        best_px: &mut [usize],
+    ) {
+        self.bin_spans(rays, depth, best_z, best_px);
+    }
+
+    /// [`Fusion::bin`]'s work: each row's span of pixels that can reach the bounds ([`Rays`]) in
+    /// blocks of at most [`BLOCK`] pixels, in two passes: the first computes every pixel's cell
+    /// (or [`DROPPED`]) and z without a branch on the data and without `floor` (a library call
+    /// on x86-64 without SSE4.1); the second scatters them into the cells in pixel order.
+    /// Against one pass that branches on every point and floors, the fusion takes about three
+    /// quarters of the time (`cargo bench -p ravens-bridge --bench fusion`, interleaved runs).
+    #[inline(always)]
+    fn bin_spans(&self, rays: &Rays, depth: &[f32], best_z: &mut [f64], best_px: &mut [usize]) {
         if self.rows == 0 || self.cols == 0 {
             return;
         }
         let Workspace { x: [x0, x1], y: [y0, y1], z: [z0, z1], pixel_size: s } = self.bounds;
         let [ox, oy, oz] = rays.origin;
+        let [r1x, r1y, r1z] = rays.row_axis;
+        let [r2x, r2y, r2z] = rays.optical_axis;
         let (max_u, max_v) = ((self.rows - 1) as f64, (self.cols - 1) as f64);
         let mut cells = [DROPPED; BLOCK];
         let mut zs = [0.0f64; BLOCK];
-        let [dx, dy, dz] = &rays.dirs;
-        // Index of the span's first pixel in `dirs`.
-        let mut kept = 0;
-        for (row, &(span_start, span_end)) in rays.spans.iter().enumerate() {
+        let [cx, cy, cz] = &rays.col_terms;
+        for (row, (&(span_start, span_end), &b)) in
+            rays.spans.iter().zip(&rays.row_terms).enumerate()
+        {
             for start in (span_start..span_end).step_by(BLOCK) {
-                let n = (start + BLOCK).min(span_end) - start;
-                let ray = kept + start - span_start;
-                let (dx, dy, dz) = (&dx[ray..ray + n], &dy[ray..ray + n], &dz[ray..ray + n]);
+                let end = (start + BLOCK).min(span_end);
+                let n = end - start;
+                let (cx, cy, cz) = (&cx[start..end], &cy[start..end], &cz[start..end]);
                 // Index of the block's first pixel in the image.
                 let pixel = row * rays.width + start;
                 let depth = &depth[pixel..pixel + n];
                 for i in 0..n {
                     let d = f64::from(depth[i]);
-                    let x = dx[i] * d + ox;
-                    let y = dy[i] * d + oy;
-                    let z = dz[i] * d + oz;
+                    // `Rays::dir`, spelled out so that the column terms are read from slices
+                    // the compiler knows the length of.
+                    let x = (b.mul_add(r1x, cx[i]) + r2x) * d + ox;
+                    let y = (b.mul_add(r1y, cy[i]) + r2y) * d + oy;
+                    let z = (b.mul_add(r1z, cz[i]) + r2z) * d + oz;
                     zs[i] = z;
                     // Non-short-circuit `&` and a select; written so that NaN coordinates are
                     // dropped, as numpy's comparisons drop them.
@@ -311,7 +376,6 @@ impl Fusion {
                     }
                 }
             }
-            kept += span_end - span_start;
         }
     }
 }

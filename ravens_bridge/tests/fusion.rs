@@ -158,6 +158,9 @@ fn pixels_whose_rays_miss_the_bounds_are_skipped_without_changing_the_map() {
         let map = fusion.reconstruct(index, &color, &depth).unwrap();
         assert!(covered(&map).len() > 1000, "camera {index}: few cells covered");
         assert_eq!(map, reconstruct_every_pixel(camera, &color, &depth), "camera {index}");
+        // The portable build of the binning gives the same map as the one for this CPU.
+        let portable = Fusion::agent().portable();
+        assert_eq!(portable.reconstruct(index, &color, &depth).unwrap(), map, "camera {index}");
     }
 }
 
@@ -320,6 +323,8 @@ fn check_scene(task: &str, seed: u64) {
         &fixture.u8s("fused_color.u8"),
         &fixture.f32s("fused_height.f32"),
     );
+    let portable = Fusion::agent().portable().fuse(&colors, &depths).unwrap();
+    assert_eq!(portable, fused, "{task} {seed}: the portable binning differs");
 }
 
 #[test]
