@@ -1,7 +1,7 @@
 //! Orthographic heightmaps from the agent cameras' perspective depth images (docs/benchmark.md §4.1,
 //! §4.2).
 //!
-//! * §4.1, one camera: every pixel is back-projected along its precomputed world-frame ray
+//! * §4.1, one camera: every pixel is back-projected along its world-frame ray
 //!   (`p = ray · d + t`, in `f64`), cropped to `x0 ≤ x < x1, y0 ≤ y < y1, z0 ≤ z < z1`,
 //!   floor-binned onto the grid (clipped), and the highest point of each cell sets its height
 //!   (`z − z0`, as `f32`) and colour. Ties go to the later point in row-major pixel order, as
@@ -142,7 +142,8 @@ const EMPTY: usize = usize::MAX;
 
 /// Heightmap reconstruction and fusion for a fixed set of cameras and bounds (docs/benchmark.md §4.1, §4.2).
 ///
-/// Build it once: it precomputes every camera's per-pixel world-frame ray directions (`f64`).
+/// Build it once: it precomputes every camera's ray terms (`f64`) and, per image row, the span
+/// of pixels whose rays can reach the bounds.
 #[derive(Debug, Clone)]
 pub struct Fusion {
     rays: Vec<Rays>,
