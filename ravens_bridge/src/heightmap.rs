@@ -92,7 +92,8 @@ impl Rays {
         let hi = [bounds.x[1], bounds.y[1], bounds.z[1]].map(|v| v + SPAN_MARGIN);
         for &b in &rays.row_terms {
             let meets = |col: usize| {
-                line_meets_box(rays.origin, [0, 1, 2].map(|j| rays.dir(j, b, col)), lo, hi)
+                let dir = [0, 1, 2].map(|j| rays.dir(j, b, rays.col_terms[j][col]));
+                line_meets_box(rays.origin, dir, lo, hi)
             };
             let span = match (0..w).find(|&col| meets(col)) {
                 Some(start) => (start, (start..w).rfind(|&col| meets(col)).unwrap_or(start) + 1),
@@ -103,14 +104,14 @@ impl Rays {
         rays
     }
 
-    /// World axis `j` of the direction of the pixel in the row of term `b` and column `col`:
-    /// `b·R[j,1] + a·R[j,0]` fused, then `+ R[j,2]`. This is the rounding of the numpy
-    /// reference's `cam @ R.T`, whose OpenBLAS dgemm kernel accumulates over k with FMA; plain
-    /// mul-then-add differs by 1 ulp on ~20 % of the rays, which moves the winner of a few
-    /// cells (different colour, same f32 height).
+    /// World axis `j` of the direction of the pixel in the row of term `b` whose column has the
+    /// term `col_term` (`col_terms[j][col]`): `b·R[j,1] + a·R[j,0]` fused, then `+ R[j,2]`.
+    /// This is the rounding of the numpy reference's `cam @ R.T`, whose OpenBLAS dgemm kernel
+    /// accumulates over k with FMA; plain mul-then-add differs by 1 ulp on ~20 % of the rays,
+    /// which moves the winner of a few cells (different colour, same f32 height).
     #[inline(always)]
-    fn dir(&self, j: usize, b: f64, col: usize) -> f64 {
-        b.mul_add(self.row_axis[j], self.col_terms[j][col]) + self.optical_axis[j]
+    fn dir(&self, j: usize, b: f64, col_term: f64) -> f64 {
+        b.mul_add(self.row_axis[j], col_term) + self.optical_axis[j]
     }
 }
 
@@ -150,7 +151,9 @@ pub struct Fusion {
     bounds: Workspace,
     rows: usize,
     cols: usize,
-    /// Whether [`Fusion::bin`] may use its build for the CPU's features.
+    /// Whether [`Fusion::bin`] may use its build for the CPU's features (x86-64 only: elsewhere
+    /// there is one build).
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
     cpu_dispatch: bool,
 }
 
@@ -333,8 +336,6 @@ impl Fusion {
         }
         let Workspace { x: [x0, x1], y: [y0, y1], z: [z0, z1], pixel_size: s } = self.bounds;
         let [ox, oy, oz] = rays.origin;
-        let [r1x, r1y, r1z] = rays.row_axis;
-        let [r2x, r2y, r2z] = rays.optical_axis;
         let (max_u, max_v) = ((self.rows - 1) as f64, (self.cols - 1) as f64);
         let mut cells = [DROPPED; BLOCK];
         let mut zs = [0.0f64; BLOCK];
@@ -351,11 +352,9 @@ impl Fusion {
                 let depth = &depth[pixel..pixel + n];
                 for i in 0..n {
                     let d = f64::from(depth[i]);
-                    // `Rays::dir`, spelled out so that the column terms are read from slices
-                    // the compiler knows the length of.
-                    let x = (b.mul_add(r1x, cx[i]) + r2x) * d + ox;
-                    let y = (b.mul_add(r1y, cy[i]) + r2y) * d + oy;
-                    let z = (b.mul_add(r1z, cz[i]) + r2z) * d + oz;
+                    let x = rays.dir(0, b, cx[i]) * d + ox;
+                    let y = rays.dir(1, b, cy[i]) * d + oy;
+                    let z = rays.dir(2, b, cz[i]) * d + oz;
                     zs[i] = z;
                     // Non-short-circuit `&` and a select; written so that NaN coordinates are
                     // dropped, as numpy's comparisons drop them.

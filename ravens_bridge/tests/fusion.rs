@@ -142,6 +142,7 @@ fn pixels_whose_rays_miss_the_bounds_are_skipped_without_changing_the_map() {
         (state >> 33) as u32
     };
     let fusion = Fusion::agent();
+    let portable = Fusion::agent().portable();
     for (index, camera) in agent_cameras().iter().enumerate() {
         let pixels = camera.image_size.0 * camera.image_size.1;
         let depth: Vec<f32> = (0..pixels)
@@ -159,7 +160,6 @@ fn pixels_whose_rays_miss_the_bounds_are_skipped_without_changing_the_map() {
         assert!(covered(&map).len() > 1000, "camera {index}: few cells covered");
         assert_eq!(map, reconstruct_every_pixel(camera, &color, &depth), "camera {index}");
         // The portable build of the binning gives the same map as the one for this CPU.
-        let portable = Fusion::agent().portable();
         assert_eq!(portable.reconstruct(index, &color, &depth).unwrap(), map, "camera {index}");
     }
 }
