@@ -172,14 +172,16 @@ struct ErrorReply {
     error: PythonError,
 }
 
-/// The renderer of the agent cameras.
+/// The simulator's renderer.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Renderer {
     /// PyBullet's CPU TinyRenderer, as the published datasets (docs/benchmark.md §3.2).
     #[default]
     Tiny,
-    /// PyBullet's EGL plugin.
+    /// PyBullet's EGL plugin. It renders the oracle camera too, which decides object placement
+    /// and the oracle's grasps, so a seed's episode differs from its TinyRenderer episode; use
+    /// one renderer for demos, training and evaluation (`ravens_sim/env.py`).
     Egl,
 }
 
@@ -197,7 +199,7 @@ impl Renderer {
 pub struct WorkerConfig {
     /// The Python interpreter that has `ravens_sim` installed.
     pub python: PathBuf,
-    /// Agent-camera renderer.
+    /// The renderer (agent and oracle cameras).
     pub renderer: Renderer,
     /// Asset cache directory (default: the package's).
     pub assets: Option<PathBuf>,

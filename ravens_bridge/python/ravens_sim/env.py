@@ -41,11 +41,23 @@ Deviations from the original, all deliberate:
 
 Renderer: TinyRenderer (CPU) by default, as used for the published data
 (docs/benchmark.md §3.2); `renderer="egl"` loads PyBullet's EGL plugin and fails loudly if
-it cannot.
+it cannot. EGL is a different benchmark rendering, not a faster copy of TinyRenderer's:
+
+* once loaded, the plugin serves every `getCameraImage` call, the oracle camera's included
+  (PyBullet ignores the TinyRenderer flag then), and OpenGL puts object edges half a pixel
+  from where TinyRenderer puts them. The oracle view decides where objects are placed at
+  reset and where the oracle grasps, so a seed's episode under EGL is not its episode under
+  TinyRenderer;
+* the agent cameras' colours are shaded differently (a mean absolute difference of about
+  20 of 255 per channel), and their near plane is `EGL_AGENT_NEAR` instead of 0.01 m.
+
+Demos, training and evaluation must therefore use one renderer; TinyRenderer is the
+benchmark's.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
 from typing import Any
 
@@ -57,6 +69,7 @@ from .constants import (
     AGENT_CAMERAS,
     ARM_JOINTS,
     DEFAULT_SPEED,
+    EGL_AGENT_NEAR,
     GRAVITY,
     HOME_JOINTS,
     IK_LOWER,
@@ -341,6 +354,10 @@ class Environment:
         Returns:
             (color uint8 (H, W, 3), depth float32 (H, W), mask uint8 (H, W) or None).
         """
+        if self.renderer == "egl" and config.zrange[0] < EGL_AGENT_NEAR:
+            # EGL's 16-bit depth buffer needs a farther near plane (see EGL_AGENT_NEAR); the
+            # depth is linearised with the same range, so it stays metric.
+            config = dataclasses.replace(config, zrange=(EGL_AGENT_NEAR, config.zrange[1]))
         height, width = config.image_size
         rot = quat_to_matrix(config.rotation)
         eye = np.asarray(config.position, np.float64)

@@ -253,13 +253,47 @@ def test_spatula_push_moves_a_particle(fast_env):
     assert abs(fast_env.pose(cube)[0][1]) < 0.03
 
 
-def test_egl_renderer_works_or_fails_clearly(assets_root):
+@pytest.fixture(scope="module")
+def egl_env(assets_root):
+    """An EGL environment, or a skip naming why EGL does not load here."""
     try:
         environment = Environment(assets_root=assets_root, renderer="egl")
     except RuntimeError as err:
         assert "renderer='tiny'" in str(err) or "eglRenderer" in str(err)
         pytest.skip(f"EGL unavailable here: {err}")
     with environment:
-        obs = environment.reset(empty_task(), None)["obs"]
-        assert obs["color"].shape == (3, 480, 640, 3) and obs["color"].mean() > 10
-        assert obs["depth"].min() > 0.01
+        yield environment
+
+
+def test_egl_renderer_works_or_fails_clearly(egl_env):
+    obs = egl_env.reset(empty_task(), None)["obs"]
+    assert obs["color"].shape == (3, 480, 640, 3) and obs["color"].mean() > 10
+    assert obs["depth"].min() > 0.01
+
+
+def _interior(mask: np.ndarray, margin: int = 2) -> np.ndarray:
+    """The pixels of `mask` whose whole (2 margin + 1)-pixel square lies in `mask`."""
+    inner = mask.copy()
+    for dy in range(-margin, margin + 1):
+        for dx in range(-margin, margin + 1):
+            inner &= np.roll(np.roll(mask, dy, 0), dx, 1)
+    return inner
+
+
+def test_egl_agent_cameras_see_the_mat_not_the_plane_beneath_it(env, egl_env):
+    """EGL's 16-bit depth buffer at the benchmark's 0.01 m near plane let the ground plane,
+    1 mm below the mat, win 13% of the front camera's mat pixels (white stripes) and
+    quantised depth in 1.45 mm steps; with `EGL_AGENT_NEAR` the mat wins and EGL's depth on
+    it is TinyRenderer's within the half pixel by which the two rasterisers differ."""
+    env.reset(empty_task(), None)
+    egl_env.reset(empty_task(), None)
+    for camera in AGENT_CAMERAS:
+        _, tiny_depth, tiny_mask = env.render(camera, segmentation=True)
+        _, egl_depth, egl_mask = egl_env.render(camera, segmentation=True)
+        mat = _interior(tiny_mask == 1)  # body 1: the workspace mat
+        assert mat.sum() > 50_000, camera.name
+        plane_through = np.mean(egl_mask[mat] != 1)
+        assert plane_through < 0.002, (camera.name, plane_through)
+        assert np.abs(egl_depth - tiny_depth)[mat].max() < 0.004, camera.name
+        steps = np.diff(np.unique(egl_depth[mat]))
+        assert np.median(steps) < 0.0005, (camera.name, np.median(steps))
