@@ -3,16 +3,20 @@
 //! (`cli/src/provenance.rs` records it in every result).
 //!
 //! The commit is `git rev-parse HEAD` of the workspace, with `-dirty` when a file the binary
-//! is compiled from (the manifests, the lock file, a crate's `src/`, this directory) differs
-//! from it, and `unknown` outside a git checkout. The script reruns when any of those files
-//! or the checked-out commit changes, so the value is never that of an earlier build; edits
-//! elsewhere (configs, results, Python) do not change the binary and do not make it dirty.
+//! is compiled from (the manifests, the lock file, a crate's `src/` and build script, this
+//! directory, and the simulator's Python source, whose digest the binary checks its workers
+//! against) differs from it, and `unknown` outside a git checkout. The script reruns when any
+//! of those files or the checked-out commit changes, so the value is never that of an earlier
+//! build; edits elsewhere (configs, results, tests) do not change the binary and do not make
+//! it dirty.
 
 use std::path::Path;
 use std::process::Command;
 
 #[path = "libtorch.rs"]
 mod libtorch;
+#[path = "sim_source.rs"]
+mod sim_source;
 
 /// What the binary is compiled from besides the crates' sources, relative to the workspace
 /// root: the manifests and the build scripts.
@@ -21,9 +25,10 @@ const FIXED_INPUTS: [&str; 3] = ["Cargo.toml", "Cargo.lock", "build"];
 /// The workspace member that the binary does not link (the integration tests).
 const NOT_LINKED: &str = "tests";
 
-/// What the binary is compiled from, relative to the workspace root: [`FIXED_INPUTS`] and the
-/// `src/` of every member of the root manifest's `[workspace] members` but [`NOT_LINKED`]. The
-/// members are read from the manifest, so that a new crate is watched without an edit here.
+/// What the binary is compiled from, relative to the workspace root: [`FIXED_INPUTS`], the
+/// `src/` and any `build.rs` of every member of the root manifest's `[workspace] members` but
+/// [`NOT_LINKED`], and the files of [`sim_source::files`]. The members are read from the
+/// manifest, so that a new crate is watched without an edit here.
 fn inputs(root: &Path) -> Vec<String> {
     let manifest = root.join("Cargo.toml");
     let text = std::fs::read_to_string(&manifest)
@@ -44,8 +49,16 @@ fn inputs(root: &Path) -> Vec<String> {
             .split(',')
             .map(|m| m.trim().trim_matches('"'))
             .filter(|m| !m.is_empty() && *m != NOT_LINKED)
-            .map(|m| format!("{m}/src")),
+            .flat_map(|m| {
+                let script = format!("{m}/build.rs");
+                // A path that does not exist would rerun the script on every build.
+                let script = root.join(&script).exists().then_some(script);
+                std::iter::once(format!("{m}/src")).chain(script)
+            }),
     );
+    let package = root.join(sim_source::PACKAGE);
+    inputs
+        .extend(sim_source::files(&package).iter().map(|f| format!("{}/{f}", sim_source::PACKAGE)));
     inputs
 }
 

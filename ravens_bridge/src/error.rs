@@ -64,6 +64,22 @@ pub enum BridgeError {
         /// What was wrong.
         message: String,
     },
+    /// The worker imports `ravens_sim` source other than the tree this crate was built from
+    /// (`build.rs`), so its episodes would not be the ones this binary's results claim.
+    #[error(
+        "the simulator worker's ravens_sim at {package} has source digest {theirs:.12}, \
+             this binary was built with {ours:.12}: rebuild the binary from that tree, or start \
+             the worker from the binary's own source (e.g. PYTHONPATH=<a checkout of the \
+             binary's commit>/ravens_bridge/python)"
+    )]
+    SourceMismatch {
+        /// Where the worker's `ravens_sim` is.
+        package: String,
+        /// The worker's source digest.
+        theirs: String,
+        /// The digest this crate was built with ([`crate::SIM_SOURCE_DIGEST`]).
+        ours: String,
+    },
     /// A job kept killing its workers.
     #[error("{episode}: simulator worker died {attempts} times in a row; last: {last}")]
     RestartsExhausted {

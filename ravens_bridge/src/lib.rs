@@ -21,4 +21,4 @@ pub use error::{BridgeError, Episode};
 pub use pool::{Flow, Job, Pool};
 pub use rollout::{EpisodeJob, EpisodeResult};
 pub use types::{Observation, Observe, Step};
-pub use worker::{Renderer, Worker, WorkerConfig};
+pub use worker::{Renderer, Worker, WorkerConfig, SIM_SOURCE_DIGEST};

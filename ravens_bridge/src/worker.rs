@@ -28,7 +28,11 @@ use std::time::{Duration, Instant};
 use tptf_episode::{ObjectState, PickPlace, Pose, AGENT};
 
 /// Protocol version this crate speaks (`ravens_sim.worker.PROTOCOL_VERSION`).
-pub const PROTOCOL_VERSION: u64 = 3;
+pub const PROTOCOL_VERSION: u64 = 4;
+
+/// The digest of the `ravens_sim` source this crate was built from (`build.rs`, the same as
+/// `ravens_sim.provenance.source_digest`); [`Worker::spawn`] refuses a worker with another.
+pub const SIM_SOURCE_DIGEST: &str = env!("RAVENS_SIM_SOURCE_DIGEST");
 
 /// The `hello` reply: protocol, process, and the benchmark constants of the Python side.
 #[derive(Debug, Clone, Default, PartialEq, Deserialize)]
@@ -37,6 +41,10 @@ pub struct Hello {
     pub protocol: u64,
     /// The worker's process ID.
     pub pid: u32,
+    /// The digest of the worker's `ravens_sim` source (`ravens_sim.provenance.source_digest`).
+    pub source_digest: String,
+    /// The directory the worker's `ravens_sim` runs from.
+    pub package: String,
     /// The task names, sorted.
     pub tasks: Vec<String>,
     /// The agent's workspace.
@@ -290,7 +298,8 @@ pub struct Worker {
 }
 
 impl Worker {
-    /// Starts a worker and checks that it speaks [`PROTOCOL_VERSION`].
+    /// Starts a worker and checks that it speaks [`PROTOCOL_VERSION`], runs the source this
+    /// crate was built from ([`SIM_SOURCE_DIGEST`]) and has the benchmark constants it has.
     pub fn spawn(config: &WorkerConfig) -> Result<Self, BridgeError> {
         let mut cmd = Command::new(&config.python);
         cmd.args(["-m", "ravens_sim", "worker", "--renderer", config.renderer.as_str()]);
@@ -325,6 +334,13 @@ impl Worker {
             )));
         }
         let hello: Hello = worker.header(frame, "hello")?;
+        if hello.source_digest != SIM_SOURCE_DIGEST {
+            return Err(BridgeError::SourceMismatch {
+                package: hello.package,
+                theirs: hello.source_digest,
+                ours: SIM_SOURCE_DIGEST.into(),
+            });
+        }
         if let Some(mismatch) = hello.mismatch() {
             return Err(worker.protocol(format!(
                 "the worker's benchmark constants differ from the bridge's: {mismatch}"
@@ -518,6 +534,8 @@ mod tests {
         Hello {
             protocol: PROTOCOL_VERSION,
             pid: 1,
+            source_digest: SIM_SOURCE_DIGEST.into(),
+            package: "ravens_sim".into(),
             tasks: tptf_episode::tasks::TASKS.iter().map(|t| t.to_string()).collect(),
             workspace: HelloWorkspace {
                 bounds: [AGENT.x, AGENT.y, AGENT.z],

@@ -222,3 +222,55 @@ fn oracle_episodes_are_recorded_in_the_dataset_layout() {
         run_policy_episode(&mut w, &fusion, &job("block-insertion", 0), |_| Ok(action)).unwrap();
     assert!(r.done && (r.total_reward - ep.total_reward()).abs() < 1e-9, "{r:?}");
 }
+
+/// Copies the directory `from` to `to` without `__pycache__`.
+fn copy_source(from: &std::path::Path, to: &std::path::Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for entry in std::fs::read_dir(from).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap();
+        if path.is_dir() {
+            if name != "__pycache__" {
+                copy_source(&path, &to.join(name));
+            }
+        } else {
+            std::fs::copy(&path, to.join(name)).unwrap();
+        }
+    }
+}
+
+#[test]
+fn a_worker_running_other_simulator_source_than_the_binary_was_built_with_is_refused() {
+    // An edited copy of ravens_sim, put first on the worker's path, as a binary built
+    // before an edit of the tree would meet it.
+    let dir = std::env::temp_dir().join(format!("tptf-pool-source-{}", std::process::id()));
+    let package = dir.join("ravens_sim");
+    copy_source(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("python/ravens_sim"), &package);
+    let wrapper = dir.join("python");
+    let script = format!(
+        "#!/bin/sh\nPYTHONPATH='{dir}' exec '{python}' \"$@\"\n",
+        dir = dir.display(),
+        python = config().python.display()
+    );
+    std::fs::write(&wrapper, script).unwrap();
+    std::process::Command::new("chmod").arg("+x").arg(&wrapper).status().unwrap();
+    let copy = WorkerConfig { python: wrapper, ..config() };
+
+    // The unedited copy is the same source: accepted.
+    Worker::spawn(&copy).expect("an identical copy is the same source").close().unwrap();
+
+    let base = package.join("tasks/base.py");
+    let text = std::fs::read_to_string(&base).unwrap();
+    std::fs::write(&base, format!("{text}# an edit after the build\n")).unwrap();
+    let err = Worker::spawn(&copy).expect_err("an edited copy is other source");
+    std::fs::remove_dir_all(&dir).unwrap();
+    match &err {
+        BridgeError::SourceMismatch { package: at, theirs, ours } => {
+            assert_eq!(std::path::Path::new(at), package.as_path());
+            assert_eq!(ours, ravens_bridge::SIM_SOURCE_DIGEST);
+            assert_ne!(theirs, ours);
+        }
+        other => panic!("expected SourceMismatch, got {other}"),
+    }
+    assert!(err.to_string().contains("rebuild the binary"), "{err}");
+}

@@ -25,6 +25,7 @@ side's `Provenance` struct (`cli/src/provenance.rs`; the `tptf` binary adds
 from __future__ import annotations
 
 import datetime
+import hashlib
 import json
 import os
 import socket
@@ -125,6 +126,30 @@ def commit() -> str:
     if not head:
         return "unknown"
     return f"{head}-dirty" if _git("status", "--porcelain", "--untracked-files=no") else head
+
+
+def source_digest(package_dir: Path = _PACKAGE_DIR) -> str:
+    """SHA-256 of a package's Python source: which simulator code a worker runs.
+
+    The Rust bridge's build script computes the same digest of the tree it is built from
+    (`ravens_bridge/build.rs`) and refuses a worker whose digest differs, so a binary never
+    drives another version of the simulator unnoticed.
+
+    Args:
+        package_dir: the package directory (default: this package's).
+
+    Returns:
+        The hex SHA-256 of the lines `PATH` and `SHA-256 of the file, in hex` for every
+        `*.py` file below `package_dir` (none inside `__pycache__`), PATH relative to
+        `package_dir` with "/" separators, in the sorted order of PATH.
+    """
+    paths = sorted(f.relative_to(package_dir).as_posix() for f in package_dir.rglob("*.py")
+                   if "__pycache__" not in f.parts)
+    digest = hashlib.sha256()
+    for path in paths:
+        content = hashlib.sha256((package_dir / path).read_bytes()).hexdigest()
+        digest.update(f"{path}\n{content}\n".encode())
+    return digest.hexdigest()
 
 
 def cpu_model_and_flags(cpuinfo: Path = CPUINFO) -> tuple[str, list[str]]:

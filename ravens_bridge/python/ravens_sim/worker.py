@@ -15,7 +15,9 @@ Requests (header "op"):
   the benchmark constants that the Rust side also uses, so that it can check
   its own against them (`hello_reply`):
 
-      {"ok": true, "protocol": 3, "pid": int,
+      {"ok": true, "protocol": 4, "pid": int,
+       "source_digest": str,                       `provenance.source_digest()`
+       "package": str,                             the directory this package runs from
        "tasks": [str, ...],                        sorted names of `tasks.TASKS`
        "workspace": {"bounds": [[x0, x1], [y0, y1], [z0, z1]],  AGENT_BOUNDS
                      "pixel_size": float,                        PIXEL_SIZE
@@ -25,7 +27,8 @@ Requests (header "op"):
                     "rotation": [qx, qy, qz, qw], "zrange": [near, far]},
                    ...]}                           AGENT_CAMERAS: front, left, right
 
-  Floats are the constants' float64 values (JSON round-trips them exactly).
+  Floats are the constants' float64 values (JSON round-trips them exactly). The bridge
+  refuses a worker whose source digest is not the one it was built with.
 * {"op": "reset", "task": str, "seed": int}: starts an episode; replies with a
   step result.
 * {"op": "step", "action": {"pose0": [[x, y, z], [qx, qy, qz, qw]],
@@ -58,15 +61,18 @@ import os
 import struct
 import sys
 import traceback
+from pathlib import Path
 from typing import Any, BinaryIO
 
 import numpy as np
 
 from .constants import AGENT_BOUNDS, AGENT_CAMERAS, HEIGHTMAP_SHAPE, PIXEL_SIZE
+from .provenance import source_digest
 from .tasks import TASKS
 
-#: Version 2 added the constants to the hello reply, version 3 the step's "observe".
-PROTOCOL_VERSION = 3
+#: Version 2 added the constants to the hello reply, version 3 the step's "observe",
+#: version 4 the hello's source digest and package directory.
+PROTOCOL_VERSION = 4
 #: The values of a step request's "observe" (`Environment.step`).
 OBSERVE = ("always", "unless-done", "never")
 DTYPES = {"u8": np.uint8, "f32": np.float32, "f64": np.float64}
@@ -148,15 +154,18 @@ def _action_json(action: dict | None) -> dict | None:
 
 
 def hello_reply() -> dict[str, Any]:
-    """The reply to {"op": "hello"} (see the module doc): version, pid and shared constants.
+    """The reply to {"op": "hello"} (see the module doc): version, pid, source and constants.
 
     Returns:
-        {"ok", "protocol", "pid", "tasks", "workspace", "cameras"} as plain JSON values.
+        {"ok", "protocol", "pid", "source_digest", "package", "tasks", "workspace",
+        "cameras"} as plain JSON values.
     """
     return {
         "ok": True,
         "protocol": PROTOCOL_VERSION,
         "pid": os.getpid(),
+        "source_digest": source_digest(),
+        "package": str(Path(__file__).resolve().parent),
         "tasks": sorted(TASKS),
         "workspace": {
             "bounds": [[float(lo), float(hi)] for lo, hi in AGENT_BOUNDS],

@@ -133,3 +133,24 @@ def test_steal_is_the_stolen_share_of_the_ticks_between_two_readings(tmp_path):
     stat.write_text("cpu0 1 2 3\n")
     assert prov.cpu_times(stat) is None
     assert prov.cpu_times(tmp_path / "absent") is None
+
+
+def test_source_digest_follows_every_source_file_and_ignores_bytecode(tmp_path):
+    import shutil
+
+    package = tmp_path / "ravens_sim"
+    shutil.copytree(Path(prov.__file__).parent, package,
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    original = prov.source_digest()
+    assert prov.source_digest(package) == original, "a copy of the source is the same source"
+    (package / "tasks" / "__pycache__").mkdir(exist_ok=True)
+    (package / "tasks" / "__pycache__" / "base.cpython-311.pyc").write_bytes(b"\0bytecode")
+    assert prov.source_digest(package) == original, "bytecode is not source"
+    with open(package / "tasks" / "base.py", "a") as f:
+        f.write("# an edit\n")
+    edited = prov.source_digest(package)
+    assert edited != original
+    (package / "extra.py").write_text("X = 1\n")
+    assert prov.source_digest(package) not in (original, edited), "a new module counts"
+    (package / "extra.py").rename(package / "tasks" / "extra.py")
+    assert prov.source_digest(package) not in (original, edited), "so does where it is"

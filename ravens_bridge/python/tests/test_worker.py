@@ -9,12 +9,15 @@ import math
 import struct
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from ravens_sim import __main__ as cli
+from ravens_sim import worker as worker_module
 from ravens_sim.constants import AGENT_BOUNDS, AGENT_CAMERAS, HEIGHTMAP_SHAPE, PIXEL_SIZE
+from ravens_sim.provenance import source_digest
 from ravens_sim.tasks import TASKS
 from ravens_sim.worker import (
     DTYPES,
@@ -62,8 +65,11 @@ def test_truncated_frame_is_a_protocol_error():
 def test_hello_reply_carries_the_shared_constants_exactly():
     reply, arrays = Server(env=None).handle({"op": "hello"})
     assert arrays is None
-    assert list(reply) == ["ok", "protocol", "pid", "tasks", "workspace", "cameras"]
-    assert reply["ok"] is True and reply["protocol"] == PROTOCOL_VERSION == 3
+    assert list(reply) == ["ok", "protocol", "pid", "source_digest", "package", "tasks",
+                           "workspace", "cameras"]
+    assert reply["ok"] is True and reply["protocol"] == PROTOCOL_VERSION == 4
+    assert reply["source_digest"] == source_digest()
+    assert Path(reply["package"]) / "worker.py" == Path(worker_module.__file__).resolve()
     assert reply["tasks"] == sorted(TASKS) and len(reply["tasks"]) == 10
     assert reply["workspace"] == {"bounds": AGENT_BOUNDS.tolist(), "pixel_size": PIXEL_SIZE,
                                   "heightmap_shape": list(HEIGHTMAP_SHAPE)}
