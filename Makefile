@@ -151,7 +151,8 @@ grid-reproduce:
 
 ## Issue 14's head-stage ablation: the variant of the TpTf family's heads that the CPU grid
 ## does not train (one patch-expansion stage, where the grid has two since the ablation's
-## decision), one config per model and task in configs/cpu/ablation/head-stages/ (the three
+## decision), one config per model, task and demo count in configs/cpu/ablation/head-stages/,
+## named <model>-<task>-<demos>.yaml (the three
 ## family models on block-insertion and align-box-corner; the decision is TpTf's), under the
 ## CPU protocol on the grid's demonstrations. Each run is exported under the grid's run name
 ## into results/ablation/head-stages/cpu/ for `tptf paper` (paper/cpu-scale.md). Resumable;
@@ -161,8 +162,10 @@ ABLATION_RUNS ?= runs
 ABLATION_DATA ?= data
 ablation-head-stages: build
 	for f in configs/cpu/ablation/head-stages/*.yaml; do \
+	  run=cpu-$$(basename $$f .yaml); demos=$${run##*-}; \
+	  grep -Eq "^  n_demos: $$demos$$" $$f || { echo "$$f: train.n_demos must be $$demos, the demo count its file name gives the run"; exit 1; }; \
 	  $(TPTF) run --config $$f --runs $(ABLATION_RUNS) --data $(ABLATION_DATA) \
-	    --results results/ablation/head-stages/cpu/cpu-$$(basename $$f .yaml)-10 || exit 1; \
+	    --results results/ablation/head-stages/cpu/$$run || exit 1; \
 	done
 
 ## One table: `make table-4.1 SCALE=cpu` (the same as `make reproduce TABLES=4.1`).
