@@ -9,8 +9,8 @@ demos: [1]
 kappa: [1]
 models:
   transporter: {base_width: 8, transport: {crop_size: 16, n_rotations: 4}}
-  tptf:
-    backbone: {dim: 32, depth: 1, mlp_ratio: 2}
+  tptf:                   # TpTf-xs is 2/3 of TpTf's width at the same head width, as in
+    backbone: {dim: 48, depth: 1, mlp_ratio: 2}   # the paper (576 and 384, heads of 48)
     attention: {head_dim: 16}
     transport: {crop_size: 16, n_rotations: 4}
   tptf-xs:

@@ -18,6 +18,18 @@ fn config() -> WorkerConfig {
     WorkerConfig { python, ..WorkerConfig::from_env() }
 }
 
+/// An executable `dir/python` that runs the shell line `prelude`, then the project's Python
+/// with its arguments.
+fn python_wrapper(dir: &std::path::Path, prelude: &str) -> PathBuf {
+    use std::os::unix::fs::PermissionsExt;
+    let wrapper = dir.join("python");
+    let python = config().python;
+    let script = format!("#!/bin/sh\n{prelude}\nexec '{}' \"$@\"\n", python.display());
+    std::fs::write(&wrapper, script).unwrap();
+    std::fs::set_permissions(&wrapper, std::fs::Permissions::from_mode(0o755)).unwrap();
+    wrapper
+}
+
 fn job(task: &str, seed: u64) -> EpisodeJob {
     EpisodeJob { task: task.into(), seed }
 }
@@ -154,14 +166,9 @@ fn a_worker_that_dies_while_it_starts_costs_its_job_one_attempt_not_the_run() {
     // imports would); later starts are the real worker.
     let dir = std::env::temp_dir().join(format!("tptf-pool-start-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let (mark, wrapper) = (dir.join("started-once"), dir.join("python"));
-    let script = format!(
-        "#!/bin/sh\nif [ ! -e '{mark}' ]; then touch '{mark}'; kill -9 $$; fi\nexec '{python}' \"$@\"\n",
-        mark = mark.display(),
-        python = config().python.display()
-    );
-    std::fs::write(&wrapper, script).unwrap();
-    std::process::Command::new("chmod").arg("+x").arg(&wrapper).status().unwrap();
+    let mark = dir.join("started-once");
+    let once = format!("if [ ! -e '{0}' ]; then touch '{0}'; kill -9 $$; fi", mark.display());
+    let wrapper = python_wrapper(&dir, &once);
     let pool = Pool::new(WorkerConfig { python: wrapper, ..config() }, 1);
     let mut results = Vec::new();
     pool.run(
@@ -246,14 +253,7 @@ fn a_worker_running_other_simulator_source_than_the_binary_was_built_with_is_ref
     let dir = std::env::temp_dir().join(format!("tptf-pool-source-{}", std::process::id()));
     let package = dir.join("ravens_sim");
     copy_source(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("python/ravens_sim"), &package);
-    let wrapper = dir.join("python");
-    let script = format!(
-        "#!/bin/sh\nPYTHONPATH='{dir}' exec '{python}' \"$@\"\n",
-        dir = dir.display(),
-        python = config().python.display()
-    );
-    std::fs::write(&wrapper, script).unwrap();
-    std::process::Command::new("chmod").arg("+x").arg(&wrapper).status().unwrap();
+    let wrapper = python_wrapper(&dir, &format!("export PYTHONPATH='{}'", dir.display()));
     let copy = WorkerConfig { python: wrapper, ..config() };
 
     // The unedited copy is the same source: accepted.
