@@ -11,7 +11,7 @@ TPTF := target/release/tptf
 ## after the binary is built.
 MACHINE ?= $(shell $(TPTF) machine --key)
 
-.PHONY: ablation-head-stages hotpath setup build test check fmt-check clippy doc cargo-test pytest pytest-all ruff quickstart quickstart-bf16 smoke \
+.PHONY: ablation-head-stages hotpath snapshot setup build test check fmt-check clippy doc cargo-test pytest pytest-all ruff quickstart quickstart-bf16 smoke \
 	throughput complexity bench bench-parts gpu-check clean-venv test-slow reproduce grid-reproduce paper reproduce-smoke
 
 ## Create .venv with the pinned torch/numpy/pybullet and install ravens_sim (idempotent, fast).
@@ -167,6 +167,14 @@ ablation-head-stages: build
 	  $(TPTF) run --config $$f --runs $(ABLATION_RUNS) --data $(ABLATION_DATA) \
 	    --results results/ablation/head-stages/cpu/$$run || exit 1; \
 	done
+
+## A frozen copy of this commit's binary and simulator source (scripts/snapshot.sh), for a long
+## grid that must outlive edits of the tree: a binary refuses workers running other simulator
+## source than its own. `make snapshot SNAPSHOT=/somewhere/snapshots` prints the wrapper to run
+## the grid with: `make grid-reproduce TPTF=/somewhere/snapshots/<commit>/tptf ...`.
+SNAPSHOT ?= snapshots
+snapshot: build
+	scripts/snapshot.sh $(SNAPSHOT) $(TPTF)
 
 ## One table: `make table-4.1 SCALE=cpu` (the same as `make reproduce TABLES=4.1`).
 table-%:

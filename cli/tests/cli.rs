@@ -156,3 +156,68 @@ fn the_machine_key_is_the_provenance_records_cpu_and_cores() {
     assert!(key.ends_with(&format!("-{}c", v["cores"])), "{key}");
     assert!(v["cpu"].is_string() && v["cpu_flags"].is_array() && v["commit"].is_string());
 }
+
+/// Runs `git` in `dir` (with an identity, for commits), asserting success.
+fn git(dir: &std::path::Path, args: &[&str]) -> String {
+    let out = Command::new("git")
+        .args(["-c", "user.name=t", "-c", "user.email=t@t", "-C"])
+        .arg(dir)
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "git {args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    String::from_utf8_lossy(&out.stdout).trim().to_string()
+}
+
+#[test]
+fn a_snapshot_runs_its_binary_with_its_own_commits_simulator_source_and_refuses_other_states() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = std::env::temp_dir().join(format!("tptf-snapshot-{}", std::process::id()));
+    let (tree, snapshots) = (dir.join("tree"), dir.join("snapshots"));
+    let package = tree.join("ravens_bridge/python/ravens_sim");
+    std::fs::create_dir_all(&package).unwrap();
+    std::fs::write(package.join("__init__.py"), "VERSION = 1\n").unwrap();
+    git(&tree, &["init", "-q"]);
+    git(&tree, &["add", "-A"]);
+    git(&tree, &["commit", "-q", "-m", "one"]);
+    let commit = git(&tree, &["rev-parse", "HEAD"]);
+    // A stand-in for a tptf binary built from `commit`: its provenance, else what it was run with.
+    let binary = dir.join("tptf-built");
+    std::fs::write(
+        &binary,
+        format!(
+            "#!/bin/sh\nif [ \"$1 $2\" = \"machine --json\" ]; then\n  printf '{{\\n  \"build_commit\": \"{commit}\"\\n}}\\n'\n  exit 0\nfi\necho \"PYTHONPATH=$PYTHONPATH args=$*\"\n"
+        ),
+    )
+    .unwrap();
+    std::fs::set_permissions(&binary, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../scripts/snapshot.sh");
+    let snapshot =
+        || Command::new(script).arg(&snapshots).arg(&binary).current_dir(&tree).output().unwrap();
+
+    let out = snapshot();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let wrapper = snapshots.join(&commit).join("tptf");
+    assert_eq!(String::from_utf8_lossy(&out.stdout).lines().last(), wrapper.to_str());
+    let frozen = snapshots.join(&commit).join("ravens_bridge/python");
+    // The tree moves on; the snapshot keeps the commit's source and runs its binary with it.
+    std::fs::write(package.join("__init__.py"), "VERSION = 2\n").unwrap();
+    let source = std::fs::read_to_string(frozen.join("ravens_sim/__init__.py")).unwrap();
+    assert_eq!(source, "VERSION = 1\n");
+    let ran = Command::new(&wrapper).args(["grid", "run"]).env("PYTHONPATH", "/elsewhere").output();
+    let ran = String::from_utf8_lossy(&ran.unwrap().stdout).to_string();
+    assert_eq!(ran.trim(), format!("PYTHONPATH={}:/elsewhere args=grid run", frozen.display()));
+
+    // Uncommitted edits: the snapshot would not be one commit.
+    let out = snapshot();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("uncommitted changes"));
+    // Committed, but the binary is from the commit before.
+    git(&tree, &["commit", "-q", "-am", "two"]);
+    let out = snapshot();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    assert!(err.contains(&format!("was built from {commit}")) && err.contains("rebuild"), "{err}");
+    assert_eq!(std::fs::read_dir(&snapshots).unwrap().count(), 1, "nothing else written");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
