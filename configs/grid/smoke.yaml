@@ -9,8 +9,10 @@ demos: [1]
 kappa: [1]
 models:
   transporter: {base_width: 8, transport: {crop_size: 16, n_rotations: 4}}
-  tptf:                   # TpTf-xs is 2/3 of TpTf's width at the same head width, as in
-    backbone: {dim: 48, depth: 1, mlp_ratio: 2}   # the paper (576 and 384, heads of 48)
+  # TpTf-xs is 2/3 of TpTf's width at the same head width, as in the paper (576 and 384,
+  # heads of 48), so the two are different networks here too.
+  tptf:
+    backbone: {dim: 48, depth: 1, mlp_ratio: 2}
     attention: {head_dim: 16}
     transport: {crop_size: 16, n_rotations: 4}
   tptf-xs:

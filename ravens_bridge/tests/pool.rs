@@ -230,19 +230,16 @@ fn oracle_episodes_are_recorded_in_the_dataset_layout() {
     assert!(r.done && (r.total_reward - ep.total_reward()).abs() < 1e-9, "{r:?}");
 }
 
-/// Copies the directory `from` to `to` without `__pycache__`.
-fn copy_source(from: &std::path::Path, to: &std::path::Path) {
-    std::fs::create_dir_all(to).unwrap();
-    for entry in std::fs::read_dir(from).unwrap() {
-        let path = entry.unwrap().path();
-        let name = path.file_name().unwrap();
-        if path.is_dir() {
-            if name != "__pycache__" {
-                copy_source(&path, &to.join(name));
-            }
-        } else {
-            std::fs::copy(&path, to.join(name)).unwrap();
-        }
+#[path = "../../build/sim_source.rs"]
+mod sim_source;
+
+/// Copies the simulator's source (the files its digest covers) into `to`.
+fn copy_source(to: &std::path::Path) {
+    let from = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..").join(sim_source::PACKAGE);
+    for file in sim_source::files(&from) {
+        let dest = to.join(&file);
+        std::fs::create_dir_all(dest.parent().unwrap()).unwrap();
+        std::fs::copy(from.join(&file), dest).unwrap();
     }
 }
 
@@ -252,7 +249,7 @@ fn a_worker_running_other_simulator_source_than_the_binary_was_built_with_is_ref
     // before an edit of the tree would meet it.
     let dir = std::env::temp_dir().join(format!("tptf-pool-source-{}", std::process::id()));
     let package = dir.join("ravens_sim");
-    copy_source(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("python/ravens_sim"), &package);
+    copy_source(&package);
     let wrapper = python_wrapper(&dir, &format!("export PYTHONPATH='{}'", dir.display()));
     let copy = WorkerConfig { python: wrapper, ..config() };
 

@@ -42,7 +42,8 @@ PROC_STAT = Path("/proc/stat")
 #: Permissions of a file made by `write_atomic` (mkstemp would leave 0600).
 FILE_MODE = 0o644
 
-_PACKAGE_DIR = Path(__file__).resolve().parent
+#: The directory this package runs from.
+PACKAGE_DIR = Path(__file__).resolve().parent
 
 
 def write_atomic(path: str | os.PathLike, data: bytes | str) -> Path:
@@ -107,7 +108,7 @@ def write_json_atomic(path: str | os.PathLike, obj: Any) -> Path:
 def _git(*args: str) -> str | None:
     """Stripped stdout of `git ARGS` run in this package's directory, or None if git fails."""
     try:
-        done = subprocess.run(["git", *args], cwd=_PACKAGE_DIR, capture_output=True, text=True,
+        done = subprocess.run(["git", *args], cwd=PACKAGE_DIR, capture_output=True, text=True,
                               check=True)
     except (OSError, subprocess.CalledProcessError):
         return None
@@ -128,7 +129,7 @@ def commit() -> str:
     return f"{head}-dirty" if _git("status", "--porcelain", "--untracked-files=no") else head
 
 
-def source_digest(package_dir: Path = _PACKAGE_DIR) -> str:
+def source_digest(package_dir: Path = PACKAGE_DIR) -> str:
     """SHA-256 of a package's Python source: which simulator code a worker runs.
 
     The Rust bridge's build script computes the same digest of the tree it is built from

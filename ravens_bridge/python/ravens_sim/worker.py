@@ -61,13 +61,12 @@ import os
 import struct
 import sys
 import traceback
-from pathlib import Path
 from typing import Any, BinaryIO
 
 import numpy as np
 
 from .constants import AGENT_BOUNDS, AGENT_CAMERAS, HEIGHTMAP_SHAPE, PIXEL_SIZE
-from .provenance import source_digest
+from .provenance import PACKAGE_DIR, source_digest
 from .tasks import TASKS
 
 #: Version 2 added the constants to the hello reply, version 3 the step's "observe",
@@ -165,7 +164,7 @@ def hello_reply() -> dict[str, Any]:
         "protocol": PROTOCOL_VERSION,
         "pid": os.getpid(),
         "source_digest": source_digest(),
-        "package": str(Path(__file__).resolve().parent),
+        "package": str(PACKAGE_DIR),
         "tasks": sorted(TASKS),
         "workspace": {
             "bounds": [[float(lo), float(hi)] for lo, hi in AGENT_BOUNDS],

@@ -22,6 +22,7 @@ from ravens_sim.env import Environment, movej_step_budget
 from ravens_sim.geometry import IDENTITY_QUAT, rotate, yaw_quat
 from ravens_sim.heightmap import camera_points, fuse, heightmap_from_points
 from ravens_sim.tasks import TASKS
+from ravens_sim.tasks.base import erode
 from ravens_sim.tasks.place_red_in_green import red_block
 
 #: The distinct motion settings of the ten tasks: (end effector, primitive, lift height, speed).
@@ -271,15 +272,6 @@ def test_egl_renderer_works_or_fails_clearly(egl_env):
     assert obs["depth"].min() > 0.01
 
 
-def _interior(mask: np.ndarray, margin: int = 2) -> np.ndarray:
-    """The pixels of `mask` whose whole (2 margin + 1)-pixel square lies in `mask`."""
-    inner = mask.copy()
-    for dy in range(-margin, margin + 1):
-        for dx in range(-margin, margin + 1):
-            inner &= np.roll(np.roll(mask, dy, 0), dx, 1)
-    return inner
-
-
 def test_egl_agent_cameras_see_the_mat_not_the_plane_beneath_it(env, egl_env):
     """EGL's 16-bit depth buffer at the benchmark's 0.01 m near plane let the ground plane,
     1 mm below the mat, win 13% of the front camera's mat pixels (white stripes) and
@@ -290,7 +282,7 @@ def test_egl_agent_cameras_see_the_mat_not_the_plane_beneath_it(env, egl_env):
     for camera in AGENT_CAMERAS:
         _, tiny_depth, tiny_mask = env.render(camera, segmentation=True)
         _, egl_depth, egl_mask = egl_env.render(camera, segmentation=True)
-        mat = _interior(tiny_mask == 1)  # body 1: the workspace mat
+        mat = erode(tiny_mask == 1, 5)  # body 1, the workspace mat, 2 pixels in from its edges
         assert mat.sum() > 50_000, camera.name
         plane_through = np.mean(egl_mask[mat] != 1)
         assert plane_through < 0.002, (camera.name, plane_through)
