@@ -12,7 +12,7 @@ TPTF := target/release/tptf
 MACHINE ?= $(shell $(TPTF) machine --key)
 
 .PHONY: ablation-head-stages hotpath snapshot setup build test check fmt-check clippy doc cargo-test pytest pytest-all ruff quickstart quickstart-bf16 smoke \
-	throughput complexity bench bench-parts gpu-check clean-venv test-slow reproduce grid-reproduce paper reproduce-smoke
+	throughput complexity bench bench-parts egl-probe gpu-check clean-venv test-slow reproduce grid-reproduce paper reproduce-smoke
 
 ## Create .venv with the pinned torch/numpy/pybullet and install ravens_sim (idempotent, fast).
 setup:
@@ -119,6 +119,13 @@ bench-parts: setup build
 	$(VENV)/bin/python scripts/collect_bench.py transporter_iteration transporter_parts \
 	  tptf_iteration tptf_parts sptptf_iteration --command "make bench-parts" \
 	  --out results/bench/$$(date -u +%F)-$(MACHINE)
+
+## What PyBullet's EGL plugin renders differently from TinyRenderer (the near plane's depth
+## steps, edges, colours, resets): results/ravens/renderer/probe/egl.json, then the oracle
+## summary that reports it. Needs the plugin to load; about four minutes on 2 cores.
+egl-probe: setup
+	$(VENV)/bin/python scripts/egl_probe.py
+	$(VENV)/bin/python scripts/oracle_summary.py > /dev/null
 
 ## On a machine with a CUDA GPU: build, then per model the iteration time at batch 1, 4, 8
 ## and 16 in fp32 and bf16 (results/bench/gpu/iterations.json, which `tptf grid plan

@@ -173,6 +173,66 @@ def alone_section() -> list[str]:
     ]
 
 
+def egl_probe_section() -> list[str]:
+    """What EGL renders differently (`renderer/probe/egl.json`, from `scripts/egl_probe.py`).
+
+    Returns:
+        Markdown lines (none when the probe has not been run).
+    """
+    path = ROOT / "results" / "ravens" / "renderer" / "probe" / "egl.json"
+    if not path.exists():
+        return []
+    d = json.loads(path.read_text())
+    near = d["scale"]["egl_agent_near_m"]
+    mat_rows = []
+    for m in d["mat"]:
+        for e in m["egl"]:
+            mat_rows.append(
+                f"| {m['camera']} | {e['egl_near_m']:g} | {m['median_mat_depth_m']:.2f} "
+                f"| {100 * e['plane_through_fraction']:.1f}% | {1000 * e['median_depth_step_m']:.2f} "
+                f"| {1000 * e['max_depth_difference_from_tiny_m']:.1f} "
+                f"| {e['mean_abs_colour_difference_from_tiny']:.1f} |")
+    tiny_change = ", ".join(f"{m['camera']} {m['tiny_mean_abs_colour_change_at_egl_near']:.1f}"
+                            for m in d["mat"])
+    shifts = ", ".join(f"{e['camera']} ({e['centroid_shift_px'][0]:+.2f}, "
+                       f"{e['centroid_shift_px'][1]:+.2f})" for e in d["edges"])
+    moved = [r for r in d["resets"] if r["bodies_starting_elsewhere"]]
+    same = sorted({r["task"] for r in d["resets"]} - {r["task"] for r in moved})
+    seeds = ", ".join(str(s) for s in d["scale"]["reset_seeds"])
+    return [
+        "### What EGL renders differently",
+        "",
+        f"From `scripts/egl_probe.py` (`results/ravens/renderer/probe/egl.json`, commit "
+        f"{origin(d)['commit'][:7]}, {origin(d)['cpu']}). An empty scene, per agent camera, with "
+        "EGL's near plane at the benchmark's 0.01 m and at `EGL_AGENT_NEAR` "
+        f"({near:g} m): the share of the mat's interior where the ground plane, 1 mm below the "
+        "mat's top, wins the depth test; the median step between distinct depths on the mat; the "
+        "largest depth difference from TinyRenderer's on the mat; the mean absolute colour "
+        "difference from TinyRenderer's (of 255, per channel).",
+        "",
+        "| camera | EGL near (m) | mat distance (m) | plane through the mat | depth step (mm) "
+        "| max depth difference (mm) | colour difference |",
+        "|---|---|---|---|---|---|---|",
+        *mat_rows,
+        "",
+        f"- TinyRenderer's own colours change with the near plane: mean absolute difference "
+        f"between 0.01 m and {near:g} m, {tiny_change}; so TinyRenderer keeps 0.01 m.",
+        f"- The nearest depth any agent camera sees, over the oracle episode of every task's "
+        f"first test seed (TinyRenderer): {d['nearest_agent_depth_m']:.3f} m, beyond "
+        f"{near:g} m.",
+        f"- The mat mask's centroid moves from TinyRenderer to EGL by (rows, columns) pixels: "
+        f"{shifts}.",
+        f"- Resets of seeds {seeds}: in "
+        + (", ".join(f"{r['task']} seed {r['seed']} ({r['bodies_starting_elsewhere']} of "
+                     f"{r['rigid_bodies'][0]} bodies, median "
+                     f"{100 * r['median_start_distance_of_those_m']:.1f} cm)" for r in moved)
+           or "no task")
+        + " bodies start elsewhere under EGL; "
+        + (", ".join(same) or "no task") + " start identically.",
+        "",
+    ]
+
+
 def main():
     """Read the reports, write summary.md atomically and print it."""
     rows, commits = [], set()
@@ -235,7 +295,7 @@ def main():
             "(`python -m ravens_sim oracle --task T --split test --n N --renderer R --json ...`).",
             "Seconds per episode: total, agent cameras, oracle camera. Once loaded, the EGL plugin",
             "also renders the oracle camera, whose view places the objects at reset and picks the",
-            "oracle's grasps, and OpenGL puts edges half a pixel from TinyRenderer's: a seed's",
+            "oracle's grasps, and OpenGL puts edges elsewhere than TinyRenderer (below): a seed's",
             "episode under EGL is not its TinyRenderer episode, so success rates of the two",
             "renderers are two samples, not pairs (`ravens_sim/env.py`).",
             "",
@@ -244,6 +304,7 @@ def main():
             *renderer_rows,
             "",
         ])
+    TIMING_NOTE.extend(egl_probe_section())
     TIMING_NOTE.extend(alone_section())
     for p in sorted(DIR.glob("*.json")):
         machine = origin(json.loads(p.read_text()))

@@ -120,12 +120,13 @@ AGENT_CAMERAS = (
 
 #: The agent cameras' near clip distance (metres) when the EGL plugin renders them. PyBullet's
 #: EGL context asks for a depth buffer of at least 8 bits and Mesa's llvmpipe gives it 16: at
-#: the benchmark's near 0.01 m depth then comes in steps of 1.45 mm one metre away, coarser
-#: than the 1 mm between the workspace mat's top and the ground plane, so the plane shows
-#: through the mat in stripes and the depth images are quantised. At 0.1 m the step is
-#: 0.14 mm, and nothing an agent camera sees comes nearer than 0.21 m (the closest pixel over
-#: seed 1 of every task's oracle episode). TinyRenderer keeps the benchmark's 0.01 m: its
-#: depth is a float, and its shading changes with the clip range.
+#: the benchmark's near 0.01 m, depth about a metre away then comes in steps coarser than the
+#: 1 mm between the workspace mat's top and the ground plane, so the plane shows through the
+#: mat in stripes and the depth images are quantised. A near plane ten times farther makes the
+#: steps ten times finer and still lies well inside the closest thing an agent camera sees.
+#: TinyRenderer keeps the benchmark's 0.01 m: its depth is a float, and its shading changes
+#: with the clip range. `scripts/egl_probe.py` measures all of this
+#: (results/ravens/renderer/probe/egl.json, summarised in results/ravens/oracle/summary.md).
 EGL_AGENT_NEAR = 0.1
 
 #: The near-orthographic top-down oracle camera (docs/benchmark.md §3.3), as the original

@@ -44,12 +44,14 @@ Renderer: TinyRenderer (CPU) by default, as used for the published data
 it cannot. EGL is a different benchmark rendering, not a faster copy of TinyRenderer's:
 
 * once loaded, the plugin serves every `getCameraImage` call, the oracle camera's included
-  (PyBullet ignores the TinyRenderer flag then), and OpenGL puts object edges half a pixel
+  (PyBullet ignores the TinyRenderer flag then), and OpenGL puts object edges up to a pixel
   from where TinyRenderer puts them. The oracle view decides where objects are placed at
   reset and where the oracle grasps, so a seed's episode under EGL is not its episode under
-  TinyRenderer;
-* the agent cameras' colours are shaded differently (a mean absolute difference of about
-  20 of 255 per channel), and their near plane is `EGL_AGENT_NEAR` instead of 0.01 m.
+  TinyRenderer (for most tasks the objects already start elsewhere);
+* the agent cameras' colours are shaded differently, and their near plane is
+  `EGL_AGENT_NEAR` instead of 0.01 m.
+
+`scripts/egl_probe.py` measures these differences (results/ravens/renderer/probe/egl.json).
 
 Demos, training and evaluation must therefore use one renderer; TinyRenderer is the
 benchmark's.

@@ -273,10 +273,11 @@ def test_egl_renderer_works_or_fails_clearly(egl_env):
 
 
 def test_egl_agent_cameras_see_the_mat_not_the_plane_beneath_it(env, egl_env):
-    """EGL's 16-bit depth buffer at the benchmark's 0.01 m near plane let the ground plane,
-    1 mm below the mat, win 13% of the front camera's mat pixels (white stripes) and
-    quantised depth in 1.45 mm steps; with `EGL_AGENT_NEAR` the mat wins and EGL's depth on
-    it is TinyRenderer's within the half pixel by which the two rasterisers differ."""
+    """EGL's 16-bit depth buffer at the benchmark's 0.01 m near plane lets the ground plane,
+    1 mm below the mat, win part of the front camera's mat (white stripes) and quantises depth
+    in steps over a millimetre (scripts/egl_probe.py measures both); with `EGL_AGENT_NEAR` the
+    mat wins and EGL's depth on it is TinyRenderer's within the pixel by which the two
+    rasterisers' edges differ."""
     env.reset(empty_task(), None)
     egl_env.reset(empty_task(), None)
     for camera in AGENT_CAMERAS:
