@@ -14,8 +14,8 @@ The figures behind `constants.EGL_AGENT_NEAR` and the renderer notes of `ravens_
   camera, the oracle camera included (once loaded, the plugin serves it too).
 * `closest`: the nearest depth any agent camera sees over the oracle episode of each task's
   first test seed, under TinyRenderer: what a farther near plane must not clip.
-* `resets`: per task and seed, how many rigid bodies start elsewhere under EGL than under
-  TinyRenderer, and how far (the oracle view chooses free space at reset).
+* `resets`: per task and seed, how far each rigid body starts under EGL from where it starts
+  under TinyRenderer (the oracle view chooses free space at reset).
 
     python scripts/egl_probe.py [--out results/ravens/renderer/probe/egl.json]
 
@@ -142,7 +142,7 @@ def closest_figures(tiny: Environment) -> list[dict]:
 
 
 def reset_figures(tiny: Environment, egl: Environment) -> list[dict]:
-    """The `resets` section: the bodies whose start differs across renderers, and by how much."""
+    """The `resets` section: each body's start distance across renderers, per task and seed."""
     rows = []
     for task in TASKS:
         for seed in RESET_SEEDS:
@@ -151,10 +151,8 @@ def reset_figures(tiny: Environment, egl: Environment) -> list[dict]:
             a, b = tiny.objects["rigid"], egl.objects["rigid"]
             gaps = [float(np.linalg.norm(tiny.pose(x)[0] - egl.pose(y)[0]))
                     for x, y in zip(a, b, strict=False)]
-            moved = [g for g in gaps if g > 1e-6]
             rows.append({"task": task, "seed": seed, "rigid_bodies": [len(a), len(b)],
-                         "bodies_starting_elsewhere": len(moved),
-                         "median_start_distance_of_those_m": float(np.median(moved)) if moved else 0.0})
+                         "start_distances_m": gaps})
     return rows
 
 

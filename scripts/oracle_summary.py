@@ -10,6 +10,8 @@ numbers, not ours, and were measured on train seeds.
 import json
 from pathlib import Path
 
+import numpy as np
+
 from ravens_sim.provenance import write_atomic
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -196,8 +198,13 @@ def egl_probe_section() -> list[str]:
                             for m in d["mat"])
     shifts = ", ".join(f"{e['camera']} ({e['centroid_shift_px'][0]:+.2f}, "
                        f"{e['centroid_shift_px'][1]:+.2f})" for e in d["edges"])
-    moved = [r for r in d["resets"] if r["bodies_starting_elsewhere"]]
-    same = sorted({r["task"] for r in d["resets"]} - {r["task"] for r in moved})
+    # Bodies more than a millimetre apart: the placement differs, not only the settling.
+    moved = []
+    for r in d["resets"]:
+        far = [g for g in r["start_distances_m"] if g > 1e-3]
+        if far:
+            moved.append((r, len(far), float(np.median(far))))
+    same = sorted({r["task"] for r in d["resets"]} - {r["task"] for r, _, _ in moved})
     seeds = ", ".join(str(s) for s in d["scale"]["reset_seeds"])
     return [
         "### What EGL renders differently",
@@ -223,12 +230,11 @@ def egl_probe_section() -> list[str]:
         f"- The mat mask's centroid moves from TinyRenderer to EGL by (rows, columns) pixels: "
         f"{shifts}.",
         f"- Resets of seeds {seeds}: in "
-        + (", ".join(f"{r['task']} seed {r['seed']} ({r['bodies_starting_elsewhere']} of "
-                     f"{r['rigid_bodies'][0]} bodies, median "
-                     f"{100 * r['median_start_distance_of_those_m']:.1f} cm)" for r in moved)
+        + (", ".join(f"{r['task']} seed {r['seed']} ({n} of {r['rigid_bodies'][0]} bodies, "
+                     f"median {100 * gap:.1f} cm)" for r, n, gap in moved)
            or "no task")
-        + " bodies start elsewhere under EGL; "
-        + (", ".join(same) or "no task") + " start identically.",
+        + " bodies start more than 1 mm from their TinyRenderer start; "
+        + (", ".join(same) or "no task") + " start within 1 mm.",
         "",
     ]
 
