@@ -6,6 +6,9 @@ CARGO ?= cargo
 VENV := .venv
 PYTEST := $(VENV)/bin/python -m pytest
 TPTF := target/release/tptf
+## No Python bytecode in the simulator's package: its build scripts watch that directory, so
+## bytecode written there would rebuild the binary (build/sim_source.rs).
+export PYTHONDONTWRITEBYTECODE := 1
 ## This machine's key (`tptf machine --key`: its CPU model and cores), the name of its result
 ## files: host names do not tell this project's VMs apart. Expanded when a recipe uses it,
 ## after the binary is built.

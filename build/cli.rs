@@ -15,6 +15,8 @@ use std::process::Command;
 
 #[path = "libtorch.rs"]
 mod libtorch;
+// Only the package's path is needed here; the digest's file list is the bridge's.
+#[allow(dead_code)]
 #[path = "sim_source.rs"]
 mod sim_source;
 
@@ -27,7 +29,7 @@ const NOT_LINKED: &str = "tests";
 
 /// What the binary is compiled from, relative to the workspace root: [`FIXED_INPUTS`], the
 /// `src/` and any `build.rs` of every member of the root manifest's `[workspace] members` but
-/// [`NOT_LINKED`], and the files of [`sim_source::files`]. The members are read from the
+/// [`NOT_LINKED`], and the simulator's package directory ([`sim_source::PACKAGE`]). The members are read from the
 /// manifest, so that a new crate is watched without an edit here.
 fn inputs(root: &Path) -> Vec<String> {
     let manifest = root.join("Cargo.toml");
@@ -56,9 +58,7 @@ fn inputs(root: &Path) -> Vec<String> {
                 std::iter::once(format!("{m}/src")).chain(script)
             }),
     );
-    let package = root.join(sim_source::PACKAGE);
-    inputs
-        .extend(sim_source::files(&package).iter().map(|f| format!("{}/{f}", sim_source::PACKAGE)));
+    inputs.push(sim_source::PACKAGE.to_string());
     inputs
 }
 

@@ -2,6 +2,12 @@
 //! (`ravens_bridge/build.rs`) and the binary's build script counts among its inputs
 //! (`build/cli.rs`): since a binary accepts only the simulator source it was built from, that
 //! source is part of what it is built from.
+//!
+//! Both scripts watch the whole package directory, so that a module that is only added reruns
+//! them too. Cargo scans a watched directory recursively, so bytecode written into the package
+//! would rebuild the binary after every Python run that compiles a module: workers are spawned
+//! without bytecode writing (`ravens_bridge::worker::NO_BYTECODE`) and the Makefile exports the
+//! same; a Python run without it costs one needless rebuild.
 
 use std::path::Path;
 
@@ -9,11 +15,7 @@ use std::path::Path;
 pub const PACKAGE: &str = "ravens_bridge/python/ravens_sim";
 
 /// The package's `*.py` files outside `__pycache__`, relative to `package` with "/"
-/// separators, sorted.
-///
-/// Build scripts watch these files rather than the directory, whose `__pycache__` changes with
-/// every Python run: a module that is only added is seen at the next change of any other
-/// (a new task also edits `tasks/__init__.py`, the registry).
+/// separators, sorted: what the digest covers.
 pub fn files(package: &Path) -> Vec<String> {
     fn walk(root: &Path, dir: &Path, out: &mut Vec<String>) {
         let entries =

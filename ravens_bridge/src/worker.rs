@@ -34,6 +34,12 @@ pub const PROTOCOL_VERSION: u64 = 4;
 /// `ravens_sim.provenance.source_digest`); [`Worker::spawn`] refuses a worker with another.
 pub const SIM_SOURCE_DIGEST: &str = env!("RAVENS_SIM_SOURCE_DIGEST");
 
+/// The environment variable that keeps a worker's Python from writing bytecode into the
+/// simulator's package: the build scripts watch that directory (`build/sim_source.rs`), so
+/// bytecode there would rebuild the binary after the run. Compiling the package at each start
+/// instead is cheap beside importing PyBullet.
+pub const NO_BYTECODE: &str = "PYTHONDONTWRITEBYTECODE";
+
 /// The `hello` reply: protocol, process, and the benchmark constants of the Python side.
 #[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 pub struct Hello {
@@ -308,6 +314,7 @@ impl Worker {
         }
         // One simulator per process: keep numpy from spawning a thread per core in each.
         cmd.env("OMP_NUM_THREADS", "1").env("OPENBLAS_NUM_THREADS", "1");
+        cmd.env(NO_BYTECODE, "1");
         cmd.stdin(Stdio::piped()).stdout(Stdio::piped()).stderr(Stdio::inherit());
         let spawn_err = |source| BridgeError::Spawn { python: config.python.clone(), source };
         let mut child = cmd.spawn().map_err(spawn_err)?;

@@ -233,14 +233,47 @@ fn oracle_episodes_are_recorded_in_the_dataset_layout() {
 #[path = "../../build/sim_source.rs"]
 mod sim_source;
 
+/// The tree's simulator package.
+fn from_tree() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..").join(sim_source::PACKAGE)
+}
+
 /// Copies the simulator's source (the files its digest covers) into `to`.
 fn copy_source(to: &std::path::Path) {
-    let from = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..").join(sim_source::PACKAGE);
+    let from = from_tree();
     for file in sim_source::files(&from) {
         let dest = to.join(&file);
         std::fs::create_dir_all(dest.parent().unwrap()).unwrap();
         std::fs::copy(from.join(&file), dest).unwrap();
     }
+}
+
+#[test]
+fn a_worker_writes_no_bytecode_into_the_simulator_package_the_build_watches() {
+    let dir = std::env::temp_dir().join(format!("tptf-pool-bytecode-{}", std::process::id()));
+    let package = dir.join("ravens_sim");
+    copy_source(&package);
+    let wrapper = python_wrapper(&dir, &format!("export PYTHONPATH='{}'", dir.display()));
+    let mut worker = Worker::spawn(&WorkerConfig { python: wrapper, ..config() }).unwrap();
+    worker.reset("block-insertion", 1).unwrap();
+    worker.close().unwrap();
+    // Everything below the package now, against the source that was copied.
+    let mut found = Vec::new();
+    let mut pending = vec![package.clone()];
+    while let Some(at) = pending.pop() {
+        for entry in std::fs::read_dir(&at).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                pending.push(path);
+            } else {
+                let relative = path.strip_prefix(&package).unwrap();
+                found.push(relative.to_string_lossy().into_owned());
+            }
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+    found.sort();
+    assert_eq!(found, sim_source::files(&from_tree()), "the worker wrote into the package");
 }
 
 #[test]
