@@ -23,36 +23,25 @@ Exits non-zero, writing nothing, where the EGL plugin does not load.
 """
 
 import argparse
+import dataclasses
 import sys
 from pathlib import Path
 
 import numpy as np
 
 from ravens_sim import env as env_module
+from ravens_sim.__main__ import run_episode
 from ravens_sim.constants import AGENT_CAMERAS, EGL_AGENT_NEAR, ORACLE_CAMERA_RENDERED
 from ravens_sim.env import Environment
 from ravens_sim.provenance import provenance, write_json_atomic
 from ravens_sim.tasks import TASKS, seeds
-from ravens_sim.tasks.base import Task, erode
+from ravens_sim.tasks.base import EmptyTask, erode
 
 ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / "results" / "ravens" / "renderer" / "probe" / "egl.json"
 MAT = 1  # body id of the workspace mat (the plane is 0)
-BENCHMARK_NEAR = 0.01  # the agent cameras' near plane (docs/benchmark.md §3.1)
+BENCHMARK_NEAR = AGENT_CAMERAS[0].zrange[0]  # the agent cameras' near plane (0.01 m)
 RESET_SEEDS = (1, 7)  # test seeds whose resets are compared across renderers
-
-
-class EmptyScene(Task):
-    """The mat on the ground plane and nothing else."""
-
-    name = "empty"
-
-    def reset(self, env) -> None:
-        """Add nothing.
-
-        Args:
-            env: the environment.
-        """
 
 
 def _render_with_near(env: Environment, camera, near: float | None):
@@ -72,20 +61,19 @@ def _render_with_near(env: Environment, camera, near: float | None):
 
 def _tiny_with_near(env: Environment, camera, near: float):
     """Render `camera` under TinyRenderer with its near clip distance set to `near`."""
-    import dataclasses
-
     return env.render(dataclasses.replace(camera, zrange=(near, camera.zrange[1])))
 
 
 def _centroid(mask: np.ndarray) -> np.ndarray:
+    """The (row, column) centroid of a mask's pixels."""
     rows, cols = np.nonzero(mask)
     return np.array([rows.mean(), cols.mean()])
 
 
 def mat_figures(tiny: Environment, egl: Environment) -> tuple[list[dict], list[dict]]:
     """The `mat` and `edges` sections (see the module doc)."""
-    tiny.reset(EmptyScene(0), None)
-    egl.reset(EmptyScene(0), None)
+    tiny.reset(EmptyTask(0), None)
+    egl.reset(EmptyTask(0), None)
     mat_rows, edge_rows = [], []
     for camera in AGENT_CAMERAS:
         tiny_color, tiny_depth, tiny_mask = tiny.render(camera, segmentation=True)
@@ -123,8 +111,6 @@ def mat_figures(tiny: Environment, egl: Environment) -> tuple[list[dict], list[d
 
 def closest_figures(tiny: Environment) -> list[dict]:
     """The `closest` section: per task, the nearest agent-camera depth over an oracle episode."""
-    from ravens_sim.__main__ import run_episode
-
     rows = []
     for task in TASKS:
         seed = seeds("test", 1)[0]

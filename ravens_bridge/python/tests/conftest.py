@@ -6,20 +6,7 @@ import pybullet as p
 import pytest
 
 from ravens_sim import Environment
-from ravens_sim.tasks.base import Task
-
-
-class EmptyTask(Task):
-    """A task with no objects and no goals, for camera and gripper checks."""
-
-    name = "empty"
-
-    def reset(self, env) -> None:
-        """Add nothing.
-
-        Args:
-            env: the environment.
-        """
+from ravens_sim.tasks.base import EmptyTask
 
 
 @pytest.fixture(scope="session")

@@ -22,7 +22,7 @@ from ravens_sim.env import Environment, movej_step_budget
 from ravens_sim.geometry import IDENTITY_QUAT, rotate, yaw_quat
 from ravens_sim.heightmap import camera_points, fuse, heightmap_from_points
 from ravens_sim.tasks import TASKS
-from ravens_sim.tasks.base import erode
+from ravens_sim.tasks.base import EmptyTask, erode
 from ravens_sim.tasks.place_red_in_green import red_block
 
 #: The distinct motion settings of the ten tasks: (end effector, primitive, lift height, speed).
@@ -173,8 +173,6 @@ def _longest_motions(setting):
 
 @pytest.mark.parametrize("setting", MOTION_SETTINGS, ids=lambda s: f"{s[1]}-h{s[2]}-speed{s[3]}")
 def test_longest_legitimate_motions_complete_at_every_task_speed(fast_env, setting):
-    from conftest import EmptyTask
-
     end_effector, primitive, lift_height, speed = setting
 
     class MotionTask(EmptyTask):
@@ -237,8 +235,6 @@ def test_inertia_scaling_and_contact_block(fast_env):
 
 
 def test_spatula_push_moves_a_particle(fast_env):
-    from conftest import EmptyTask
-
     class PushTask(EmptyTask):
         end_effector = "spatula"
         primitive = "push"

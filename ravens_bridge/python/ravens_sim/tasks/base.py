@@ -413,3 +413,18 @@ class Task:
             return {"pose0": pick, "pose1": place}
         self.goals = []
         return None
+
+
+class EmptyTask(Task):
+    """The workspace mat on the ground plane and nothing else: no objects, no goals. Not a
+    benchmark task (not in `TASKS`); for checks of the cameras, the grippers and the
+    renderers."""
+
+    name = "empty"
+
+    def reset(self, env: Environment) -> None:
+        """Add nothing.
+
+        Args:
+            env: the environment.
+        """
