@@ -44,15 +44,15 @@ BENCHMARK_NEAR = AGENT_CAMERAS[0].zrange[0]  # the agent cameras' near plane (0.
 RESET_SEEDS = (1, 7)  # test seeds whose resets are compared across renderers
 
 
-def _render_with_near(env: Environment, camera, near: float | None):
-    """Render `camera` under EGL with its near plane at `near` (None: as the environment does).
+def _render_with_near(env: Environment, camera, near: float):
+    """Render `camera` under EGL with its near plane at `near`.
 
     `Environment.render` moves an agent camera's near plane out to the module's
-    `EGL_AGENT_NEAR`; lowering that threshold to `near` renders at the camera's own 0.01 m.
+    `EGL_AGENT_NEAR`; setting that threshold to `near` renders at `near` (at the camera's own
+    0.01 m for `BENCHMARK_NEAR`, as the environment does for `EGL_AGENT_NEAR`).
     """
     saved = env_module.EGL_AGENT_NEAR
-    if near is not None:
-        env_module.EGL_AGENT_NEAR = near
+    env_module.EGL_AGENT_NEAR = near
     try:
         return env.render(camera, segmentation=True)
     finally:
@@ -82,6 +82,7 @@ def mat_figures(tiny: Environment, egl: Environment) -> tuple[list[dict], list[d
         by_near = []
         for near in (BENCHMARK_NEAR, EGL_AGENT_NEAR):
             color, depth, mask = _render_with_near(egl, camera, near)
+            egl_mask = mask  # the last, at EGL_AGENT_NEAR: what the environment renders
             by_near.append({
                 "egl_near_m": near,
                 "plane_through_fraction": float(np.mean(mask[interior] != MAT)),
@@ -99,7 +100,6 @@ def mat_figures(tiny: Environment, egl: Environment) -> tuple[list[dict], list[d
             "tiny_mean_abs_colour_change_at_egl_near": float(
                 np.abs(tiny_far_color.astype(np.int16) - tiny_color).mean()),
         })
-        _, _, egl_mask = _render_with_near(egl, camera, None)
         shift = _centroid(egl_mask == MAT) - _centroid(tiny_mask == MAT)
         edge_rows.append({"camera": camera.name, "centroid_shift_px": shift.tolist()})
     _, _, tiny_oracle = tiny.render(ORACLE_CAMERA_RENDERED, segmentation=True)
@@ -111,9 +111,8 @@ def mat_figures(tiny: Environment, egl: Environment) -> tuple[list[dict], list[d
 
 def closest_figures(tiny: Environment) -> list[dict]:
     """The `closest` section: per task, the nearest agent-camera depth over an oracle episode."""
-    rows = []
+    rows, seed = [], seeds("test", 1)[0]
     for task in TASKS:
-        seed = seeds("test", 1)[0]
         nearest = {camera.name: np.inf for camera in AGENT_CAMERAS}
 
         def on_step(_index, result, nearest=nearest):

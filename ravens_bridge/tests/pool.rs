@@ -238,23 +238,26 @@ fn from_tree() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..").join(sim_source::PACKAGE)
 }
 
-/// Copies the simulator's source (the files its digest covers) into `to`.
-fn copy_source(to: &std::path::Path) {
+/// A copy of the simulator's source (the files its digest covers) in a fresh temporary
+/// directory named after `name`, and a worker config whose Python finds that copy first:
+/// (directory, its `ravens_sim` package, config).
+fn source_copy(name: &str) -> (PathBuf, PathBuf, WorkerConfig) {
+    let dir = std::env::temp_dir().join(format!("tptf-pool-{name}-{}", std::process::id()));
+    let package = dir.join("ravens_sim");
     let from = from_tree();
     for file in sim_source::files(&from) {
-        let dest = to.join(&file);
+        let dest = package.join(&file);
         std::fs::create_dir_all(dest.parent().unwrap()).unwrap();
         std::fs::copy(from.join(&file), dest).unwrap();
     }
+    let wrapper = python_wrapper(&dir, &format!("export PYTHONPATH='{}'", dir.display()));
+    (dir, package, WorkerConfig { python: wrapper, ..config() })
 }
 
 #[test]
 fn a_worker_writes_no_bytecode_into_the_simulator_package_the_build_watches() {
-    let dir = std::env::temp_dir().join(format!("tptf-pool-bytecode-{}", std::process::id()));
-    let package = dir.join("ravens_sim");
-    copy_source(&package);
-    let wrapper = python_wrapper(&dir, &format!("export PYTHONPATH='{}'", dir.display()));
-    let mut worker = Worker::spawn(&WorkerConfig { python: wrapper, ..config() }).unwrap();
+    let (dir, package, copy) = source_copy("bytecode");
+    let mut worker = Worker::spawn(&copy).unwrap();
     worker.reset("block-insertion", 1).unwrap();
     worker.close().unwrap();
     // Everything below the package now, against the source that was copied.
@@ -280,11 +283,7 @@ fn a_worker_writes_no_bytecode_into_the_simulator_package_the_build_watches() {
 fn a_worker_running_other_simulator_source_than_the_binary_was_built_with_is_refused() {
     // An edited copy of ravens_sim, put first on the worker's path, as a binary built
     // before an edit of the tree would meet it.
-    let dir = std::env::temp_dir().join(format!("tptf-pool-source-{}", std::process::id()));
-    let package = dir.join("ravens_sim");
-    copy_source(&package);
-    let wrapper = python_wrapper(&dir, &format!("export PYTHONPATH='{}'", dir.display()));
-    let copy = WorkerConfig { python: wrapper, ..config() };
+    let (dir, package, copy) = source_copy("source");
 
     // The unedited copy is the same source: accepted.
     Worker::spawn(&copy).expect("an identical copy is the same source").close().unwrap();
