@@ -182,9 +182,16 @@ ablation-head-stages: build
 ## grid that must outlive edits of the tree: a binary refuses workers running other simulator
 ## source than its own. `make snapshot SNAPSHOT=/somewhere/snapshots` prints the wrapper to run
 ## the grid with: `make grid-reproduce TPTF=/somewhere/snapshots/<commit>/tptf ...`.
+## `COMMIT=<rev>` freezes that earlier commit instead, built in a temporary worktree: how a grid
+## started at it goes on with the same binary on a new machine.
 SNAPSHOT ?= snapshots
+ifdef COMMIT
+snapshot: setup
+	CARGO=$(CARGO) scripts/snapshot.sh --commit $(COMMIT) $(SNAPSHOT)
+else
 snapshot: build
 	scripts/snapshot.sh $(SNAPSHOT) $(TPTF)
+endif
 
 ## One table: `make table-4.1 SCALE=cpu` (the same as `make reproduce TABLES=4.1`).
 table-%:

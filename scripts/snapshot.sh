@@ -4,7 +4,8 @@
 # other `ravens_sim` source than its own (docs/faults.md), so without a copy an edit of the
 # Python stops every later run of the grid.
 #
-#   scripts/snapshot.sh DIR [BINARY]      (`make snapshot SNAPSHOT=DIR` builds, then runs this)
+#   scripts/snapshot.sh DIR [BINARY]          (`make snapshot SNAPSHOT=DIR` builds, then runs this)
+#   scripts/snapshot.sh --commit REV DIR      (`make snapshot SNAPSHOT=DIR COMMIT=REV`)
 #
 # writes DIR/<commit>/ holding the binary (`tptf-bin`), the commit's `ravens_bridge/python`
 # and `tptf`, a wrapper that puts that source first on PYTHONPATH and runs the binary; the last
@@ -12,6 +13,15 @@
 # (default target/release/tptf) must have been built from HEAD with every tracked file
 # committed, which the script checks (`tptf machine --json`'s build_commit), so the snapshot is
 # one commit. An existing snapshot of the commit is kept; a partial one is never left behind.
+#
+# --commit freezes an earlier commit instead: what a grid started at that commit needs to go on
+# with the same binary on a new machine, or after the tree moved on. It checks the commit out
+# into a temporary git worktree (removed afterwards), builds it there with `$CARGO` (default
+# cargo) against this checkout's .venv and into this checkout's target/ (the dependencies are
+# shared, so only the workspace's own crates compile), and snapshots that build. The .venv must
+# hold the commit's pinned packages: the script refuses when requirements.lock or the
+# simulator's pyproject.toml differ from the commit's. The release binary it leaves in target/
+# is the commit's, so it removes it: `make build` builds HEAD's again.
 set -euo pipefail
 
 die() {
@@ -19,8 +29,39 @@ die() {
   exit 1
 }
 
-[ $# -ge 1 ] && [ $# -le 2 ] || die "usage: scripts/snapshot.sh DIR [BINARY]"
+usage="usage: scripts/snapshot.sh DIR [BINARY] | scripts/snapshot.sh --commit REV DIR"
 root=$(git rev-parse --show-toplevel) || die "not inside a git checkout"
+self=$(cd "$(dirname "$0")" && pwd)/$(basename "$0")
+
+if [ "${1:-}" = "--commit" ]; then
+  [ $# -eq 3 ] || die "$usage"
+  commit=$(git -C "$root" rev-parse --verify --quiet "$2^{commit}") || die "$2: no such commit in $root"
+  mkdir -p "$3"
+  dir=$(cd "$3" && pwd)
+  if [ -e "$dir/$commit/tptf" ]; then
+    echo "snapshot: $dir/$commit exists, kept" >&2
+    echo "$dir/$commit/tptf"
+    exit 0
+  fi
+  [ -e "$root/.venv" ] || die "$root/.venv does not exist: make setup first"
+  for pinned in requirements.lock ravens_bridge/python/pyproject.toml; do
+    git -C "$root" diff --quiet "$commit" -- "$pinned" ||
+      die "$pinned differs between $commit and $root, so .venv does not hold that commit's packages"
+  done
+  worktree=$(mktemp -d "${TMPDIR:-/tmp}/tptf-snapshot-XXXXXX")
+  trap 'git -C "$root" worktree remove --force "$worktree" >/dev/null 2>&1 || true; rm -rf "$worktree"; git -C "$root" worktree prune' EXIT
+  git -C "$root" worktree add --quiet --detach "$worktree" "$commit"
+  ln -s "$root/.venv" "$worktree/.venv"
+  echo "snapshot: building $commit in $worktree (target dir $root/target)" >&2
+  (cd "$worktree" && CARGO_TARGET_DIR="$root/target" "${CARGO:-cargo}" build --release -p tptf-cli) ||
+    die "building $commit failed"
+  (cd "$worktree" && "$self" "$dir" "$root/target/release/tptf")
+  rm -f "$root/target/release/tptf"
+  echo "snapshot: removed $root/target/release/tptf, $commit's build; make build builds HEAD's" >&2
+  exit 0
+fi
+
+[ $# -ge 1 ] && [ $# -le 2 ] || die "$usage"
 binary=${2:-$root/target/release/tptf}
 [ -x "$binary" ] || die "$binary: no executable binary (make build)"
 [ -z "$(git -C "$root" status --porcelain --untracked-files=no)" ] ||

@@ -34,10 +34,10 @@
 
 use crate::experiment::Scale;
 use crate::grid::{Family, Over, RunKey, ScaleSpec};
-use crate::paper::{ModelSize, Results, ThesisValue};
+use crate::paper::{ModelSize, Results, RunCost, ThesisValue};
 use crate::plot::{Figure, Panel, Point, Series};
 use anyhow::Result;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 
 /// Non-inferiority margin of "matches" and "loses little" (claims 1 and 5), percentage points.
@@ -688,7 +688,11 @@ fn head_stages_section(
 
 /// What the exported runs cost, per model and setting, in hours of the machine that ran them
 /// ([`crate::paper::RunCost`]), with the CPUs that ran them. Empty when no run is exported.
-fn cost_section(cells: &mut Cells<'_>, settings: &[Setting]) -> Result<String> {
+fn cost_section(
+    cells: &mut Cells<'_>,
+    settings: &[Setting],
+    runs: &mut Vec<(String, RunCost)>,
+) -> Result<String> {
     let mut rows = String::new();
     let mut cpus = std::collections::BTreeSet::new();
     let mut total = (0.0, 0.0, 0usize);
@@ -713,7 +717,8 @@ fn cost_section(cells: &mut Cells<'_>, settings: &[Setting]) -> Result<String> {
                     sum.1 += c.eval_seconds / 3600.0;
                     sum.2 += 1;
                     steal = (steal.0 + c.steal_recorded_seconds, steal.1 + c.stolen_seconds);
-                    cpus.extend(c.cpus);
+                    cpus.extend(c.cpus.iter().cloned());
+                    runs.push((key.name(cells.scale), c));
                 }
             }
             cols.push(if h.1 == 0 { "-".to_string() } else { format!("{:.2} ({})", h.0, h.1) });
@@ -763,7 +768,12 @@ fn cost_section(cells: &mut Cells<'_>, settings: &[Setting]) -> Result<String> {
 
 /// What the head-stage ablation's runs cost (they are not grid runs, but the machine spent
 /// them), per model, in the units of [`cost_section`]; empty when none is exported.
-fn ablation_cost(scale: Scale, ablation: &mut Ablation, demos: usize) -> Result<String> {
+fn ablation_cost(
+    scale: Scale,
+    ablation: &mut Ablation,
+    demos: usize,
+    runs: &mut Vec<(String, RunCost)>,
+) -> Result<String> {
     let mut rows = String::new();
     let mut total = (0.0, 0.0, 0usize);
     for model in HEAD_MODELS {
@@ -780,6 +790,7 @@ fn ablation_cost(scale: Scale, ablation: &mut Ablation, demos: usize) -> Result<
             if let Some(c) = ablation.results.cost_at(scale, &key)? {
                 sum =
                     (sum.0 + c.train_seconds / 3600.0, sum.1 + c.eval_seconds / 3600.0, sum.2 + 1);
+                runs.push((format!("ablation: {}", key.name(scale)), c));
             }
         }
         if sum.2 > 0 {
@@ -1114,8 +1125,10 @@ pub fn document(
         "\n## The weakest architectural guess: two head stages against one\n\n{}",
         head_stages_section(&mut cells, ablation, demos[0])?
     );
-    out.push_str(&cost_section(&mut cells, &every)?);
-    out.push_str(&ablation_cost(cells.scale, ablation, demos[0])?);
+    let mut runs = Vec::new();
+    out.push_str(&cost_section(&mut cells, &every, &mut runs)?);
+    out.push_str(&ablation_cost(cells.scale, ablation, demos[0], &mut runs)?);
+    out.push_str(&builds_section(&runs));
     let _ = write!(
         out,
         "\nPer-task cells: `table-4.1.md` and `table-a.2.md` (single-task), `table-4.2.md` and \
@@ -1129,6 +1142,90 @@ pub fn document(
         3,
     )?;
     Ok(Some(Claims { markdown: out, figure }))
+}
+
+/// A commit as the tables show it: its first 7 hex digits, `-dirty` kept.
+fn short_commit(commit: &str) -> String {
+    let (sha, dirty) = commit.split_once("-dirty").map_or((commit, ""), |(sha, _)| (sha, "-dirty"));
+    format!("{}{dirty}", &sha[..sha.len().min(7)])
+}
+
+/// A build as the tables show it: the binary's commit, else (a record written before the
+/// binary was) the work tree's, marked so.
+fn build_label(binary: Option<&str>, commit: &str) -> String {
+    match binary {
+        Some(b) => short_commit(b),
+        None => format!("tree {} (binary not recorded)", short_commit(commit)),
+    }
+}
+
+/// Which builds and CPUs trained and evaluated the exported `runs` (grid and ablation, as
+/// [`cost_section`] and [`ablation_cost`] found them): per run, the iterations it kept
+/// ([`RunCost::kept_calls`]) with the build and machine of the call that trained them, and the
+/// builds of its evaluations. Empty when no run is exported.
+fn builds_section(runs: &[(String, RunCost)]) -> String {
+    if runs.is_empty() {
+        return String::new();
+    }
+    let mut rows = String::new();
+    // Each build, with the runs it trained iterations of.
+    let mut trained_by: BTreeMap<String, BTreeSet<&str>> = BTreeMap::new();
+    let (mut one_build, mut discarded) = (0, 0);
+    for (name, cost) in runs {
+        let kept = cost.kept_calls();
+        discarded += cost.calls.len() - kept.len();
+        // Consecutive iterations of one build on one machine, merged: (first, last, build, CPU).
+        let mut spans: Vec<(u64, u64, String, String)> = Vec::new();
+        for (first, last, call) in kept {
+            let build = build_label(call.binary.as_deref(), &call.commit);
+            let threads = match call.torch_threads {
+                1 => "1 thread".to_string(),
+                n => format!("{n} threads"),
+            };
+            let machine = format!("{} ({threads})", call.cpu);
+            trained_by.entry(build.clone()).or_default().insert(name);
+            match spans.last_mut() {
+                Some(s) if s.2 == build && s.3 == machine && s.1 + 1 == first => s.1 = last,
+                _ => spans.push((first, last, build, machine)),
+            }
+        }
+        let builds: BTreeSet<&str> = spans.iter().map(|s| s.2.as_str()).collect();
+        one_build += usize::from(builds.len() == 1);
+        let spans: Vec<String> = spans
+            .iter()
+            .map(|(first, last, build, machine)| format!("{first}–{last}: {build}, {machine}"))
+            .collect();
+        let evals: BTreeSet<String> =
+            cost.eval_builds.iter().map(|(b, c)| build_label(b.as_deref(), c)).collect();
+        let evals = if evals.is_empty() {
+            "-".to_string()
+        } else {
+            evals.into_iter().collect::<Vec<_>>().join(", ")
+        };
+        let _ =
+            writeln!(rows, "| {name} | {} | {} | {evals} |", spans.join("; "), cost.calls.len());
+    }
+    let builds: Vec<String> = trained_by
+        .iter()
+        .map(|(build, names)| format!("{build} ({} run(s))", names.len()))
+        .collect();
+    format!(
+        "\n## Which builds and CPUs trained the runs\n\nFrom each run's own files: its loss log \
+         names every training call's commit, binary and machine, its evaluation files the \
+         build that evaluated each checkpoint. Per run, the iterations it kept, with the build \
+         and CPU (torch threads) of the call that trained them; a call whose iterations a \
+         later restart discarded is counted but not shown. A build is the commit the binary \
+         was built from (`-dirty`: with uncommitted edits); calls written before the loss log \
+         recorded the binary name only the work tree's commit (\"tree\"), which need not be \
+         the binary's. Runs: {}; builds that trained them: {} ({}); runs trained by one \
+         build throughout: {one_build}; training calls discarded by a restart: {discarded}. \
+         The comparisons above set these runs against each other: a change between builds \
+         that altered training or evaluation would confound them.\n\n| run | iterations: \
+         build, CPU | training calls | evaluated by |\n|---|---|---|---|\n{rows}",
+        runs.len(),
+        trained_by.len(),
+        builds.join("; ")
+    )
 }
 
 #[cfg(test)]

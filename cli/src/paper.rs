@@ -202,6 +202,30 @@ pub struct RunCost {
     /// evaluation's) seconds times its recorded share. Wall time on a busy host overstates the
     /// machine's work by this.
     pub stolen_seconds: f64,
+    /// The training calls that wrote its loss log, in order (each one's commit, binary and CPU).
+    pub calls: Vec<crate::commands::train::TrainingCall>,
+    /// The last iteration in its loss log.
+    pub last_iteration: u64,
+    /// The builds that evaluated its checkpoints: the binary's commit where the evaluation file
+    /// records it, and the work tree's.
+    pub eval_builds: std::collections::BTreeSet<(Option<String>, String)>,
+}
+
+impl RunCost {
+    /// The iterations each call trained that the run kept, `(first, last, call)` in order: a
+    /// call's run up to where a later call started again (a resume from a checkpoint, or a
+    /// restart from 0 that discarded it). Calls none of whose iterations were kept are left out.
+    pub fn kept_calls(&self) -> Vec<(u64, u64, &crate::commands::train::TrainingCall)> {
+        let mut kept = Vec::new();
+        for (i, call) in self.calls.iter().enumerate() {
+            let end =
+                self.calls[i + 1..].iter().map(|c| c.from).fold(self.last_iteration, u64::min);
+            if end > call.from {
+                kept.push((call.from + 1, end, call));
+            }
+        }
+        kept
+    }
 }
 
 /// The exported runs found under `results/grid/<scale>/`, read once.
@@ -302,10 +326,11 @@ impl Results {
         for line in text.lines() {
             if let Some(record) = crate::commands::train::parse_steal_comment(line) {
                 steal.push(record);
+            } else if let Some(call) = crate::commands::train::parse_call_comment(line) {
+                cost.cpus.insert(call.cpu.clone());
+                cost.calls.push(call);
             } else if let Some(comment) = line.strip_prefix('#') {
-                // `# tptf train from iteration N: commit C, binary B, host H, cpu CPU (K cores,
-                // …` or an export's `# loss log of the run in run.json: commit C, host H, cpu
-                // CPU; …`.
+                // An export's `# loss log of the run in run.json: commit C, host H, cpu CPU; …`.
                 if let Some((_, rest)) = comment.split_once(", cpu ") {
                     // The CPU's own name may hold parentheses ("Intel(R) Xeon(R)"), never " (".
                     let rest = rest.split(';').next().unwrap_or(rest);
@@ -323,6 +348,7 @@ impl Results {
                 cost.train_seconds += seconds;
                 if let Ok(it) = fields[0].parse::<u64>() {
                     seconds_of.insert(it, seconds);
+                    cost.last_iteration = cost.last_iteration.max(it);
                 }
             }
         }
@@ -343,6 +369,7 @@ impl Results {
                 }
                 if let Some(p) = e.provenance {
                     cost.cpus.insert(p.cpu);
+                    cost.eval_builds.insert((p.build_commit, p.commit));
                 }
             }
         }

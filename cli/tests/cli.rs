@@ -221,3 +221,82 @@ fn a_snapshot_runs_its_binary_with_its_own_commits_simulator_source_and_refuses_
     assert_eq!(std::fs::read_dir(&snapshots).unwrap().count(), 1, "nothing else written");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_snapshot_of_an_earlier_commit_builds_it_in_a_removed_worktree_and_leaves_the_tree_alone() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = std::env::temp_dir().join(format!("tptf-snapshot-commit-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let (tree, snapshots) = (dir.join("tree"), dir.join("snapshots"));
+    let package = tree.join("ravens_bridge/python/ravens_sim");
+    std::fs::create_dir_all(&package).unwrap();
+    std::fs::create_dir_all(tree.join(".venv")).unwrap();
+    std::fs::write(tree.join(".gitignore"), "/.venv\n/target\n").unwrap();
+    std::fs::write(tree.join("requirements.lock"), "torch==1\n").unwrap();
+    std::fs::write(package.join("__init__.py"), "VERSION = 1\n").unwrap();
+    git(&tree, &["init", "-q"]);
+    git(&tree, &["add", "-A"]);
+    git(&tree, &["commit", "-q", "-m", "one"]);
+    let one = git(&tree, &["rev-parse", "HEAD"]);
+    std::fs::write(package.join("__init__.py"), "VERSION = 2\n").unwrap();
+    git(&tree, &["commit", "-q", "-am", "two"]);
+    let two = git(&tree, &["rev-parse", "HEAD"]);
+    // A stand-in for cargo: the "binary" it builds reports the commit checked out where it was
+    // built, and it fails unless that checkout sees the tree's .venv.
+    let cargo = dir.join("cargo");
+    std::fs::write(
+        &cargo,
+        r#"#!/bin/sh
+[ -d .venv ] || { echo 'no .venv' >&2; exit 1; }
+mkdir -p "$CARGO_TARGET_DIR/release"
+commit=$(git rev-parse HEAD)
+cat > "$CARGO_TARGET_DIR/release/tptf" <<EOF
+#!/bin/sh
+echo '"build_commit": "$commit"'
+EOF
+chmod +x "$CARGO_TARGET_DIR/release/tptf"
+"#,
+    )
+    .unwrap();
+    std::fs::set_permissions(&cargo, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../scripts/snapshot.sh");
+    let snapshot = |rev: &str| {
+        Command::new(script)
+            .args(["--commit", rev])
+            .arg(&snapshots)
+            .env("CARGO", &cargo)
+            .current_dir(&tree)
+            .output()
+            .unwrap()
+    };
+
+    let out = snapshot(&one[..7]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let wrapper = snapshots.join(&one).join("tptf");
+    assert_eq!(String::from_utf8_lossy(&out.stdout).lines().last(), wrapper.to_str());
+    let frozen = snapshots.join(&one).join("ravens_bridge/python/ravens_sim/__init__.py");
+    assert_eq!(std::fs::read_to_string(frozen).unwrap(), "VERSION = 1\n");
+    let built = Command::new(&wrapper).args(["machine", "--json"]).output().unwrap();
+    assert!(String::from_utf8_lossy(&built.stdout).contains(&one), "the commit's own build");
+    // The tree is where it was: its commit, its source, one worktree; and the commit's binary
+    // is not left in target/ to pass for HEAD's.
+    assert_eq!(git(&tree, &["rev-parse", "HEAD"]), two);
+    assert_eq!(std::fs::read_to_string(package.join("__init__.py")).unwrap(), "VERSION = 2\n");
+    assert_eq!(git(&tree, &["worktree", "list"]).lines().count(), 1);
+    assert!(!tree.join("target/release/tptf").exists());
+
+    // The .venv holds other pinned packages than the commit's: refused before any build.
+    std::fs::write(tree.join("requirements.lock"), "torch==2\n").unwrap();
+    git(&tree, &["commit", "-q", "-am", "three"]);
+    let out = snapshot(&two);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    assert!(err.contains("requirements.lock differs between"), "{err}");
+    let out = snapshot("no-such-rev");
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no-such-rev: no such commit"));
+    let kept: Vec<_> = std::fs::read_dir(&snapshots).unwrap().collect();
+    assert_eq!(kept.len(), 1, "nothing else written");
+    assert_eq!(git(&tree, &["worktree", "list"]).lines().count(), 1);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

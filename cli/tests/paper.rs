@@ -438,3 +438,66 @@ fn a_runs_cost_counts_the_stolen_share_its_loss_log_and_evaluations_record() {
     assert_eq!(cost.stolen_seconds, 200.25);
     std::fs::remove_dir_all(&root).unwrap();
 }
+
+#[test]
+fn a_runs_builds_are_those_of_the_training_calls_whose_iterations_it_kept() {
+    let root = common::scratch("paper-builds");
+    let checkpoints = [(1, vec![100.0]), (2, vec![100.0]), (3, vec![100.0]), (4, vec![100.0])];
+    fake_run_with(&root, "cpu", "tptf", "block-insertion", 10, &checkpoints, |_| {});
+    let dir = root.join("grid/cpu/cpu-tptf-block-insertion-10");
+    // Binary a trained from 0 and was restarted from 0 by binary b, which a third call
+    // (binary b again, on another CPU with one thread) resumed at checkpoint 2.
+    let call = |from: u64, binary: &str, cpu: &str, threads: u32| {
+        format!(
+            "# tptf train from iteration {from}: commit t, binary {binary}, host h, cpu {cpu} \
+             (2 cores, {threads} torch threads), device cpu, precision fp32, u; config: \
+             config.yaml\n"
+        )
+    };
+    let (a, b) = ("a".repeat(40), "b".repeat(40));
+    let loss = format!(
+        "{}{}{}iteration,pick_loss,place_loss,seconds\n1,1,1,1\n2,1,1,1\n3,1,1,1\n4,1,1,1\n",
+        call(0, &a, "Old CPU", 2),
+        call(0, &b, "Test(R) CPU", 2),
+        call(2, &b, "Other CPU", 1),
+    );
+    write_atomic(&dir.join("loss.csv"), loss.as_bytes()).unwrap();
+    let key = RunKey {
+        model: "tptf".into(),
+        family: Family::SingleTask { task: "block-insertion".into() },
+        demos: 10,
+    };
+    let mut results = Results::new(&root.join("grid"));
+    let cost = results.cost_at(tptf_cli::experiment::Scale::Cpu, &key).unwrap().unwrap();
+    let kept: Vec<(u64, u64, &str)> =
+        cost.kept_calls().into_iter().map(|(f, l, c)| (f, l, c.cpu.as_str())).collect();
+    assert_eq!(kept, [(1, 2, "Test(R) CPU"), (3, 4, "Other CPU")]);
+
+    let scale = ScaleSpec::from_yaml_file(&configs().join("grid/cpu.yaml")).unwrap();
+    let thesis = tptf_cli::paper::read_all_thesis_csvs(&configs().join("tables/thesis")).unwrap();
+    let sizes = std::collections::BTreeMap::new();
+    let ctx = tptf_cli::claims::Context { scale: &scale, thesis: &thesis, sizes: &sizes };
+    let mut ablation = tptf_cli::claims::Ablation {
+        results: Results::new(&root.join("ablation/grid")),
+        planned: Vec::new(),
+    };
+    let doc = tptf_cli::claims::document(&mut results, &mut ablation, &ctx).unwrap().unwrap();
+    let section = doc.markdown.split("## Which builds and CPUs trained the runs").nth(1).unwrap();
+    // Binary a's iterations were discarded: it is counted, not shown; the fake evaluation
+    // files record no build.
+    assert!(
+        section.contains(
+            "| cpu-tptf-block-insertion-10 | 1–2: bbbbbbb, Test(R) CPU (2 threads); 3–4: \
+             bbbbbbb, Other CPU (1 thread) | 3 | - |"
+        ),
+        "{section}"
+    );
+    assert!(
+        section.contains(
+            "Runs: 1; builds that trained them: 1 (bbbbbbb (1 run(s))); runs trained by one \
+             build throughout: 1; training calls discarded by a restart: 1."
+        ),
+        "{section}"
+    );
+    std::fs::remove_dir_all(&root).unwrap();
+}

@@ -125,6 +125,74 @@ pub fn parse_steal_comment(line: &str) -> Option<(u64, u64, f64)> {
     Some((first.parse().ok()?, last.parse().ok()?, percent.parse::<f64>().ok()? / 100.0))
 }
 
+/// One training call of a run, as its loss log's first lines record it ([`call_comment`]): a
+/// run trained, resumed or restarted by several calls has one line per call.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct TrainingCall {
+    /// The iteration the call started from: 0, or the checkpoint it resumed.
+    pub from: u64,
+    /// The work tree's commit when the call ran (`-dirty` with uncommitted edits).
+    pub commit: String,
+    /// The commit the binary was built from; `None` where the line predates that record or the
+    /// binary did not know it.
+    pub binary: Option<String>,
+    /// The CPU's model name.
+    pub cpu: String,
+    /// Torch's intra-op threads.
+    pub torch_threads: u64,
+}
+
+/// The loss log's line of a training call starting at iteration `keep`: the commit, binary,
+/// machine, device and precision it trained with, e.g. `# tptf train from iteration 250:
+/// commit C, binary B, host H, cpu CPU (2 cores, 2 torch threads), device cpu, precision fp32,
+/// UTC; config: config.yaml`.
+pub fn call_comment(
+    keep: u64,
+    p: &Provenance,
+    precision: tptf_core::precision::Precision,
+) -> String {
+    format!(
+        "# tptf train from iteration {keep}: commit {}, binary {}, host {}, cpu {} ({} cores, {} \
+         torch threads), device {}, precision {}, {}; config: config.yaml",
+        p.commit,
+        p.build_commit.as_deref().unwrap_or("unknown"),
+        p.hostname,
+        p.cpu,
+        p.cores,
+        p.torch_threads,
+        p.device,
+        precision.name(),
+        p.utc
+    )
+}
+
+/// The [`TrainingCall`] of a [`call_comment`] line, also of the older lines without the binary
+/// (or the precision); `None` for any other line.
+pub fn parse_call_comment(line: &str) -> Option<TrainingCall> {
+    let rest = line.strip_prefix("# tptf train from iteration ")?;
+    let (from, rest) = rest.split_once(": commit ")?;
+    let (commit, rest) = rest.split_once(", ")?;
+    let (binary, rest) = match rest.strip_prefix("binary ") {
+        Some(rest) => {
+            let (binary, rest) = rest.split_once(", ")?;
+            ((binary != "unknown").then(|| binary.to_string()), rest)
+        }
+        None => (None, rest),
+    };
+    // A host name holds no ", cpu "; a CPU's name may hold parentheses ("Intel(R)"), never " (".
+    let (_host, rest) = rest.strip_prefix("host ")?.split_once(", cpu ")?;
+    let (cpu, rest) = rest.split_once(" (")?;
+    let (counts, _) = rest.split_once(" torch threads)")?;
+    let (_cores, threads) = counts.split_once(" cores, ")?;
+    Some(TrainingCall {
+        from: from.parse().ok()?,
+        commit: commit.to_string(),
+        binary,
+        cpu: cpu.to_string(),
+        torch_threads: threads.parse().ok()?,
+    })
+}
+
 /// The episode sampler of a run and its checkpointed state.
 enum Sampler {
     /// The run's demonstrations (draw order).
@@ -376,19 +444,7 @@ fn open_loss_log(
                 .map(str::to_string),
         );
     }
-    comments.push(format!(
-        "# tptf train from iteration {keep}: commit {}, binary {}, host {}, cpu {} ({} cores, {} \
-         torch threads), device {}, precision {}, {}; config: config.yaml",
-        p.commit,
-        p.build_commit.as_deref().unwrap_or("unknown"),
-        p.hostname,
-        p.cpu,
-        p.cores,
-        p.torch_threads,
-        p.device,
-        precision.name(),
-        p.utc
-    ));
+    comments.push(call_comment(keep, &p, precision));
     comments.extend(rows);
     write_atomic(path, (comments.join("\n") + "\n").as_bytes())?;
     std::fs::OpenOptions::new()
@@ -422,6 +478,43 @@ mod tests {
         assert_eq!(rows, ["1,1,1,0.5", "2,1,1,0.5"]);
         assert_eq!(text.lines().filter(|l| l.starts_with("# tptf train from")).count(), 2);
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_training_calls_line_reads_back_and_so_do_the_older_lines_without_its_binary() {
+        let mut p = Provenance::collect(tch::Device::Cpu);
+        p.cpu = "Intel(R) Xeon(R) Processor".into();
+        p.build_commit = Some("b".repeat(40));
+        let line = call_comment(250, &p, tptf_core::precision::Precision::Fp32);
+        let call = parse_call_comment(&line).unwrap();
+        assert_eq!(call.from, 250);
+        assert_eq!(
+            (call.commit, call.binary.as_deref()),
+            (p.commit.clone(), p.build_commit.as_deref())
+        );
+        assert_eq!(
+            (call.cpu.as_str(), call.torch_threads),
+            (p.cpu.as_str(), p.torch_threads as u64)
+        );
+        p.build_commit = None;
+        let line = call_comment(0, &p, tptf_core::precision::Precision::Fp32);
+        assert_eq!(parse_call_comment(&line).unwrap().binary, None, "{line}");
+        // Written before the binary and the precision were recorded.
+        let old = "# tptf train from iteration 0: commit c-dirty, host vm, cpu AMD EPYC (2 cores, \
+                   1 torch threads), device cpu, 2026-12-15T12:54:58Z; config: config.yaml";
+        let call = parse_call_comment(old).unwrap();
+        assert_eq!(
+            call,
+            TrainingCall {
+                from: 0,
+                commit: "c-dirty".into(),
+                binary: None,
+                cpu: "AMD EPYC".into(),
+                torch_threads: 1
+            }
+        );
+        assert_eq!(parse_call_comment("# tptf train from iteration 0: commit c"), None);
+        assert_eq!(parse_call_comment(&steal_comment(1, 2, 0.5)), None);
     }
 
     #[test]
