@@ -18,7 +18,11 @@
 # with the same binary on a new machine, or after the tree moved on. It checks the commit out
 # into a temporary git worktree (removed afterwards), builds it there with `$CARGO` (default
 # cargo) against this checkout's .venv and into this checkout's target/ (the dependencies are
-# shared, so only the workspace's own crates compile), and snapshots that build. The .venv must
+# shared, so only the workspace's own crates compile), and snapshots that build. LIBTORCH is
+# set to the torch of this checkout's .venv, not left to the commit's relative
+# .cargo/config.toml: that would resolve inside the worktree, and the binary's library path
+# (RUNPATH) would name a directory that is gone once the worktree is. The snapshot is run once
+# after the worktree is removed and must report the commit, or it is deleted. The .venv must
 # hold the commit's pinned packages: the script refuses when requirements.lock or the
 # simulator's pyproject.toml differ from the commit's. The release binary it leaves in target/
 # is the commit's, so it removes it: `make build` builds HEAD's again.
@@ -48,16 +52,32 @@ if [ "${1:-}" = "--commit" ]; then
     git -C "$root" diff --quiet "$commit" -- "$pinned" ||
       die "$pinned differs between $commit and $root, so .venv does not hold that commit's packages"
   done
+  libtorch=${LIBTORCH:-$("$root/.venv/bin/python" -c \
+    'import importlib.util; print(importlib.util.find_spec("torch").submodule_search_locations[0])')} ||
+    die "$root/.venv/bin/python does not find torch: make setup first"
   worktree=$(mktemp -d "${TMPDIR:-/tmp}/tptf-snapshot-XXXXXX")
-  trap 'git -C "$root" worktree remove --force "$worktree" >/dev/null 2>&1 || true; rm -rf "$worktree"; git -C "$root" worktree prune' EXIT
+  remove_worktree() {
+    git -C "$root" worktree remove --force "$worktree" >/dev/null 2>&1 || true
+    rm -rf "$worktree"
+    git -C "$root" worktree prune
+  }
+  trap remove_worktree EXIT
   git -C "$root" worktree add --quiet --detach "$worktree" "$commit"
   ln -s "$root/.venv" "$worktree/.venv"
-  echo "snapshot: building $commit in $worktree (target dir $root/target)" >&2
-  (cd "$worktree" && CARGO_TARGET_DIR="$root/target" "${CARGO:-cargo}" build --release -p tptf-cli) ||
+  echo "snapshot: building $commit in $worktree (target dir $root/target, LIBTORCH $libtorch)" >&2
+  (cd "$worktree" && LIBTORCH="$libtorch" CARGO_TARGET_DIR="$root/target" "${CARGO:-cargo}" build --release -p tptf-cli) ||
     die "building $commit failed"
-  (cd "$worktree" && "$self" "$dir" "$root/target/release/tptf")
+  wrapper=$(cd "$worktree" && "$self" "$dir" "$root/target/release/tptf" | tail -n 1)
   rm -f "$root/target/release/tptf"
   echo "snapshot: removed $root/target/release/tptf, $commit's build; make build builds HEAD's" >&2
+  remove_worktree
+  trap - EXIT
+  built=$("$wrapper" machine --json 2>&1 | sed -n 's/^ *"build_commit": *"\([^"]*\)".*/\1/p') || true
+  if [ "$built" != "$commit" ]; then
+    rm -rf "${wrapper%/tptf}"
+    die "the snapshot of $commit does not run without its build worktree (\`$wrapper machine --json\` reports no build_commit $commit), so it was deleted"
+  fi
+  echo "$wrapper"
   exit 0
 fi
 

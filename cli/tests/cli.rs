@@ -230,7 +230,13 @@ fn a_snapshot_of_an_earlier_commit_builds_it_in_a_removed_worktree_and_leaves_th
     let (tree, snapshots) = (dir.join("tree"), dir.join("snapshots"));
     let package = tree.join("ravens_bridge/python/ravens_sim");
     std::fs::create_dir_all(&package).unwrap();
-    std::fs::create_dir_all(tree.join(".venv")).unwrap();
+    // A stand-in for the venv's python: it names the venv's torch as the real one would.
+    let torch = tree.join(".venv/lib/torch");
+    std::fs::create_dir_all(&torch).unwrap();
+    std::fs::create_dir_all(tree.join(".venv/bin")).unwrap();
+    let python = tree.join(".venv/bin/python");
+    std::fs::write(&python, format!("#!/bin/sh\necho '{}'\n", torch.display())).unwrap();
+    std::fs::set_permissions(&python, std::fs::Permissions::from_mode(0o755)).unwrap();
     std::fs::write(tree.join(".gitignore"), "/.venv\n/target\n").unwrap();
     std::fs::write(tree.join("requirements.lock"), "torch==1\n").unwrap();
     std::fs::write(package.join("__init__.py"), "VERSION = 1\n").unwrap();
@@ -242,16 +248,19 @@ fn a_snapshot_of_an_earlier_commit_builds_it_in_a_removed_worktree_and_leaves_th
     git(&tree, &["commit", "-q", "-am", "two"]);
     let two = git(&tree, &["rev-parse", "HEAD"]);
     // A stand-in for cargo: the "binary" it builds reports the commit checked out where it was
-    // built, and it fails unless that checkout sees the tree's .venv.
+    // built; it fails unless that checkout sees the tree's .venv, and, as a real build's
+    // RUNPATH would, when the libtorch directory it was built against is gone.
     let cargo = dir.join("cargo");
     std::fs::write(
         &cargo,
         r#"#!/bin/sh
 [ -d .venv ] || { echo 'no .venv' >&2; exit 1; }
+libtorch=${LIBTORCH:-$PWD/.venv/lib/torch}
 mkdir -p "$CARGO_TARGET_DIR/release"
 commit=$(git rev-parse HEAD)
 cat > "$CARGO_TARGET_DIR/release/tptf" <<EOF
 #!/bin/sh
+[ -d '$libtorch' ] || { echo 'libtorch_cpu.so: cannot open shared object file' >&2; exit 127; }
 echo '"build_commit": "$commit"'
 EOF
 chmod +x "$CARGO_TARGET_DIR/release/tptf"
@@ -265,6 +274,9 @@ chmod +x "$CARGO_TARGET_DIR/release/tptf"
             .args(["--commit", rev])
             .arg(&snapshots)
             .env("CARGO", &cargo)
+            // `cargo test` exports the checkout's LIBTORCH (.cargo/config.toml): the script
+            // must find the tree's own.
+            .env_remove("LIBTORCH")
             .current_dir(&tree)
             .output()
             .unwrap()
