@@ -140,7 +140,9 @@ gpu-check:
 ## The thesis's tables at a scale: `make reproduce SCALE=smoke|cpu|paper [TABLES=4.1,4.2,...]
 ## [JOBS=n]`. Plans the runs the tables need (configs/tables/, configs/grid/$(SCALE).yaml), runs
 ## the unfinished ones on this machine (finished runs are skipped, interrupted ones resume),
-## collects them into results/grid/$(SCALE)/ and regenerates paper/.
+## collects them into results/grid/$(SCALE)/ and regenerates paper/. `ONLY='cpu-sptptf-multi-*'`
+## (comma-separated run-name patterns) plans and runs just those runs: the ones that fit in the
+## hours a machine is lent for.
 SCALE ?= smoke
 TABLES ?= all
 JOBS ?= 1
@@ -151,11 +153,13 @@ PAPER_RESULTS ?= results
 PAPER_OUT ?= paper
 GRID = --scale $(SCALE) --tables $(TABLES) --runs $(GRID_RUNS) --results $(GRID_RESULTS) \
 	--data $(GRID_DATA)
+ONLY ?=
+GRID_ONLY = $(if $(ONLY),--only '$(ONLY)')
 reproduce: build grid-reproduce
 
 grid-reproduce:
-	$(TPTF) grid plan $(GRID)
-	$(TPTF) grid run $(GRID) --executor local --jobs $(JOBS)
+	$(TPTF) grid plan $(GRID) $(GRID_ONLY)
+	$(TPTF) grid run $(GRID) --executor local --jobs $(JOBS) $(GRID_ONLY)
 	$(TPTF) grid collect $(GRID)
 	$(TPTF) paper --results $(PAPER_RESULTS) --out $(PAPER_OUT)
 

@@ -53,6 +53,9 @@ pub enum Command {
         /// Print the plan as JSON.
         #[arg(long)]
         json: bool,
+        /// Only the runs named by these comma-separated patterns (`*`, `?`): their cost.
+        #[arg(long)]
+        only: Option<String>,
     },
     /// Run every run that has not finished.
     Run {
@@ -72,6 +75,11 @@ pub enum Command {
         /// SLURM executor: wait until the array has left the queue, then report.
         #[arg(long)]
         wait: bool,
+        /// Only the runs named by these comma-separated patterns (`*` any characters, `?`
+        /// one), in the grid's order, e.g. `--only 'cpu-sptptf-multi-*'`: the runs that fit in
+        /// the hours a machine is lent for (`tptf grid plan --only` prints their cost).
+        #[arg(long)]
+        only: Option<String>,
     },
     /// Done, running, failed, partial or missing, per run and per table.
     Status {
@@ -105,14 +113,23 @@ impl GridArgs {
             self.results.clone().unwrap_or_else(|| PathBuf::from("results/grid").join(&self.scale));
         Grid::load(&self.configs, &self.scale, &self.tables, runs, &self.data, results)
     }
+
+    /// The grid, restricted to the runs `only`'s patterns name (`Grid::retain_runs`) if given.
+    fn load_only(&self, only: Option<&str>) -> Result<Grid> {
+        let mut g = self.load()?;
+        if let Some(only) = only {
+            g.retain_runs(only)?;
+        }
+        Ok(g)
+    }
 }
 
 /// Runs a `tptf grid` subcommand.
 pub fn run(command: &Command) -> Result<()> {
     match command {
-        Command::Plan { grid, json } => plan(&grid.load()?, *json),
-        Command::Run { grid, executor, jobs, profile, wait } => {
-            let g = grid.load()?;
+        Command::Plan { grid, json, only } => plan(&grid.load_only(only.as_deref())?, *json),
+        Command::Run { grid, executor, jobs, profile, wait, only } => {
+            let g = grid.load_only(only.as_deref())?;
             g.write_configs()?;
             match executor {
                 Executor::Local => run_local(&g, *jobs),

@@ -4,7 +4,7 @@
 
 use super::{RunKey, ScaleSpec, ScaledTable};
 use crate::experiment::ExperimentConfig;
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -48,6 +48,25 @@ impl Grid {
             runs.push((key, cfg));
         }
         Ok(Self { scale, tables, runs, runs_dir, results_dir })
+    }
+
+    /// Keeps only the runs named by one of `only`'s comma-separated patterns (`*` any
+    /// characters, `?` one), for `tptf grid run|plan --only`: a machine lent for a few hours
+    /// runs, and costs, just the runs that fit in them. Every pattern must name some run of the
+    /// grid; one that names none is an error naming it, so a typo never silently runs nothing.
+    pub fn retain_runs(&mut self, only: &str) -> Result<()> {
+        let patterns: Vec<&str> =
+            only.split(',').map(str::trim).filter(|p| !p.is_empty()).collect();
+        if patterns.is_empty() {
+            bail!("--only {only:?}: no run name pattern (e.g. --only 'cpu-sptptf-multi-*')");
+        }
+        for p in &patterns {
+            if !self.runs.iter().any(|(_, cfg)| name_matches(p, &cfg.name)) {
+                bail!("--only {p}: no run of this grid is named so (`tptf grid plan` lists them)");
+            }
+        }
+        self.runs.retain(|(_, cfg)| patterns.iter().any(|p| name_matches(p, &cfg.name)));
+        Ok(())
     }
 
     /// Where a run's exported outputs go.
@@ -106,6 +125,30 @@ impl Grid {
             None => RunStatus::Missing,
         })
     }
+}
+
+/// Whether `name` matches the glob `pattern` in full: `*` any run of characters, `?` one.
+fn name_matches(pattern: &str, name: &str) -> bool {
+    let (p, n): (Vec<char>, Vec<char>) = (pattern.chars().collect(), name.chars().collect());
+    // Greedy scan; on a mismatch, let the last `*` swallow one more character of the name.
+    let (mut i, mut j) = (0, 0);
+    let mut star: Option<(usize, usize)> = None;
+    while j < n.len() {
+        if i < p.len() && (p[i] == '?' || p[i] == n[j]) {
+            i += 1;
+            j += 1;
+        } else if i < p.len() && p[i] == '*' {
+            star = Some((i, j));
+            i += 1;
+        } else if let Some((si, sj)) = star {
+            star = Some((si, sj + 1));
+            i = si + 1;
+            j = sj + 1;
+        } else {
+            return false;
+        }
+    }
+    p[i..].iter().all(|c| *c == '*')
 }
 
 /// Whether an exported run has scores for every checkpoint its schedule makes.
@@ -274,5 +317,39 @@ mod tests {
         export(&other_eval, &dir);
         assert_eq!(g.status(cfg).unwrap(), RunStatus::Stale);
         std::fs::remove_dir_all(&root).unwrap();
+    }
+
+    #[test]
+    fn a_run_name_pattern_matches_the_whole_name_with_star_and_question_mark() {
+        assert!(name_matches("cpu-sptptf-multi-*", "cpu-sptptf-multi-k100-10"));
+        assert!(name_matches("*-k1-10", "cpu-tptf-multi-k1-10"));
+        assert!(!name_matches("*-k1-10", "cpu-tptf-multi-k100-10"));
+        assert!(name_matches("cpu-*-towers-of-hanoi-1?", "cpu-tptf-xs-towers-of-hanoi-10"));
+        assert!(name_matches("a*b*c", "aXbYbZc"));
+        assert!(!name_matches("cpu-tptf", "cpu-tptf-xs"), "a pattern names the whole run");
+        assert!(!name_matches("?", ""));
+        assert!(name_matches("**", ""));
+    }
+
+    #[test]
+    fn only_keeps_the_runs_its_patterns_name_and_refuses_a_pattern_naming_none() {
+        let configs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs");
+        let load = || {
+            let root = std::env::temp_dir().join("tptf-grid-only-unused");
+            Grid::load(&configs, "smoke", "4.1,4.2", root.join("r"), &root, root.join("s")).unwrap()
+        };
+        let all: Vec<String> = load().runs.iter().map(|(_, c)| c.name.clone()).collect();
+        let mut g = load();
+        g.retain_runs("*-multi-*").unwrap();
+        let kept: Vec<String> = g.runs.iter().map(|(_, c)| c.name.clone()).collect();
+        let multi: Vec<String> = all.iter().filter(|n| n.contains("-multi-")).cloned().collect();
+        assert!(!multi.is_empty() && multi.len() < all.len(), "{all:?}");
+        assert_eq!(kept, multi, "the grid's order kept");
+
+        let mut g = load();
+        let err = g.retain_runs("*-multi-*, no-such-run").unwrap_err().to_string();
+        assert!(err.contains("--only no-such-run: no run of this grid"), "{err}");
+        assert_eq!(g.runs.len(), all.len(), "nothing dropped on an error");
+        assert!(load().retain_runs(" , ").is_err());
     }
 }
