@@ -142,7 +142,9 @@ gpu-check:
 ## the unfinished ones on this machine (finished runs are skipped, interrupted ones resume),
 ## collects them into results/grid/$(SCALE)/ and regenerates paper/. `ONLY='cpu-sptptf-multi-*'`
 ## (comma-separated run-name patterns) plans and runs just those runs: the ones that fit in the
-## hours a machine is lent for.
+## hours a machine is lent for. `PAPER_TPTF=<binary>` renders paper/ with another binary than the
+## one that trains: with a snapshot's TPTF, pass the tree's (`PAPER_TPTF=target/release/tptf`,
+## after `make build`), so that paper/ comes from the tree's paper code, not the snapshot's.
 SCALE ?= smoke
 TABLES ?= all
 JOBS ?= 1
@@ -151,6 +153,7 @@ GRID_RESULTS ?= results/grid/$(SCALE)
 GRID_DATA ?= data
 PAPER_RESULTS ?= results
 PAPER_OUT ?= paper
+PAPER_TPTF ?= $(TPTF)
 GRID = --scale $(SCALE) --tables $(TABLES) --runs $(GRID_RUNS) --results $(GRID_RESULTS) \
 	--data $(GRID_DATA)
 ONLY ?=
@@ -161,7 +164,7 @@ grid-reproduce:
 	$(TPTF) grid plan $(GRID) $(GRID_ONLY)
 	$(TPTF) grid run $(GRID) --executor local --jobs $(JOBS) $(GRID_ONLY)
 	$(TPTF) grid collect $(GRID)
-	$(TPTF) paper --results $(PAPER_RESULTS) --out $(PAPER_OUT)
+	$(PAPER_TPTF) paper --results $(PAPER_RESULTS) --out $(PAPER_OUT)
 
 ## Issue 14's head-stage ablation: the variant of the TpTf family's heads that the CPU grid
 ## does not train (one patch-expansion stage, where the grid has two since the ablation's
