@@ -217,6 +217,12 @@ reproduce-smoke: cargo-test
 	  GRID_RUNS=$(CI_SMOKE)/runs GRID_RESULTS=$(CI_SMOKE)/results/grid/smoke \
 	  GRID_DATA=$(CI_SMOKE)/data PAPER_RESULTS=$(CI_SMOKE)/results PAPER_OUT=$(CI_SMOKE)/paper
 	grep -q "smoke" $(CI_SMOKE)/paper/table-4.2.md
+	# The same grid run again trains nothing: every run is counted as done before.
+	target/debug/tptf grid run --scale smoke --tables 4.1,4.2 --runs $(CI_SMOKE)/runs \
+	  --results $(CI_SMOKE)/results/grid/smoke --data $(CI_SMOKE)/data --executor local \
+	  > $(CI_SMOKE)/rerun.txt
+	grep -Eq "^0 runs trained here, ([1-9][0-9]*) done before, 0 running elsewhere \(of \1\)" \
+	  $(CI_SMOKE)/rerun.txt || { cat $(CI_SMOKE)/rerun.txt; exit 1; }
 
 clean-venv:
 	rm -rf $(VENV)

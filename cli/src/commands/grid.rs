@@ -489,10 +489,17 @@ fn run_local(g: &Grid, jobs: usize) -> Result<()> {
     let cores = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
     let threads = (cores / jobs.max(1)).max(1);
     let mut todo = Vec::new();
+    let (mut done_before, mut elsewhere) = (0, 0);
     for (_, cfg) in &g.runs {
         match g.status(cfg)? {
-            RunStatus::Done => println!("{}: done, skipped", cfg.name),
-            RunStatus::Running => println!("{}: running elsewhere, skipped", cfg.name),
+            RunStatus::Done => {
+                done_before += 1;
+                println!("{}: done, skipped", cfg.name);
+            }
+            RunStatus::Running => {
+                elsewhere += 1;
+                println!("{}: running elsewhere, skipped", cfg.name);
+            }
             RunStatus::Stale => {
                 println!(
                     "{}: the results in {} come from another config; training it again",
@@ -512,6 +519,7 @@ fn run_local(g: &Grid, jobs: usize) -> Result<()> {
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     let mut failed = Vec::new();
+    let mut trained = 0;
     let mut running: Vec<(&ExperimentConfig, std::process::Child)> = Vec::new();
     let mut queue = todo.into_iter();
     loop {
@@ -550,6 +558,7 @@ fn run_local(g: &Grid, jobs: usize) -> Result<()> {
             if let Some(exit) = running[k].1.try_wait()? {
                 let (cfg, _) = running.remove(k);
                 let state = if exit.success() {
+                    trained += 1;
                     ExecState::Finished
                 } else {
                     failed.push(format!("{} (log: {})", cfg.name, g.log_path(cfg).display()));
@@ -566,7 +575,12 @@ fn run_local(g: &Grid, jobs: usize) -> Result<()> {
     if !failed.is_empty() {
         bail!("{} runs failed: {}", failed.len(), failed.join("; "));
     }
-    println!("{} runs finished; results in {}", g.runs.len(), g.results_dir.display());
+    println!(
+        "{trained} runs trained here, {done_before} done before, {elsewhere} running elsewhere \
+         (of {}); results in {}",
+        g.runs.len(),
+        g.results_dir.display()
+    );
     Ok(())
 }
 
