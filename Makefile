@@ -211,16 +211,15 @@ paper: build
 ## CI: the smoke grid of a single-task (4.1) and a multi-task (4.2) table through the local
 ## executor, in a scratch directory under target/, with the debug binary of `cargo-test`.
 CI_SMOKE := target/ci-smoke
+CI_SMOKE_GRID = TPTF=target/debug/tptf SCALE=smoke TABLES=4.1,4.2 \
+	GRID_RUNS=$(CI_SMOKE)/runs GRID_RESULTS=$(CI_SMOKE)/results/grid/smoke \
+	GRID_DATA=$(CI_SMOKE)/data PAPER_RESULTS=$(CI_SMOKE)/results PAPER_OUT=$(CI_SMOKE)/paper
 reproduce-smoke: cargo-test
 	rm -rf $(CI_SMOKE)
-	$(MAKE) grid-reproduce TPTF=target/debug/tptf SCALE=smoke TABLES=4.1,4.2 \
-	  GRID_RUNS=$(CI_SMOKE)/runs GRID_RESULTS=$(CI_SMOKE)/results/grid/smoke \
-	  GRID_DATA=$(CI_SMOKE)/data PAPER_RESULTS=$(CI_SMOKE)/results PAPER_OUT=$(CI_SMOKE)/paper
+	$(MAKE) grid-reproduce $(CI_SMOKE_GRID)
 	grep -q "smoke" $(CI_SMOKE)/paper/table-4.2.md
-	# The same grid run again trains nothing: every run is counted as done before.
-	target/debug/tptf grid run --scale smoke --tables 4.1,4.2 --runs $(CI_SMOKE)/runs \
-	  --results $(CI_SMOKE)/results/grid/smoke --data $(CI_SMOKE)/data --executor local \
-	  > $(CI_SMOKE)/rerun.txt
+	# The same grid again trains nothing: every run is counted as done before.
+	$(MAKE) -s grid-reproduce $(CI_SMOKE_GRID) > $(CI_SMOKE)/rerun.txt
 	grep -Eq "^0 runs trained here, ([1-9][0-9]*) done before, 0 running elsewhere \(of \1\)" \
 	  $(CI_SMOKE)/rerun.txt || { cat $(CI_SMOKE)/rerun.txt; exit 1; }
 

@@ -518,8 +518,9 @@ fn run_local(g: &Grid, jobs: usize) -> Result<()> {
         )
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
+    // Every run queued here has trained once the loop ends without a failure.
+    let trained = todo.len();
     let mut failed = Vec::new();
-    let mut trained = 0;
     let mut running: Vec<(&ExperimentConfig, std::process::Child)> = Vec::new();
     let mut queue = todo.into_iter();
     loop {
@@ -558,7 +559,6 @@ fn run_local(g: &Grid, jobs: usize) -> Result<()> {
             if let Some(exit) = running[k].1.try_wait()? {
                 let (cfg, _) = running.remove(k);
                 let state = if exit.success() {
-                    trained += 1;
                     ExecState::Finished
                 } else {
                     failed.push(format!("{} (log: {})", cfg.name, g.log_path(cfg).display()));
