@@ -173,14 +173,7 @@ pub struct Submission {
 /// Submits every unfinished run of `g` as one array job; with `wait`, polls the queue until
 /// the array is gone and fails if any run failed.
 pub fn submit(g: &Grid, profile: &Profile, wait: bool) -> Result<()> {
-    let mut todo = Vec::new();
-    for (_, cfg) in &g.runs {
-        match g.status(cfg)? {
-            RunStatus::Done => println!("{}: done, skipped", cfg.name),
-            RunStatus::Running => println!("{}: queued or running, skipped", cfg.name),
-            _ => todo.push(cfg),
-        }
-    }
+    let todo = g.queue()?.todo;
     if todo.is_empty() {
         println!("nothing to submit: every run is done or queued");
         return Ok(());

@@ -13,7 +13,7 @@
 
 use crate::experiment::ExperimentConfig;
 use crate::grid;
-use crate::grid::runs::{write_state, ExecState, Grid, RunStatus};
+use crate::grid::runs::{write_state, ExecState, Grid, Queue, RunStatus};
 use anyhow::{bail, Context, Result};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -488,29 +488,7 @@ fn collect(g: &Grid) -> Result<()> {
 fn run_local(g: &Grid, jobs: usize) -> Result<()> {
     let cores = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
     let threads = (cores / jobs.max(1)).max(1);
-    let mut todo = Vec::new();
-    let (mut done_before, mut elsewhere) = (0, 0);
-    for (_, cfg) in &g.runs {
-        match g.status(cfg)? {
-            RunStatus::Done => {
-                done_before += 1;
-                println!("{}: done, skipped", cfg.name);
-            }
-            RunStatus::Running => {
-                elsewhere += 1;
-                println!("{}: running elsewhere, skipped", cfg.name);
-            }
-            RunStatus::Stale => {
-                println!(
-                    "{}: the results in {} come from another config; training it again",
-                    cfg.name,
-                    g.results_of(cfg).display()
-                );
-                todo.push(cfg);
-            }
-            _ => todo.push(cfg),
-        }
-    }
+    let Queue { todo, done: done_before, running: elsewhere } = g.queue()?;
     let bar = indicatif::ProgressBar::new(todo.len() as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template(

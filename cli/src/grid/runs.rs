@@ -127,6 +127,49 @@ impl Grid {
     }
 }
 
+/// What an executor does with a grid's runs: the runs it trains, and how many it skips.
+pub struct Queue<'a> {
+    /// The runs still to train (missing, partial, failed or stale), in grid order.
+    pub todo: Vec<&'a ExperimentConfig>,
+    /// Runs skipped because their results are exported and current.
+    pub done: usize,
+    /// Runs skipped because another executor process or SLURM job holds them.
+    pub running: usize,
+}
+
+impl Grid {
+    /// Sorts every run by its `status` into the runs to train and the counts skipped, printing
+    /// one line per skipped run and per stale run (which trains again). Both executors start
+    /// here, so they skip and retrain the same runs.
+    pub fn queue(&self) -> Result<Queue<'_>> {
+        let mut q = Queue { todo: Vec::new(), done: 0, running: 0 };
+        for (_, cfg) in &self.runs {
+            match self.status(cfg)? {
+                RunStatus::Done => {
+                    q.done += 1;
+                    println!("{}: done, skipped", cfg.name);
+                }
+                RunStatus::Running => {
+                    q.running += 1;
+                    println!("{}: running elsewhere, skipped", cfg.name);
+                }
+                RunStatus::Stale => {
+                    println!(
+                        "{}: the results in {} come from another config; training it again",
+                        cfg.name,
+                        self.results_of(cfg).display()
+                    );
+                    q.todo.push(cfg);
+                }
+                RunStatus::Failed(_) | RunStatus::Partial(_) | RunStatus::Missing => {
+                    q.todo.push(cfg)
+                }
+            }
+        }
+        Ok(q)
+    }
+}
+
 /// Whether `name` matches the glob `pattern` in full: `*` any run of characters, `?` one.
 fn name_matches(pattern: &str, name: &str) -> bool {
     let (p, n): (Vec<char>, Vec<char>) = (pattern.chars().collect(), name.chars().collect());
@@ -316,6 +359,31 @@ mod tests {
         other_eval.eval.last = cfg.eval.last % 2 + 1;
         export(&other_eval, &dir);
         assert_eq!(g.status(cfg).unwrap(), RunStatus::Stale);
+        std::fs::remove_dir_all(&root).unwrap();
+    }
+
+    #[test]
+    fn the_queue_skips_done_and_running_runs_and_trains_stale_and_missing_ones() {
+        let root = std::env::temp_dir().join(format!("tptf-grid-queue-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&root);
+        let configs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs");
+        let g =
+            Grid::load(&configs, "smoke", "4.1", root.join("runs"), &root, root.join("results"))
+                .unwrap();
+        assert!(g.runs.len() >= 4, "the smoke table 4.1 has {} runs", g.runs.len());
+        let cfg = |i: usize| &g.runs[i].1;
+        export(cfg(0), &g.results_of(cfg(0)));
+        let running = ExecState::Running { pid: std::process::id() };
+        write_state(&g.state_path(cfg(1)), &running).unwrap();
+        let mut other = cfg(2).clone();
+        other.train.seed += 1;
+        export(&other, &g.results_of(cfg(2)));
+
+        let q = g.queue().unwrap();
+        assert_eq!((q.done, q.running), (1, 1));
+        let todo: Vec<&str> = q.todo.iter().map(|c| c.name.as_str()).collect();
+        let expected: Vec<&str> = g.runs[2..].iter().map(|(_, c)| c.name.as_str()).collect();
+        assert_eq!(todo, expected, "the stale run and every missing one, in grid order");
         std::fs::remove_dir_all(&root).unwrap();
     }
 
