@@ -25,6 +25,16 @@ pub struct Grid {
     pub results_dir: PathBuf,
 }
 
+/// What an executor does with a grid's runs: the runs it trains, and how many it skips.
+pub struct Queue<'a> {
+    /// The runs still to train (missing, partial, failed or stale), in grid order.
+    pub todo: Vec<&'a ExperimentConfig>,
+    /// Runs skipped because their results are exported and current.
+    pub done: usize,
+    /// Runs skipped because another executor process or SLURM job holds them.
+    pub running: usize,
+}
+
 impl Grid {
     /// Reads `configs/grid/<scale>.yaml` and the `tables` (`all` or ids) of
     /// `configs/tables/`, and builds every run's config with its run directory under
@@ -125,19 +135,7 @@ impl Grid {
             None => RunStatus::Missing,
         })
     }
-}
 
-/// What an executor does with a grid's runs: the runs it trains, and how many it skips.
-pub struct Queue<'a> {
-    /// The runs still to train (missing, partial, failed or stale), in grid order.
-    pub todo: Vec<&'a ExperimentConfig>,
-    /// Runs skipped because their results are exported and current.
-    pub done: usize,
-    /// Runs skipped because another executor process or SLURM job holds them.
-    pub running: usize,
-}
-
-impl Grid {
     /// Sorts every run by its `status` into the runs to train and the counts skipped, printing
     /// one line per skipped run and per stale run (which trains again). Both executors start
     /// here, so they skip and retrain the same runs.
