@@ -28,6 +28,10 @@ enum Command {
     Eval(commands::eval::Args),
     /// Pick and place errors of every checkpoint on held-out train-split episodes.
     Probe(commands::probe::Args),
+    /// Checks that tell a bug from a schedule: the sampler's steps, the oracle through the
+    /// evaluation loop, a checkpoint on its own demonstrations.
+    #[command(subcommand)]
+    Diagnose(commands::diagnose::Command),
     /// Copy a run's small outputs (run.json, config, losses, scores, curves) to a results folder.
     Export(commands::run::ExportArgs),
     /// Training-iteration time of every model per precision and batch size (JSON report).
@@ -85,6 +89,7 @@ fn dispatch(command: Command) -> Result<()> {
             commands::probe::run(&args)?.print();
             Ok(())
         }
+        Command::Diagnose(cmd) => commands::diagnose::run(&cmd),
         Command::Export(args) => {
             commands::run::export(&args.run, &args.results)?;
             println!("results in {}", args.results.display());

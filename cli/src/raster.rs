@@ -111,6 +111,44 @@ impl Panels {
     }
 }
 
+/// Tiles of one size as PNG bytes: `per_row` tiles a row, left to right then top to bottom,
+/// `gap` white pixels apart, each under a strip of `gap / 2` pixels, green where `marked` is
+/// true and red where it is false (a filmed episode's steps with and without reward).
+pub fn contact_sheet(
+    tiles: &[Panels],
+    marked: &[bool],
+    per_row: usize,
+    gap: usize,
+) -> Result<Vec<u8>> {
+    let Some(first) = tiles.first() else { anyhow::bail!("a contact sheet needs a tile") };
+    let (w, h) = first.size();
+    if tiles.iter().any(|t| t.size() != (w, h)) {
+        anyhow::bail!("the tiles of a contact sheet must have one size");
+    }
+    let per_row = per_row.clamp(1, tiles.len());
+    let rows = tiles.len().div_ceil(per_row);
+    let strip = gap / 2;
+    let (cell_w, cell_h) = (w + gap, h + strip + gap);
+    let (width, height) = (per_row * cell_w + gap, rows * cell_h + gap);
+    let mut rgb = vec![255u8; width * height * 3];
+    for (k, tile) in tiles.iter().enumerate() {
+        let (x0, y0) = (gap + (k % per_row) * cell_w, gap + (k / per_row) * cell_h);
+        let mark = if marked.get(k).copied().unwrap_or(false) { PICK } else { PLACE };
+        for y in 0..strip {
+            for x in 0..w {
+                let i = ((y0 + y) * width + x0 + x) * 3;
+                rgb[i..i + 3].copy_from_slice(&mark);
+            }
+        }
+        for y in 0..h {
+            let from = y * w * 3;
+            let i = ((y0 + strip + y) * width + x0) * 3;
+            rgb[i..i + w * 3].copy_from_slice(&tile.rgb[from..from + w * 3]);
+        }
+    }
+    encode_png(width, height, &rgb)
+}
+
 /// Encodes `width × height` 8-bit RGB pixels (row-major) as PNG bytes.
 pub fn encode_png(width: usize, height: usize, rgb: &[u8]) -> Result<Vec<u8>> {
     let mut bytes = Vec::new();

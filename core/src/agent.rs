@@ -15,7 +15,7 @@
 //!
 //! Every forward pass runs in the agent's [`Precision`] ([`Agent::with_precision`]).
 
-use crate::augment::{augment, sample_step, Sample};
+use crate::augment::{augment, sample_step_indexed, Sample};
 use crate::checkpoint::{self, CheckpointPaths, CheckpointState};
 use crate::decode::{argmax, decode_action, MapIndex};
 use crate::model::PickPlaceModel;
@@ -187,11 +187,22 @@ impl Agent {
         augment_sample: bool,
         rng: &mut Rng,
     ) -> Result<Sample, CoreError> {
-        let sample = sample_step(episode, &self.workspace, self.model.n_rotations(), rng)?;
+        self.get_sample_indexed(episode, augment_sample, rng).map(|(_, sample)| sample)
+    }
+
+    /// [`Agent::get_sample`] with the index of the step it drew (the same draws).
+    pub fn get_sample_indexed(
+        &self,
+        episode: &Episode,
+        augment_sample: bool,
+        rng: &mut Rng,
+    ) -> Result<(usize, Sample), CoreError> {
+        let (k, sample) =
+            sample_step_indexed(episode, &self.workspace, self.model.n_rotations(), rng)?;
         if augment_sample {
-            augment(&sample, true, rng)
+            Ok((k, augment(&sample, true, rng)?))
         } else {
-            Ok(sample)
+            Ok((k, sample))
         }
     }
 

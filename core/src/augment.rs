@@ -37,6 +37,16 @@ pub fn sample_step(
     n_rotations: i64,
     rng: &mut Rng,
 ) -> Result<Sample, CoreError> {
+    sample_step_indexed(episode, ws, n_rotations, rng).map(|(_, sample)| sample)
+}
+
+/// [`sample_step`] with the index of the step it drew.
+pub fn sample_step_indexed(
+    episode: &Episode,
+    ws: &Workspace,
+    n_rotations: i64,
+    rng: &mut Rng,
+) -> Result<(usize, Sample), CoreError> {
     let t = episode.n_actions();
     if t == 0 {
         return Err(CoreError::Sampling {
@@ -51,7 +61,7 @@ pub fn sample_step(
     let sample =
         Sample { map: step.map.clone(), labels: Labels::from_action(ws, action, n_rotations) };
     sample.check()?;
-    Ok(sample)
+    Ok((k, sample))
 }
 
 /// A planar rigid transform `M = T(pivot) · [R(θ) | t] · T(−pivot)` in `(x = col, y = row)`

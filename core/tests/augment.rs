@@ -182,3 +182,25 @@ fn steps_are_drawn_from_the_actions_with_their_labels() {
     assert_eq!(seen, [true; 3]);
     assert!(sample_step(&episode(0), &AGENT, 36, &mut rng).is_err());
 }
+
+/// Issue "every scored task learned": towers-of-hanoi's 7 moves are drawn uniformly by the
+/// training loop's sequence of draws (the step, then the SE(2) augmentation, from one
+/// generator), so no move is starved of updates. Chi-square over 2 100 draws, 6 degrees of
+/// freedom, below its 0.1% tail (22.46); a sampler that skipped or favoured a step (drawing
+/// from `0..T-1`, say) is far above it.
+#[test]
+fn the_seven_moves_of_a_towers_episode_are_drawn_uniformly() {
+    let ep = episode(7);
+    let mut rng = Rng::seed_from_u64(0);
+    let mut counts = [0usize; 7];
+    let n = 2100;
+    for _ in 0..n {
+        let (k, s) = tptf_core::augment::sample_step_indexed(&ep, &AGENT, 36, &mut rng).unwrap();
+        assert_eq!(s.map.color[0] as usize, k, "the index names the step drawn");
+        augment(&s, true, &mut rng).unwrap();
+        counts[k] += 1;
+    }
+    let expected = n as f64 / 7.0;
+    let chi2: f64 = counts.iter().map(|&c| (c as f64 - expected).powi(2) / expected).sum();
+    assert!(chi2 < 22.46, "step counts {counts:?}: chi-square {chi2:.1}");
+}

@@ -104,6 +104,38 @@ pub fn run_policy_episode(
     job: &EpisodeJob,
     mut act: impl FnMut(&Heightmap) -> Result<PickPlace, BridgeError>,
 ) -> Result<EpisodeResult, BridgeError> {
+    run_episode(worker, fusion, job, |_, map| act(map).map(Some))
+}
+
+/// The scripted oracle driven through the evaluation loop of [`run_policy_episode`] instead of
+/// the collection loop of [`record_oracle_episode`]: the same resets, observations, step
+/// limits and scoring as a trained policy gets, with the oracle's action at every step (it
+/// reads the simulator's state, not the heightmap it is handed). It checks the evaluation
+/// harness: on the scenes the oracle solved when the test split was recorded it must score
+/// as it did there. The flag is whether the oracle gave up (had no action) before the episode
+/// was done; the episode ends there.
+pub fn run_oracle_as_policy(
+    worker: &mut Worker,
+    fusion: &Fusion,
+    job: &EpisodeJob,
+) -> Result<(EpisodeResult, bool), BridgeError> {
+    let mut gave_up = false;
+    let result = run_episode(worker, fusion, job, |worker, _| {
+        let action = worker.oracle()?;
+        gave_up = action.is_none();
+        Ok(action)
+    })?;
+    Ok((result, gave_up))
+}
+
+/// The evaluation loop of [`run_policy_episode`] with a policy that may consult the worker
+/// and may have no action (`None`), which ends the episode.
+fn run_episode(
+    worker: &mut Worker,
+    fusion: &Fusion,
+    job: &EpisodeJob,
+    mut act: impl FnMut(&mut Worker, &Heightmap) -> Result<Option<PickPlace>, BridgeError>,
+) -> Result<EpisodeResult, BridgeError> {
     let mut step = worker.reset(&job.task, job.seed)?;
     let mut result = EpisodeResult {
         seed: job.seed,
@@ -115,7 +147,8 @@ pub fn run_policy_episode(
     };
     let max_steps = step.max_steps;
     for i in 0..max_steps {
-        let action = act(&fuse(fusion, observed(&step, job)?, job)?)?;
+        let map = fuse(fusion, observed(&step, job)?, job)?;
+        let Some(action) = act(worker, &map)? else { break };
         // No images of the state an episode ends in: nothing acts on them.
         let observe = if i + 1 == max_steps { Observe::Never } else { Observe::UnlessDone };
         step = worker.step_observing(Some(&action), observe)?;

@@ -277,42 +277,13 @@ pub fn evaluate(
             agent.load_weights(&CheckpointPaths::new(&run_dir, it))?;
             let started = Instant::now();
             let mut steal = StealMeter::start();
-            let shared = Mutex::new(agent);
-            let mut episodes: Vec<EpisodeResult> = Vec::new();
-            let mut failure: Option<BridgeError> = None;
-            let jobs = seeds.iter().map(|&seed| EpisodeJob { task: task.clone(), seed });
-            pool.run(
-                jobs,
-                |worker, job| {
-                    tch::set_num_threads(POLICY_THREADS);
-                    run_policy_episode(worker, &fusion, job, |map| {
-                        let agent = shared.lock().unwrap_or_else(|p| p.into_inner());
-                        agent.act(map).map_err(|e| BridgeError::Job(e.to_string()))
-                    })
-                },
-                |job, result| match result {
-                    Ok(r) => {
-                        bar.inc(1);
-                        bar.set_message(format!(
-                            "{task} iter {it} seed {} reward {:.2}",
-                            job.seed, r.total_reward
-                        ));
-                        episodes.push(r);
-                        Flow::Continue
-                    }
-                    Err(e) => {
-                        failure.get_or_insert(e);
-                        Flow::Stop
-                    }
-                },
-            );
-            agent = shared.into_inner().unwrap_or_else(|p| p.into_inner());
-            if let Some(e) = failure {
-                return Err(
-                    anyhow::Error::new(e).context(format!("evaluating checkpoint {it} on {task}"))
-                );
-            }
-            episodes.sort_by_key(|e| e.seed);
+            let (back, episodes) =
+                policy_episodes(&pool, &fusion, agent, task, &seeds, |seed, reward| {
+                    bar.inc(1);
+                    bar.set_message(format!("{task} iter {it} seed {seed} reward {reward:.2}"));
+                })
+                .with_context(|| format!("evaluating checkpoint {it} on {task}"))?;
+            agent = back;
             let seconds = started.elapsed().as_secs_f64();
             ran += episodes.len();
             ran_seconds += seconds;
@@ -386,6 +357,50 @@ pub fn evaluate(
         write_json(&eval_dir.join("summary.json"), &summary)?;
     }
     Ok(RunSummary::MultiTask(summary))
+}
+
+/// Runs `agent` on `task`'s `seeds` over the pool's workers ([`run_policy_episode`], one torch
+/// thread per pool thread); `done(seed, total_reward)` after each episode. Returns the agent
+/// and the episodes in seed order, or the first failure.
+pub fn policy_episodes(
+    pool: &Pool,
+    fusion: &Fusion,
+    agent: Agent,
+    task: &str,
+    seeds: &[u64],
+    mut done: impl FnMut(u64, f64),
+) -> Result<(Agent, Vec<EpisodeResult>)> {
+    let shared = Mutex::new(agent);
+    let mut episodes: Vec<EpisodeResult> = Vec::new();
+    let mut failure: Option<BridgeError> = None;
+    let jobs = seeds.iter().map(|&seed| EpisodeJob { task: task.to_string(), seed });
+    pool.run(
+        jobs,
+        |worker, job| {
+            tch::set_num_threads(POLICY_THREADS);
+            run_policy_episode(worker, fusion, job, |map| {
+                let agent = shared.lock().unwrap_or_else(|p| p.into_inner());
+                agent.act(map).map_err(|e| BridgeError::Job(e.to_string()))
+            })
+        },
+        |job, result| match result {
+            Ok(r) => {
+                done(job.seed, r.total_reward);
+                episodes.push(r);
+                Flow::Continue
+            }
+            Err(e) => {
+                failure.get_or_insert(e);
+                Flow::Stop
+            }
+        },
+    );
+    let agent = shared.into_inner().unwrap_or_else(|p| p.into_inner());
+    if let Some(e) = failure {
+        return Err(e.into());
+    }
+    episodes.sort_by_key(|e| e.seed);
+    Ok((agent, episodes))
 }
 
 fn write_json(path: &Path, value: &impl Serialize) -> Result<()> {

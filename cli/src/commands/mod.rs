@@ -4,6 +4,7 @@ pub mod bench;
 pub mod complexity;
 pub mod dataset;
 pub mod demos;
+pub mod diagnose;
 pub mod eval;
 pub mod grid;
 pub mod machine;

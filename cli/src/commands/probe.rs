@@ -133,8 +133,24 @@ pub struct ProbeSummary {
     pub seeds: Vec<u64>,
     /// Per checkpoint: iteration and means.
     pub checkpoints: Vec<(u64, ProbeMeans)>,
+    /// Per checkpoint: iteration and the means of each step index (move 1, 2, ... of a
+    /// multi-step task), so that a move the policy never learns shows as its own row.
+    pub by_step: Vec<(u64, Vec<ProbeMeans>)>,
     /// Where and how this was computed.
     pub provenance: Provenance,
+}
+
+impl ProbeMeans {
+    /// The means of `steps` per step index, from step 0 to the largest probed.
+    pub fn by_step(steps: &[StepProbe]) -> Vec<Self> {
+        let n = steps.iter().map(|s| s.step + 1).max().unwrap_or(0);
+        (0..n)
+            .map(|k| {
+                let at: Vec<StepProbe> = steps.iter().filter(|s| s.step == k).cloned().collect();
+                Self::of(&at)
+            })
+            .collect()
+    }
 }
 
 fn probe_path(run_dir: &Path, iteration: u64) -> PathBuf {
@@ -209,13 +225,14 @@ pub fn probe(
         )
         .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let mut results = Vec::new();
+    let (mut results, mut by_step) = (Vec::new(), Vec::new());
     for &it in &iterations {
         let out = probe_path(&run_dir, it);
         let reusable =
             |p: &CheckpointProbe| p.seeds == seeds && (!grad_norms || p.means.grad_norms.is_some());
         if let Some(done) = read_probe(&out)?.filter(reusable) {
             bar.inc(samples.len() as u64);
+            by_step.push((it, ProbeMeans::by_step(&done.steps)));
             results.push((it, done.means));
             continue;
         }
@@ -249,6 +266,7 @@ pub fn probe(
             means.place_error_px,
             started.elapsed().as_secs_f64()
         ));
+        by_step.push((it, ProbeMeans::by_step(&steps)));
         let record = CheckpointProbe {
             iteration: it,
             seeds: seeds.clone(),
@@ -266,6 +284,7 @@ pub fn probe(
         scale: cfg.scale,
         seeds,
         checkpoints: results,
+        by_step,
         provenance: Provenance::collect(cfg.device.resolve()?),
     };
     let path = run_dir.join("eval").join("probe.json");
@@ -297,6 +316,21 @@ impl ProbeSummary {
                 m.place_loss,
                 m.steps
             );
+        }
+        for (it, steps) in self.by_step.iter().filter(|(_, s)| s.len() > 1) {
+            for (k, m) in steps.iter().enumerate() {
+                println!(
+                    "iteration {it:>6}, step {}: pick {:.1} px, place | expert pick {:.1} px, \
+                     rotation exact {:.0}%, losses {:.3} / {:.3} ({} steps)",
+                    k + 1,
+                    m.pick_error_px,
+                    m.place_error_px,
+                    100.0 * m.rotation_exact,
+                    m.pick_loss,
+                    m.place_loss,
+                    m.steps
+                );
+            }
         }
     }
 }

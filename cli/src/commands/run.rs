@@ -36,6 +36,10 @@ pub struct Args {
     /// `data.root`.
     #[arg(long)]
     pub data: Option<PathBuf>,
+    /// Train only up to this checkpoint of the config's schedule, then evaluate what exists:
+    /// a long run in chunks, each scored before the next (`tptf train --until`).
+    #[arg(long)]
+    pub until: Option<u64>,
     /// Hide progress bars.
     #[arg(long)]
     pub quiet: bool,
@@ -94,7 +98,7 @@ pub fn run(args: &Args) -> Result<RunReport> {
         );
         demos.push(report);
     }
-    let trained = train::train(&cfg, args.quiet)?;
+    let trained = train::train(&cfg, args.until, args.quiet)?;
     eprintln!(
         "train: {} iterations in {:.0} s (resumed from {})",
         trained.iterations, trained.seconds, trained.resumed_from

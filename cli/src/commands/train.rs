@@ -47,6 +47,10 @@ pub struct Args {
     /// Precision (default: the config's `precision`, else fp32).
     #[arg(long, value_enum)]
     pub precision: Option<crate::experiment::PrecisionArg>,
+    /// Stop at this checkpoint of the config's schedule instead of at `train.iterations` (a
+    /// long run trained in chunks, each evaluated before the next; see [`train`]).
+    #[arg(long)]
+    pub until: Option<u64>,
     /// Hide the progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -205,12 +209,31 @@ enum Sampler {
 pub fn run(args: &Args) -> Result<Report> {
     let mut cfg = ExperimentConfig::from_yaml_file(&args.config)?;
     cfg.apply_overrides(args.device, args.precision);
-    train(&cfg, args.quiet)
+    train(&cfg, args.until, args.quiet)
 }
 
-/// Runs (or resumes) the training of `cfg`.
-pub fn train(cfg: &ExperimentConfig, quiet: bool) -> Result<Report> {
+/// The last iteration a training call trains to: `train.iterations`, or `until` where given,
+/// which must be one of the config's checkpoints (`train.interval`'s multiples and the last
+/// iteration), so that a run trained in chunks writes the checkpoints of a run trained in one
+/// call (and, on CPU, the same bits: a chunk resumes as any interrupted run does).
+pub fn stop_at(cfg: &ExperimentConfig, until: Option<u64>) -> Result<u64> {
+    let Some(until) = until else { return Ok(cfg.train.iterations) };
+    let schedule = checkpoint::schedule(cfg.train.iterations, cfg.train.interval);
+    if schedule.binary_search(&until).is_err() {
+        bail!(
+            "--until {until} is not a checkpoint of the config's schedule (every \
+             train.interval = {} iterations up to train.iterations = {})",
+            cfg.train.interval,
+            cfg.train.iterations
+        );
+    }
+    Ok(until)
+}
+
+/// Runs (or resumes) the training of `cfg` up to [`stop_at`]`(cfg, until)`.
+pub fn train(cfg: &ExperimentConfig, until: Option<u64>, quiet: bool) -> Result<Report> {
     let run_dir = cfg.run_dir();
+    let total = stop_at(cfg, until)?;
     // Everything that can be checked is checked before the first write: the datasets, and for
     // a new run every demonstration it will train on, so bad input leaves nothing behind.
     let tasks = cfg.tasks();
@@ -237,18 +260,7 @@ pub fn train(cfg: &ExperimentConfig, quiet: bool) -> Result<Report> {
     let mut cache: HashMap<(usize, u64), Episode> = HashMap::new();
     let mut fresh_start = None;
     if fresh {
-        let mut rng = Rng::seed_from_u64(cfg.train.seed);
-        let mut subsets = Vec::with_capacity(tasks.len());
-        for dataset in &datasets {
-            let pool_seeds = &dataset.seeds[..cfg.data.train_episodes];
-            subsets.push(demo_subset(pool_seeds, cfg.train.n_demos, &mut rng)?);
-        }
-        preload(&datasets, &subsets, &mut cache)?;
-        let sampler = match &cfg.multi_task {
-            None => Sampler::Single(subsets.remove(0)),
-            Some(m) => Sampler::Multi(MultiTaskSampler::new(subsets, m.kappa)?),
-        };
-        fresh_start = Some((0, rng, sampler));
+        fresh_start = Some(first_state(cfg, &datasets, &mut cache)?);
     }
     std::fs::create_dir_all(checkpoint::checkpoint_dir(&run_dir))
         .with_context(|| format!("creating {}", run_dir.display()))?;
@@ -258,7 +270,7 @@ pub fn train(cfg: &ExperimentConfig, quiet: bool) -> Result<Report> {
     }
     claim_run_dir(cfg, &run_dir)?;
     let done = checkpoint::complete(&run_dir)?;
-    if let Some(&last) = done.last().filter(|&&it| it >= cfg.train.iterations) {
+    if let Some(&last) = done.last().filter(|&&it| it >= total) {
         // Finished: nothing to train, and the loss log stays as it is (no line for a call
         // that trained nothing). Its last checkpoint is still read, so a damaged one is
         // refused here rather than by the evaluation that loads it next.
@@ -293,8 +305,7 @@ pub fn train(cfg: &ExperimentConfig, quiet: bool) -> Result<Report> {
     let device = cfg.device.resolve()?;
     let mut log =
         open_loss_log(&run_dir.join("loss.csv"), header, start, device, agent.precision())?;
-    let total = cfg.train.iterations;
-    let schedule = checkpoint::schedule(total, cfg.train.interval);
+    let schedule = checkpoint::schedule(cfg.train.iterations, cfg.train.interval);
     let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(total) };
     bar.set_style(
         ProgressStyle::with_template(
@@ -310,29 +321,10 @@ pub fn train(cfg: &ExperimentConfig, quiet: bool) -> Result<Report> {
     let (mut steal, mut steal_first) = (StealMeter::start(), start + 1);
     for it in start + 1..=total {
         let t = Instant::now();
-        // A batch of `batch_size` draws, each episode then its sample, in the order a batch of
-        // one has always drawn them.
-        let mut samples = Vec::with_capacity(cfg.train.batch_size);
-        let mut batch_tasks = Vec::with_capacity(cfg.train.batch_size);
-        for _ in 0..cfg.train.batch_size {
-            let (task, seed) = match &mut sampler {
-                Sampler::Single(demos) => (0, single_task_draw(demos, &mut rng)),
-                Sampler::Multi(s) => {
-                    let draw = s.next(&mut rng);
-                    (draw.task, draw.seed)
-                }
-            };
-            let episode = match cache.entry((task, seed)) {
-                std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
-                std::collections::hash_map::Entry::Vacant(e) => {
-                    e.insert(datasets[task].load(seed)?)
-                }
-            };
-            samples.push(agent.get_sample(episode, cfg.train.augment, &mut rng)?);
-            batch_tasks.push(task);
-        }
-        let task = batch_tasks[0];
-        let one_task = batch_tasks.iter().all(|&t| t == task);
+        let (batch_tasks, samples) =
+            draw_batch(cfg, &agent, &datasets, &mut sampler, &mut rng, &mut cache)?;
+        let task = batch_tasks[0].task;
+        let one_task = batch_tasks.iter().all(|d| d.task == task);
         let losses = agent.train_batch(&samples).with_context(|| format!("iteration {it}"))?;
         let seconds = t.elapsed().as_secs_f64();
         match &sampler {
@@ -386,6 +378,97 @@ pub fn train(cfg: &ExperimentConfig, quiet: bool) -> Result<Report> {
         iterations: total - start,
         seconds: began.elapsed().as_secs_f64(),
     })
+}
+
+/// A fresh run's generator and sampler (iteration 0): per task, the demonstration subset
+/// drawn with the run's seed; every demonstration it will train on is read into `cache`.
+fn first_state(
+    cfg: &ExperimentConfig,
+    datasets: &[Dataset],
+    cache: &mut HashMap<(usize, u64), Episode>,
+) -> Result<(u64, Rng, Sampler)> {
+    let mut rng = Rng::seed_from_u64(cfg.train.seed);
+    let mut subsets = Vec::with_capacity(datasets.len());
+    for dataset in datasets {
+        let pool_seeds = &dataset.seeds[..cfg.data.train_episodes];
+        subsets.push(demo_subset(pool_seeds, cfg.train.n_demos, &mut rng)?);
+    }
+    preload(datasets, &subsets, cache)?;
+    let sampler = match &cfg.multi_task {
+        None => Sampler::Single(subsets.remove(0)),
+        Some(m) => Sampler::Multi(MultiTaskSampler::new(subsets, m.kappa)?),
+    };
+    Ok((0, rng, sampler))
+}
+
+/// What one sample of a batch was drawn from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Drawn {
+    /// Index of the task (in the config's task order).
+    pub task: usize,
+    /// Seed of the demonstration.
+    pub seed: u64,
+    /// Step of the demonstration.
+    pub step: usize,
+}
+
+/// One iteration's batch: `train.batch_size` draws, each episode then its sample (step and
+/// augmentation), in the order a batch of one has always drawn them.
+fn draw_batch(
+    cfg: &ExperimentConfig,
+    agent: &Agent,
+    datasets: &[Dataset],
+    sampler: &mut Sampler,
+    rng: &mut Rng,
+    cache: &mut HashMap<(usize, u64), Episode>,
+) -> Result<(Vec<Drawn>, Vec<tptf_core::augment::Sample>)> {
+    let mut samples = Vec::with_capacity(cfg.train.batch_size);
+    let mut drawn = Vec::with_capacity(cfg.train.batch_size);
+    for _ in 0..cfg.train.batch_size {
+        let (task, seed) = match sampler {
+            Sampler::Single(demos) => (0, single_task_draw(demos, rng)),
+            Sampler::Multi(s) => {
+                let draw = s.next(rng);
+                (draw.task, draw.seed)
+            }
+        };
+        let episode = match cache.entry((task, seed)) {
+            std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
+            std::collections::hash_map::Entry::Vacant(e) => e.insert(datasets[task].load(seed)?),
+        };
+        let (step, sample) = agent.get_sample_indexed(episode, cfg.train.augment, rng)?;
+        samples.push(sample);
+        drawn.push(Drawn { task, seed, step });
+    }
+    Ok((drawn, samples))
+}
+
+/// The draws of the first `iterations` iterations of a fresh run of `cfg`, exactly as
+/// [`train`] makes them (the same generator, sampler and augmentation calls), without
+/// training: which task, demonstration and step every sample came from. For checking the
+/// sampler on a real run's demonstrations (`tptf diagnose steps`).
+pub fn replay_draws(cfg: &ExperimentConfig, iterations: u64) -> Result<Vec<Drawn>> {
+    let mut datasets = Vec::new();
+    for task in &cfg.tasks() {
+        let dataset = Dataset::open(&cfg.dataset_dir(task, Split::Train))?;
+        if dataset.seeds.len() < cfg.data.train_episodes {
+            bail!(
+                "{} holds {} episodes, the config needs data.train_episodes = {}",
+                dataset.dir.display(),
+                dataset.seeds.len(),
+                cfg.data.train_episodes
+            );
+        }
+        datasets.push(dataset);
+    }
+    let agent = Agent::new(cfg.build_model()?, AGENT);
+    let mut cache = HashMap::new();
+    let (_, mut rng, mut sampler) = first_state(cfg, &datasets, &mut cache)?;
+    let mut all = Vec::new();
+    for _ in 0..iterations {
+        all.extend(draw_batch(cfg, &agent, &datasets, &mut sampler, &mut rng, &mut cache)?.0);
+    }
+    Ok(all)
 }
 
 /// Reads every demonstration of `subsets` (per task) into `cache`: a bad episode file fails

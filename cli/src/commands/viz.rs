@@ -9,6 +9,12 @@
 //! dimmed scene. A JSON beside it records the action, the argmaxes, the probabilities there
 //! and the provenance.
 //!
+//! With `--episode`, `viz` films a whole evaluation episode instead: the checkpoint acts
+//! through the evaluation loop ([`ravens_bridge::rollout::run_policy_episode`]) and every
+//! step's three panels go into one contact sheet, steps left to right and top to bottom, a
+//! strip over each step green where it earned reward and red where it did not; the JSON
+//! records every step's action, argmaxes, probabilities and reward.
+//!
 //! `scenes` renders the first observation of every task at one seed into one SVG (each scene a
 //! PNG embedded beside its name), with a JSON of provenance beside it.
 
@@ -46,6 +52,75 @@ pub struct Args {
     /// Device (default: the config's `device`, else cpu).
     #[arg(long, value_enum)]
     pub device: Option<crate::experiment::DeviceChoice>,
+    /// Film the whole episode (a contact sheet of every step) instead of its first scene.
+    #[arg(long)]
+    pub episode: bool,
+}
+
+/// One step of a filmed episode (`tptf viz --episode`).
+#[derive(Debug, Clone, Serialize)]
+pub struct FilmStep {
+    /// The action the checkpoint took.
+    pub action: PickPlace,
+    /// Pick argmax (row, column) and its probability.
+    pub pick: (Pixel, f32),
+    /// Place argmax (row, column), rotation bin and the place map's value there.
+    pub place: (Pixel, i64, f32),
+    /// The reward of the step.
+    pub reward: f64,
+}
+
+/// The JSON written beside a `tptf viz --episode` contact sheet.
+#[derive(Debug, Clone, Serialize)]
+pub struct Film {
+    /// Run directory.
+    pub run: PathBuf,
+    /// Model kind.
+    pub model: String,
+    /// Checkpoint iteration.
+    pub iteration: u64,
+    /// Task.
+    pub task: String,
+    /// Seed.
+    pub seed: u64,
+    /// Steps per row of the contact sheet.
+    pub steps_per_row: usize,
+    /// Every step, in order.
+    pub steps: Vec<FilmStep>,
+    /// The episode's outcome.
+    pub result: ravens_bridge::rollout::EpisodeResult,
+    /// Where and how this was computed.
+    pub provenance: Provenance,
+}
+
+/// Steps per row of a film's contact sheet.
+const FILM_STEPS_PER_ROW: usize = 4;
+
+/// The three panels of one forward pass: the scene with the pick and place, the pick map, the
+/// place map.
+fn frame(map: &Heightmap, maps: &tptf_core::agent::Heatmaps) -> Panels {
+    let mut img = Panels::new(3, map.rows, map.cols, 6);
+    img.colour(0, map);
+    img.heat(1, map, &maps.pick);
+    img.heat(2, map, &maps.place);
+    let place = maps.place_index.pixel;
+    let yaw = quaternion_yaw(maps.action.pose1.orientation);
+    for panel in [0, 1, 2] {
+        img.cross(panel, maps.pick_pixel, PICK, 4);
+        img.cross(panel, place, PLACE, 4);
+        img.yaw(panel, place, yaw, 14, YAW);
+    }
+    img
+}
+
+/// The argmaxes of `maps` with the probabilities there.
+fn argmaxes(maps: &tptf_core::agent::Heatmaps) -> ((Pixel, f32), (Pixel, i64, f32)) {
+    let at = |m: &[f32], p: Pixel| m[p.row as usize * maps.cols + p.col as usize];
+    let place = maps.place_index.pixel;
+    (
+        (maps.pick_pixel, at(&maps.pick, maps.pick_pixel)),
+        (place, maps.place_index.rotation, at(&maps.place, place)),
+    )
 }
 
 /// The JSON written beside a `tptf viz` PNG.
@@ -122,24 +197,22 @@ pub fn run(args: &Args) -> Result<PathBuf> {
     let mut agent = Agent::new(cfg.build_model()?, AGENT).with_precision(cfg.check_precision()?);
     agent.load_weights(&CheckpointPaths::new(&args.run, iteration))?;
     let mut worker = Worker::spawn(&WorkerConfig::from_env())?;
+    if args.episode {
+        let out = args.out.clone().unwrap_or_else(|| {
+            args.run.join("viz").join(format!("{task}-{seed}-iter-{iteration:06}-episode.png"))
+        });
+        let film = film(&mut worker, &agent, &cfg, args, &task, seed, iteration, &out);
+        let _ = worker.close();
+        return film.map(|()| out);
+    }
     let map = first_scene(&mut worker, &Fusion::agent(), &task, seed)?;
     let _ = worker.close();
     let maps = agent.heatmaps(&map)?;
-    let mut img = Panels::new(3, map.rows, map.cols, 6);
-    img.colour(0, &map);
-    img.heat(1, &map, &maps.pick);
-    img.heat(2, &map, &maps.place);
-    let place = maps.place_index.pixel;
-    let yaw = quaternion_yaw(maps.action.pose1.orientation);
-    for panel in [0, 1, 2] {
-        img.cross(panel, maps.pick_pixel, PICK, 4);
-        img.cross(panel, place, PLACE, 4);
-        img.yaw(panel, place, yaw, 14, YAW);
-    }
+    let img = frame(&map, &maps);
     let out = args.out.clone().unwrap_or_else(|| {
         args.run.join("viz").join(format!("{task}-{seed}-iter-{iteration:06}.png"))
     });
-    let at = |m: &[f32], p: Pixel| m[p.row as usize * map.cols + p.col as usize];
+    let (pick, place) = argmaxes(&maps);
     let record = Record {
         run: args.run.clone(),
         model: cfg.model.name().to_string(),
@@ -147,14 +220,60 @@ pub fn run(args: &Args) -> Result<PathBuf> {
         task,
         seed,
         action: maps.action,
-        pick: (maps.pick_pixel, at(&maps.pick, maps.pick_pixel)),
-        place: (place, maps.place_index.rotation, at(&maps.place, place)),
+        pick,
+        place,
         provenance: Provenance::collect(cfg.device.resolve()?),
     };
     let json = serde_json::to_string_pretty(&record)? + "\n";
     write_atomic(&out, &img.png()?)?;
     write_atomic(&json_beside(&out), json.as_bytes())?;
     Ok(out)
+}
+
+/// Films one evaluation episode of `agent` into the contact sheet `out` and its JSON.
+#[allow(clippy::too_many_arguments)]
+fn film(
+    worker: &mut Worker,
+    agent: &Agent,
+    cfg: &ExperimentConfig,
+    args: &Args,
+    task: &str,
+    seed: u64,
+    iteration: u64,
+    out: &Path,
+) -> Result<()> {
+    let job = ravens_bridge::rollout::EpisodeJob { task: task.to_string(), seed };
+    let mut frames = Vec::new();
+    let mut steps = Vec::new();
+    let result =
+        ravens_bridge::rollout::run_policy_episode(worker, &Fusion::agent(), &job, |map| {
+            let maps =
+                agent.heatmaps(map).map_err(|e| ravens_bridge::BridgeError::Job(e.to_string()))?;
+            frames.push(frame(map, &maps));
+            let (pick, place) = argmaxes(&maps);
+            steps.push(FilmStep { action: maps.action, pick, place, reward: 0.0 });
+            Ok(maps.action)
+        })?;
+    for (step, reward) in steps.iter_mut().zip(&result.rewards) {
+        step.reward = *reward;
+    }
+    let rewarded: Vec<bool> = result.rewards.iter().map(|&r| r > 0.0).collect();
+    let sheet = crate::raster::contact_sheet(&frames, &rewarded, FILM_STEPS_PER_ROW, 12)?;
+    let record = Film {
+        run: args.run.clone(),
+        model: cfg.model.name().to_string(),
+        iteration,
+        task: task.to_string(),
+        seed,
+        steps_per_row: FILM_STEPS_PER_ROW,
+        steps,
+        result,
+        provenance: Provenance::collect(cfg.device.resolve()?),
+    };
+    write_atomic(out, &sheet)?;
+    let json = serde_json::to_string_pretty(&record)? + "\n";
+    write_atomic(&json_beside(out), json.as_bytes())?;
+    Ok(())
 }
 
 /// Arguments of `tptf scenes`.
