@@ -1,6 +1,6 @@
 //! Linking against libtorch, shared by the build scripts of every crate that produces
-//! executables (binaries, tests, benches): `rpath.rs` for the libraries, `cli.rs` for the
-//! `tptf` binary.
+//! executables (binaries, tests, benches): `rpath.rs` for most crates, `commit.rs` for the
+//! runner (which also records the commit the `tptf` binary is built from).
 //!
 //! * Embeds an rpath to torch's `lib` directory, so executables run without
 //!   `LD_LIBRARY_PATH` (cargo's `[env]` does not reach `cargo test`).

@@ -1,6 +1,6 @@
 //! The simulator's Python source, which the bridge's build script digests
 //! (`ravens_bridge/build.rs`) and the binary's build script counts among its inputs
-//! (`build/cli.rs`): since a binary accepts only the simulator source it was built from, that
+//! (`build/commit.rs`): since a binary accepts only the simulator source it was built from, that
 //! source is part of what it is built from.
 //!
 //! Both scripts watch the whole package directory, so that a module that is only added reruns

@@ -6,9 +6,9 @@ use sptptf::SptptfConfig;
 use std::path::{Path, PathBuf};
 use tptf::{TptfConfig, TptfXsConfig};
 use tptf_baselines::TransporterConfig;
-use tptf_cli::config::{ModelConfig, MODEL_NAMES};
-use tptf_cli::experiment::ExperimentConfig;
-use tptf_cli::grid::{self, Family, RunKey, ScaleSpec, ScaledTable, TableSpec};
+use tptf_runner::config::{ModelConfig, MODEL_NAMES};
+use tptf_runner::experiment::ExperimentConfig;
+use tptf_runner::grid::{self, Family, RunKey, ScaleSpec, ScaledTable, TableSpec};
 
 pub(crate) fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
@@ -58,7 +58,7 @@ fn every_yaml_in_configs_parses_and_validates() {
                 TableSpec::from_yaml_file(&f).unwrap_or_else(|e| panic!("{e:#}"));
             }
             Some("slurm") => {
-                tptf_cli::slurm::Profile::from_yaml_file(&f).unwrap_or_else(|e| panic!("{e:#}"));
+                tptf_runner::slurm::Profile::from_yaml_file(&f).unwrap_or_else(|e| panic!("{e:#}"));
             }
             Some("grid") => {
                 let s = ScaleSpec::from_yaml_file(&f).unwrap_or_else(|e| panic!("{e:#}"));

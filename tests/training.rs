@@ -3,8 +3,6 @@
 
 use crate::configs::repo;
 use tch::{Kind, Tensor};
-use tptf_cli::config::MODEL_NAMES;
-use tptf_cli::grid::{self, ScaleSpec};
 use tptf_core::decode::Labels;
 use tptf_core::model::PickPlaceModel;
 use tptf_core::optim::Adam;
@@ -12,6 +10,8 @@ use tptf_core::precision::{autocast, Precision};
 use tptf_core::testing::{observation, seeded};
 use tptf_core::train;
 use tptf_episode::Pixel;
+use tptf_runner::config::MODEL_NAMES;
+use tptf_runner::grid::{self, ScaleSpec};
 
 /// Builds a fresh model, the same weights on every call.
 type Build = Box<dyn Fn() -> Box<dyn PickPlaceModel>>;
@@ -30,7 +30,7 @@ fn smoke_models() -> Vec<(String, Build)> {
                 backbone["height"] = 64.into();
                 backbone["width"] = 32.into();
             }
-            let model: tptf_cli::config::ModelConfig = serde_yaml::from_value(value).unwrap();
+            let model: tptf_runner::config::ModelConfig = serde_yaml::from_value(value).unwrap();
             let build: Build =
                 Box::new(move || seeded(0, || model.build(tch::Device::Cpu)).unwrap());
             (name.to_string(), build)

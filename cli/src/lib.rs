@@ -1,15 +1,4 @@
-//! Library half of the `tptf` command: configs, provenance and the subcommands, so that
-//! integration tests can call them directly.
+//! Library half of the `tptf` command: the subcommands' arguments and their adapters over
+//! [`tptf_runner`] and [`tptf_report`], so that integration tests can call them directly.
 
-pub mod bench;
-pub mod claims;
 pub mod commands;
-pub mod config;
-pub mod experiment;
-pub mod grid;
-pub mod paper;
-pub mod plot;
-pub mod provenance;
-pub mod raster;
-pub mod scores;
-pub mod slurm;

@@ -57,7 +57,7 @@ fn dispatch(command: Command) -> Result<()> {
         Command::Run(args) => commands::run::run(&args).map(drop),
         Command::Demos(args) => {
             for job in args.jobs()? {
-                let r = commands::demos::run(&job)?;
+                let r = tptf_runner::demos::run(&job)?;
                 println!(
                     "{}: {} episodes kept; {} attempted in {:.1} s ({:.1} episodes/min)",
                     r.dir.display(),
@@ -91,7 +91,7 @@ fn dispatch(command: Command) -> Result<()> {
         }
         Command::Diagnose(cmd) => commands::diagnose::run(&cmd),
         Command::Export(args) => {
-            commands::run::export(&args.run, &args.results)?;
+            tptf_runner::export::export(&args.run, &args.results)?;
             println!("results in {}", args.results.display());
             Ok(())
         }

@@ -22,10 +22,10 @@ use serde_json::{json, Value};
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
 use tch::Tensor;
-use tptf_cli::config::ModelConfig;
 use tptf_core::testing::seeded;
 use tptf_core::Agent;
 use tptf_episode::{Episode, AGENT};
+use tptf_runner::config::ModelConfig;
 
 const REL_TOL: f64 = 1e-3;
 
@@ -39,7 +39,7 @@ fn fixtures() -> PathBuf {
 /// The CPU's model name and a digest of its flags: libtorch picks its kernels by instruction set,
 /// and virtual machines of different generations can report the same model name.
 fn cpu_model() -> String {
-    let (model, flags) = tptf_cli::provenance::cpu();
+    let (model, flags) = tptf_runner::provenance::cpu();
     let digest: String = Sha256::digest(flags.join(" ").as_bytes())
         .iter()
         .take(8)

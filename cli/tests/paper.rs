@@ -6,11 +6,13 @@ mod common;
 
 use ravens_bridge::EpisodeResult;
 use std::path::{Path, PathBuf};
-use tptf_cli::grid::{self, Family, Over, RunKey, ScaleSpec, TableSpec};
-use tptf_cli::paper::{read_thesis_csv, table_figure_panels, table_figures, table_rows, Results};
-use tptf_cli::plot::Point;
-use tptf_cli::scores::{CheckpointEval, Score};
 use tptf_episode::write_atomic;
+use tptf_report::paper::{
+    read_thesis_csv, table_figure_panels, table_figures, table_rows, Results,
+};
+use tptf_report::plot::Point;
+use tptf_runner::grid::{self, Family, Over, RunKey, ScaleSpec, TableSpec};
+use tptf_runner::scores::{CheckpointEval, Score};
 
 fn configs() -> PathBuf {
     common::repo().join("configs")
@@ -43,7 +45,7 @@ fn fake_run_with(
     task: &str,
     demos: usize,
     checkpoints: &[(u64, Vec<f64>)],
-    edit: impl Fn(&mut tptf_cli::experiment::ExperimentConfig),
+    edit: impl Fn(&mut tptf_runner::experiment::ExperimentConfig),
 ) {
     let scale =
         ScaleSpec::from_yaml_file(&configs().join(format!("grid/{scale_name}.yaml"))).unwrap();
@@ -223,7 +225,7 @@ fn table_figures_draw_our_cells_beside_the_thesiss_against_demos_and_kappa() {
 
 #[test]
 fn the_model_size_figure_puts_the_thesiss_points_at_the_thesiss_sizes() {
-    use tptf_cli::paper::{size_figure_panels, ModelSize};
+    use tptf_report::paper::{size_figure_panels, ModelSize};
     let root = common::scratch("paper-size");
     let mut results = Results::new(&root.join("grid"));
     let spec = TableSpec::from_yaml_file(&configs().join("tables/4.4.yaml")).unwrap();
@@ -274,7 +276,7 @@ fn a_claim_is_pending_until_its_runs_exist_and_then_decided_by_its_interval() {
     // The heads of the family runs: the grid's TpTf here has one stage, whatever the grid's
     // default, and the ablation's variant two.
     let stages = |n: i64| {
-        move |cfg: &mut tptf_cli::experiment::ExperimentConfig| {
+        move |cfg: &mut tptf_runner::experiment::ExperimentConfig| {
             let mut model = serde_yaml::to_value(&cfg.model).unwrap();
             let backbone = model["backbone"].as_mapping_mut().unwrap();
             backbone.insert("head_stages".into(), n.into());
@@ -296,16 +298,17 @@ fn a_claim_is_pending_until_its_runs_exist_and_then_decided_by_its_interval() {
     // one stage at 90%.
     let variant = root.join("ablation");
     fake_run_with(&variant, "cpu", "tptf", "block-insertion", 10, &checkpoints(20), two_stages);
-    let thesis = tptf_cli::paper::read_all_thesis_csvs(&configs().join("tables/thesis")).unwrap();
+    let thesis =
+        tptf_report::paper::read_all_thesis_csvs(&configs().join("tables/thesis")).unwrap();
     let sizes = std::collections::BTreeMap::new();
-    let ctx = tptf_cli::claims::Context { scale: &scale, thesis: &thesis, sizes: &sizes };
+    let ctx = tptf_report::claims::Context { scale: &scale, thesis: &thesis, sizes: &sizes };
     let mut results = Results::new(&root.join("grid"));
     let planned = ["block-insertion", "align-box-corner"].map(|t| ("tptf".into(), t.into()));
-    let mut ablation = tptf_cli::claims::Ablation {
+    let mut ablation = tptf_report::claims::Ablation {
         results: Results::new(&variant.join("grid")),
         planned: planned.to_vec(),
     };
-    let claims = tptf_cli::claims::document(&mut results, &mut ablation, &ctx)
+    let claims = tptf_report::claims::document(&mut results, &mut ablation, &ctx)
         .unwrap()
         .expect("cpu runs exist");
     let doc = claims.markdown;
@@ -372,7 +375,7 @@ fn a_claim_is_pending_until_its_runs_exist_and_then_decided_by_its_interval() {
     fake_run_with(&variant, "cpu", "tptf", "align-box-corner", 10, &checkpoints(20), two_stages);
     let mut results = Results::new(&root.join("grid"));
     ablation.results = Results::new(&variant.join("grid"));
-    let doc = tptf_cli::claims::document(&mut results, &mut ablation, &ctx).unwrap().unwrap();
+    let doc = tptf_report::claims::document(&mut results, &mut ablation, &ctx).unwrap().unwrap();
     let section = doc.markdown.split("## The weakest").nth(1).unwrap().to_string();
     assert!(section.contains("| tptf | across 2 task(s) | | | +10.0 [+0.5, +19.5] |"), "{section}");
     assert!(
@@ -387,7 +390,7 @@ fn a_claim_is_pending_until_its_runs_exist_and_then_decided_by_its_interval() {
     let mut check = |needle: &str| {
         let mut results = Results::new(&root.join("grid"));
         ablation.results = Results::new(&variant.join("grid"));
-        let err = tptf_cli::claims::document(&mut results, &mut ablation, &ctx).err().unwrap();
+        let err = tptf_report::claims::document(&mut results, &mut ablation, &ctx).err().unwrap();
         assert!(format!("{err:#}").contains(needle), "{err:#}");
     };
     check("the tptf runs mix head variants ({1, 2} stages)");
@@ -405,7 +408,7 @@ fn a_runs_cost_counts_the_stolen_share_its_loss_log_and_evaluations_record() {
     let dir = root.join("grid/cpu/cpu-tptf-block-insertion-10");
     // Iterations 1-2 with half the machine's time stolen, 3-4 with none, as `tptf train`
     // writes them at its checkpoints (a resumed call's records sit above the header).
-    use tptf_cli::commands::train::steal_comment;
+    use tptf_runner::loss_log::steal_comment;
     let loss = format!(
         "# tptf train from iteration 0: commit c, host h, cpu Test(R) CPU (2 cores, 2 torch \
          threads), device cpu, precision fp32, t; config: config.yaml\n{}\n\
@@ -416,7 +419,7 @@ fn a_runs_cost_counts_the_stolen_share_its_loss_log_and_evaluations_record() {
     );
     write_atomic(&dir.join("loss.csv"), loss.as_bytes()).unwrap();
     assert_eq!(
-        tptf_cli::commands::train::parse_steal_comment(&steal_comment(3, 4, 0.125)),
+        tptf_runner::loss_log::parse_steal_comment(&steal_comment(3, 4, 0.125)),
         Some((3, 4, 0.125))
     );
     let key = RunKey {
@@ -431,7 +434,7 @@ fn a_runs_cost_counts_the_stolen_share_its_loss_log_and_evaluations_record() {
     eval.steal_fraction = Some(0.25);
     write_atomic(&eval_path, serde_json::to_string(&eval).unwrap().as_bytes()).unwrap();
     let mut results = Results::new(&root.join("grid"));
-    let cost = results.cost_at(tptf_cli::experiment::Scale::Cpu, &key).unwrap().unwrap();
+    let cost = results.cost_at(tptf_runner::experiment::Scale::Cpu, &key).unwrap().unwrap();
     assert_eq!((cost.train_seconds, cost.eval_seconds), (500.0, 4.0));
     assert_eq!(cost.steal_recorded_seconds, 501.0);
     // Half of iterations 1-2's 400 s, and a quarter of the evaluation's second.
@@ -468,20 +471,21 @@ fn a_runs_builds_are_those_of_the_training_calls_whose_iterations_it_kept() {
         demos: 10,
     };
     let mut results = Results::new(&root.join("grid"));
-    let cost = results.cost_at(tptf_cli::experiment::Scale::Cpu, &key).unwrap().unwrap();
+    let cost = results.cost_at(tptf_runner::experiment::Scale::Cpu, &key).unwrap().unwrap();
     let kept: Vec<(u64, u64, &str)> =
         cost.kept_calls().into_iter().map(|(f, l, c)| (f, l, c.cpu.as_str())).collect();
     assert_eq!(kept, [(1, 2, "Test(R) CPU"), (3, 4, "Other CPU")]);
 
     let scale = ScaleSpec::from_yaml_file(&configs().join("grid/cpu.yaml")).unwrap();
-    let thesis = tptf_cli::paper::read_all_thesis_csvs(&configs().join("tables/thesis")).unwrap();
+    let thesis =
+        tptf_report::paper::read_all_thesis_csvs(&configs().join("tables/thesis")).unwrap();
     let sizes = std::collections::BTreeMap::new();
-    let ctx = tptf_cli::claims::Context { scale: &scale, thesis: &thesis, sizes: &sizes };
-    let mut ablation = tptf_cli::claims::Ablation {
+    let ctx = tptf_report::claims::Context { scale: &scale, thesis: &thesis, sizes: &sizes };
+    let mut ablation = tptf_report::claims::Ablation {
         results: Results::new(&root.join("ablation/grid")),
         planned: Vec::new(),
     };
-    let doc = tptf_cli::claims::document(&mut results, &mut ablation, &ctx).unwrap().unwrap();
+    let doc = tptf_report::claims::document(&mut results, &mut ablation, &ctx).unwrap().unwrap();
     let section = doc.markdown.split("## Which builds and CPUs trained the runs").nth(1).unwrap();
     // Binary a's iterations were discarded: it is counted, not shown; the fake evaluation
     // files record no build.

@@ -60,7 +60,7 @@ fn smoke_config_runs_demos_train_and_eval_end_to_end() {
     assert_eq!(losses.lines().filter(|l| !l.starts_with('#')).count(), 5, "{losses}");
     // Each checkpoint records the CPU time the hypervisor stole over its iterations.
     let steal: Vec<_> =
-        losses.lines().filter_map(tptf_cli::commands::train::parse_steal_comment).collect();
+        losses.lines().filter_map(tptf_runner::loss_log::parse_steal_comment).collect();
     assert_eq!(steal.iter().map(|&(a, b, _)| (a, b)).collect::<Vec<_>>(), [(1, 2), (3, 4)]);
     assert!(steal.iter().all(|&(_, _, f)| (0.0..=1.0).contains(&f)), "{losses}");
     for it in [2, 4] {

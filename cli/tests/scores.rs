@@ -3,7 +3,7 @@
 //! the cross-task means).
 
 use ravens_bridge::EpisodeResult;
-use tptf_cli::scores::{seed_means, Aggregate, CheckpointEval, CrossTask, Score};
+use tptf_runner::scores::{seed_means, Aggregate, CheckpointEval, CrossTask, Score};
 
 fn episode(seed: u64, total_reward: f64) -> EpisodeResult {
     EpisodeResult {

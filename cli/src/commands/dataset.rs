@@ -2,7 +2,6 @@
 //! with the expert's pick (green) and place (red, with the place yaw as a short line) drawn on
 //! the fused colour and height maps.
 
-use crate::raster::{Panels, PICK, PLACE, YAW};
 use anyhow::{Context, Result};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -10,6 +9,7 @@ use tptf_core::decode::Labels;
 use tptf_core::rng::Rng;
 use tptf_episode::pose::quaternion_yaw;
 use tptf_episode::{write_atomic, Dataset, Episode, AGENT};
+use tptf_report::raster::{Panels, PICK, PLACE, YAW};
 
 /// `tptf dataset` subcommands.
 #[derive(Debug, Clone, clap::Subcommand)]

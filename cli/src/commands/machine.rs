@@ -1,10 +1,10 @@
 //! `tptf machine`: what this machine is, as the results record it. The machine key names its
 //! result files (`results/bench/<machine>/`, `results/bridge/throughput-<machine>.json`,
 //! `results/complexity/table-4-3-<machine>.json`); the CPU's features decide whether bf16 is
-//! fast here ([`crate::provenance::flags_have_bf16`]).
+//! fast here ([`tptf_runner::provenance::flags_have_bf16`]).
 
-use crate::provenance::{flags_have_bf16, Provenance};
 use anyhow::Result;
+use tptf_runner::provenance::{flags_have_bf16, Provenance};
 
 /// Arguments of `tptf machine`.
 #[derive(Debug, Clone, clap::Args)]

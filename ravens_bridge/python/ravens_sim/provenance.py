@@ -5,7 +5,7 @@ cached asset) is written with `write_atomic`: a reader, a concurrent writer
 or an interrupted run never sees a partial file.
 
 `provenance()` says where a result came from. Its keys are those of the Rust
-side's `Provenance` struct (`cli/src/provenance.rs`; the `tptf` binary adds
+side's `Provenance` struct (`runner/src/provenance.rs`; the `tptf` binary adds
 `build_commit`, the commit it was built from), so that every result file in
 `results/` carries the same record:
 

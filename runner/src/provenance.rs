@@ -13,7 +13,7 @@ pub struct Provenance {
     /// it has uncommitted changes: the commit of the configs and the Python simulator read at
     /// run time.
     pub commit: String,
-    /// The commit the `tptf` binary that wrote the result was built from (`build/cli.rs`:
+    /// The commit the `tptf` binary that wrote the result was built from (`build/commit.rs`:
     /// `-dirty` when its Rust sources differed from it, `unknown` outside a checkout). It
     /// differs from `commit` when the work tree moved on during a long run. Absent in files of
     /// older versions.

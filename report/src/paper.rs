@@ -22,12 +22,12 @@
 //! Table 4.3 comes from `results/complexity/*.json` (`tptf complexity --out`), with the thesis's
 //! row that each report carries.
 
-use crate::experiment::{ExperimentConfig, Scale};
-use crate::grid::{Family, Over, RunKey, TableSpec};
-use crate::scores::{Aggregate, CheckpointEval, CrossTask};
-use anyhow::{Context, Result};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use tptf_runner::error::{Context, Result, RunError};
+use tptf_runner::experiment::{ExperimentConfig, Scale};
+use tptf_runner::grid::{Family, Over, RunKey, TableSpec};
+use tptf_runner::scores::{Aggregate, CheckpointEval, CrossTask};
 
 /// Scales in the order a cell prefers them.
 pub const SCALES: [Scale; 3] = [Scale::Paper, Scale::Cpu, Scale::Smoke];
@@ -53,14 +53,15 @@ pub fn read_thesis_csv(path: &Path) -> Result<BTreeMap<CellKey, ThesisValue>> {
     let mut lines = text.lines().enumerate().filter(|(_, l)| !l.starts_with('#') && !l.is_empty());
     let header = lines.next().map(|(_, h)| h);
     if header != Some("model,task,demos,kappa,aggregate,mean,sd") {
-        anyhow::bail!(
+        tptf_runner::bail!(
             "{}: expected the header model,task,demos,kappa,aggregate,mean,sd",
             path.display()
         );
     }
     for (i, line) in lines {
-        let bad =
-            |what: &str| anyhow::anyhow!("{} line {}: {what}: {line:?}", path.display(), i + 1);
+        let bad = |what: &str| {
+            RunError::invalid(format!("{} line {}: {what}: {line:?}", path.display(), i + 1))
+        };
         let f: Vec<&str> = line.split(',').collect();
         if f.len() != 7 {
             return Err(bad("expected 7 fields"));
@@ -128,7 +129,7 @@ pub struct Ours {
 impl Ours {
     /// A per-task cell from its aggregate.
     pub fn task(a: &Aggregate, scale: Scale) -> Self {
-        let half = 1.96 * a.sd_percent / (a.episodes.max(1) as f64).sqrt();
+        let half = crate::stats::half_width(a.sd_percent, a.episodes);
         Self {
             mean: a.mean_percent,
             sd_thesis: a.sd_thesis_percent,
@@ -142,10 +143,9 @@ impl Ours {
     /// A cross-task cell from one aggregate per task.
     pub fn across(per_task: &[Aggregate], scale: Scale) -> Self {
         let x = CrossTask::of(per_task);
-        let m = per_task.len().max(1) as f64;
-        let var: f64 =
-            per_task.iter().map(|a| a.sd_percent.powi(2) / a.episodes.max(1) as f64).sum();
-        let half = 1.96 * var.sqrt() / m;
+        let half = crate::stats::half_width_of_mean(
+            per_task.iter().map(|a| a.sd_percent.powi(2) / a.episodes.max(1) as f64),
+        );
         Self {
             mean: x.mean_percent,
             sd_thesis: x.sd_thesis_percent,
@@ -195,7 +195,7 @@ pub struct RunCost {
     /// The CPUs that ran it.
     pub cpus: std::collections::BTreeSet<String>,
     /// Training and evaluation seconds that a steal record covers: the loss log's
-    /// ([`crate::commands::train::steal_comment`]) and the evaluation files'
+    /// ([`tptf_runner::loss_log::steal_comment`]) and the evaluation files'
     /// (`steal_fraction`); none in files written before them.
     pub steal_recorded_seconds: f64,
     /// The part of those seconds the hypervisor stole: each checkpoint interval's (and each
@@ -203,7 +203,7 @@ pub struct RunCost {
     /// machine's work by this.
     pub stolen_seconds: f64,
     /// The training calls that wrote its loss log, in order (each one's commit, binary and CPU).
-    pub calls: Vec<crate::commands::train::TrainingCall>,
+    pub calls: Vec<tptf_runner::loss_log::TrainingCall>,
     /// The last iteration in its loss log.
     pub last_iteration: u64,
     /// The builds that evaluated its checkpoints: the binary's commit where the evaluation file
@@ -215,7 +215,7 @@ impl RunCost {
     /// The iterations each call trained that the run kept, `(first, last, call)` in order: a
     /// call's run up to where a later call started again (a resume from a checkpoint, or a
     /// restart from 0 that discarded it). Calls none of whose iterations were kept are left out.
-    pub fn kept_calls(&self) -> Vec<(u64, u64, &crate::commands::train::TrainingCall)> {
+    pub fn kept_calls(&self) -> Vec<(u64, u64, &tptf_runner::loss_log::TrainingCall)> {
         let mut kept = Vec::new();
         for (i, call) in self.calls.iter().enumerate() {
             let end =
@@ -324,9 +324,9 @@ impl Results {
         let mut steal = Vec::new();
         let mut seconds_of = std::collections::BTreeMap::new();
         for line in text.lines() {
-            if let Some(record) = crate::commands::train::parse_steal_comment(line) {
+            if let Some(record) = tptf_runner::loss_log::parse_steal_comment(line) {
                 steal.push(record);
-            } else if let Some(call) = crate::commands::train::parse_call_comment(line) {
+            } else if let Some(call) = tptf_runner::loss_log::parse_call_comment(line) {
                 cost.cpus.insert(call.cpu.clone());
                 cost.calls.push(call);
             } else if let Some(comment) = line.strip_prefix('#') {
@@ -358,7 +358,7 @@ impl Results {
             cost.stolen_seconds += fraction * covered;
         }
         if seconds_column.is_none() {
-            anyhow::bail!("{}: no header row with a `seconds` column", path.display());
+            tptf_runner::bail!("{}: no header row with a `seconds` column", path.display());
         }
         for task in cfg.tasks() {
             for e in task_evals(&dir, &cfg, &task)? {
@@ -450,7 +450,7 @@ pub fn table_rows(spec: &TableSpec, tables_dir: &Path, results: &mut Results) ->
     };
     // Models a scale trained beside the table's own (`extra_models`) get rows too.
     let mut models = spec.models.clone();
-    for m in crate::config::MODEL_NAMES {
+    for m in tptf_runner::config::MODEL_NAMES {
         if !models.iter().any(|x| x == m) && results.has_model(m)? {
             models.push(m.to_string());
         }

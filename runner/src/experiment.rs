@@ -37,7 +37,7 @@
 //! spread over the tasks).
 
 use crate::config::ModelConfig;
-use anyhow::{bail, Context, Result};
+use crate::error::{bail, Context, Result, RunError};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use tptf_core::model::PickPlaceModel;
@@ -51,7 +51,8 @@ use tptf_episode::Split;
 /// files. On the CPU a seeded run is bit-reproducible (for a given torch thread count); on CUDA
 /// it is not (cuDNN picks algorithms, and some backward kernels accumulate with atomics in a
 /// varying order), so two CUDA runs of one config agree only to rounding.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum DeviceChoice {
     /// The CPU.
@@ -64,6 +65,15 @@ pub enum DeviceChoice {
 }
 
 impl DeviceChoice {
+    /// The name of the choice in configs and on the command line (`cpu`, `cuda`, `auto`).
+    pub fn name(self) -> &'static str {
+        match self {
+            DeviceChoice::Cpu => "cpu",
+            DeviceChoice::Cuda => "cuda",
+            DeviceChoice::Auto => "auto",
+        }
+    }
+
     /// The device this choice means on this machine.
     pub fn resolve(self) -> Result<tch::Device> {
         Ok(match self {
@@ -143,7 +153,8 @@ pub struct ExperimentConfig {
 }
 
 /// A precision choice of the command line (`--precision fp32|bf16`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum PrecisionArg {
     /// Everything in fp32.
     Fp32,
@@ -356,7 +367,7 @@ impl ExperimentConfig {
         // Deserialised with its path, so a type error names the field (`train.iterations`).
         let cfg: Self = serde_path_to_error::deserialize(value).map_err(|e| {
             let field = e.path().to_string();
-            anyhow::anyhow!("parsing {origin}: field `{field}`: {}", e.into_inner())
+            RunError::invalid(format!("parsing {origin}: field `{field}`: {}", e.into_inner()))
         })?;
         cfg.validate().with_context(|| format!("validating {origin}"))?;
         Ok(cfg)

@@ -1,6 +1,6 @@
-//! Build script of the `tptf` binary: the link arguments of `libtorch.rs`, and the commit the
-//! binary is built from, as the compile-time variable `TPTF_BUILD_COMMIT`
-//! (`cli/src/provenance.rs` records it in every result).
+//! Build script of `tptf-runner`: the link arguments of `libtorch.rs`, and the commit the
+//! `tptf` binary is built from, as the compile-time variable `TPTF_BUILD_COMMIT`
+//! (`runner/src/provenance.rs` records it in every result).
 //!
 //! The commit is `git rev-parse HEAD` of the workspace, with `-dirty` when a file the binary
 //! is compiled from (the manifests, the lock file, a crate's `src/` and build script, this
@@ -70,7 +70,7 @@ fn git(root: &Path, args: &[&str]) -> Option<String> {
 fn main() {
     libtorch::link();
     let manifest = std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR");
-    let root = Path::new(&manifest).parent().expect("cli/ lies in the workspace root");
+    let root = Path::new(&manifest).parent().expect("runner/ lies in the workspace root");
     let inputs = inputs(root);
     for input in &inputs {
         println!("cargo:rerun-if-changed={}", root.join(input).display());

@@ -3,8 +3,8 @@
 //! executor (`tptf grid run --executor local|slurm`) records its runs here.
 
 use super::{RunKey, ScaleSpec, ScaledTable};
+use crate::error::{bail, Context, Result};
 use crate::experiment::ExperimentConfig;
-use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::process::Command;

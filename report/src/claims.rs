@@ -11,7 +11,7 @@
 //! (L4) over the tasks *both* sides have, at one demo count, with a 95% interval paired by
 //! test seed. Every checkpoint of a run replays the same test seeds and every model plays the
 //! same ones, so the seed is the independent unit: per task, each seed's mean over the L4
-//! checkpoints ([`crate::scores::seed_means`]) on side A minus the same seed's on side B; the
+//! checkpoints ([`tptf_runner::scores::seed_means`]) on side A minus the same seed's on side B; the
 //! task's difference is the mean of those, its standard error their sample SD over `√n`; across
 //! `m` tasks, the mean of the task differences with standard error `√(Σ se_t²) / m`; the interval
 //! is `d ± 1.96 · se`. Pairing removes what the seeds share (a scene hard for every model);
@@ -32,20 +32,19 @@
 //! A claim over several settings (training modes, κ, demo counts) holds when it holds in every
 //! one, does not hold when it fails in any, and is undecided otherwise.
 
-use crate::experiment::Scale;
-use crate::grid::{Family, Over, RunKey, ScaleSpec};
 use crate::paper::{ModelSize, Results, RunCost, ThesisValue};
 use crate::plot::{Figure, Panel, Point, Series};
-use anyhow::Result;
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
+use tptf_runner::error::Result;
+use tptf_runner::experiment::Scale;
+use tptf_runner::grid::{Family, Over, RunKey, ScaleSpec};
 
 /// Non-inferiority margin of "matches" and "loses little" (claims 1 and 5), percentage points.
 pub const MATCH_MARGIN: f64 = 5.0;
 /// Non-inferiority margin of "competitive" (claim 4), percentage points.
 pub const COMPETITIVE_MARGIN: f64 = 10.0;
-/// The 95% normal quantile.
-const Z95: f64 = 1.96;
+use crate::stats::Z95;
 
 /// What the results say about a claim.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -237,14 +236,14 @@ fn sides(
     tasks: &[String],
     model: &str,
     setting: Setting,
-) -> Result<(Vec<Option<crate::scores::Aggregate>>, Sample)> {
+) -> Result<(Vec<Option<tptf_runner::scores::Aggregate>>, Sample)> {
     let (mut aggs, mut seeds) = (Vec::new(), Vec::new());
     for task in tasks {
         let key =
             RunKey { model: model.to_string(), family: setting.family(task), demos: setting.demos };
         let evals = results.evals_at(scale, &key, task, Over::L4)?;
-        aggs.push(evals.as_deref().map(crate::scores::Aggregate::of));
-        seeds.push(evals.as_deref().map(crate::scores::seed_means));
+        aggs.push(evals.as_deref().map(tptf_runner::scores::Aggregate::of));
+        seeds.push(evals.as_deref().map(tptf_runner::scores::seed_means));
     }
     Ok((aggs, Sample(seeds)))
 }
@@ -252,8 +251,8 @@ fn sides(
 /// `a − b` from both sides' [`sides`]: the tables' estimates of each over the tasks both
 /// have, and the seed-paired difference.
 fn compare(
-    a: &(Vec<Option<crate::scores::Aggregate>>, Sample),
-    b: &(Vec<Option<crate::scores::Aggregate>>, Sample),
+    a: &(Vec<Option<tptf_runner::scores::Aggregate>>, Sample),
+    b: &(Vec<Option<tptf_runner::scores::Aggregate>>, Sample),
 ) -> Compared {
     let both: Vec<_> =
         a.0.iter().zip(&b.0).filter_map(|(x, y)| Some((x.as_ref()?, y.as_ref()?))).collect();
@@ -285,7 +284,7 @@ impl Cells<'_> {
         model: &str,
         setting: Setting,
         over: Over,
-    ) -> Result<Vec<Option<crate::scores::Aggregate>>> {
+    ) -> Result<Vec<Option<tptf_runner::scores::Aggregate>>> {
         let mut out = Vec::new();
         for task in self.tasks.clone() {
             let key = RunKey {
@@ -303,7 +302,7 @@ impl Cells<'_> {
         &mut self,
         model: &str,
         setting: Setting,
-    ) -> Result<(Vec<Option<crate::scores::Aggregate>>, Sample)> {
+    ) -> Result<(Vec<Option<tptf_runner::scores::Aggregate>>, Sample)> {
         sides(self.results, self.scale, &self.tasks, model, setting)
     }
 
@@ -319,8 +318,10 @@ impl Cells<'_> {
 }
 
 /// The cross-task mean of per-task aggregates with its standard error.
-pub fn estimate<'a>(per_task: impl IntoIterator<Item = &'a crate::scores::Aggregate>) -> Estimate {
-    let all: Vec<&crate::scores::Aggregate> = per_task.into_iter().collect();
+pub fn estimate<'a>(
+    per_task: impl IntoIterator<Item = &'a tptf_runner::scores::Aggregate>,
+) -> Estimate {
+    let all: Vec<&tptf_runner::scores::Aggregate> = per_task.into_iter().collect();
     let m = all.len().max(1) as f64;
     let mean = all.iter().map(|a| a.mean_percent).sum::<f64>() / m;
     let var: f64 = all.iter().map(|a| a.sd_percent.powi(2) / a.episodes.max(1) as f64).sum();
@@ -525,7 +526,7 @@ pub struct Ablation {
 const HEAD_MODELS: [&str; 3] = ["tptf", "tptf-xs", "sptptf"];
 
 /// Patch-expansion stages per head of an exported run's model (None: not a TpTf-family run).
-fn head_stages(cfg: &crate::experiment::ExperimentConfig) -> Option<i64> {
+fn head_stages(cfg: &tptf_runner::experiment::ExperimentConfig) -> Option<i64> {
     serde_yaml::to_value(&cfg.model).ok()?.get("backbone")?.get("head_stages")?.as_i64()
 }
 
@@ -548,7 +549,7 @@ fn stages_of(
         }
     }
     if seen.len() > 1 {
-        anyhow::bail!("{side}: the {model} runs mix head variants ({seen:?} stages)");
+        tptf_runner::bail!("{side}: the {model} runs mix head variants ({seen:?} stages)");
     }
     Ok(seen.into_iter().next())
 }
@@ -607,7 +608,7 @@ fn head_stages_section(
         )?;
         // Which side is two stages: the variant's runs say, else the default's.
         let variant_is_two = match (v_stages, d_stages) {
-            (Some(v), Some(d)) if v == d => anyhow::bail!(
+            (Some(v), Some(d)) if v == d => tptf_runner::bail!(
                 "the head-stage ablation's {model} runs train {v} stage(s), as the grid's do: \
                  results/ablation/head-stages/{label}/ must hold the other variant"
             ),
@@ -624,7 +625,7 @@ fn head_stages_section(
                 paired.0[i] = None;
                 continue;
             }
-            let cell = |side: &(Vec<Option<crate::scores::Aggregate>>, Sample)| {
+            let cell = |side: &(Vec<Option<tptf_runner::scores::Aggregate>>, Sample)| {
                 side.0[i]
                     .as_ref()
                     .map_or("pending".to_string(), |a| format!("{:.1}", a.mean_percent))
@@ -871,7 +872,7 @@ pub fn document(
                 }
                 any_run = true;
                 let e = estimate(per.iter());
-                let sd = crate::scores::CrossTask::of(per.iter()).sd_thesis_percent;
+                let sd = tptf_runner::scores::CrossTask::of(per.iter()).sd_thesis_percent;
                 let (lo, hi) = e.interval();
                 text.push(format!(
                     "{:.1} ({sd:.1}) [{:.1}, {:.1}]",

@@ -3,8 +3,8 @@
 //! place with its yaw as a short line). Used by `tptf dataset inspect` (expert actions),
 //! `tptf viz` (a checkpoint's heatmaps) and `tptf scenes` (the ten tasks' scenes).
 
-use anyhow::{Context, Result};
 use tptf_episode::{Heightmap, Pixel};
+use tptf_runner::error::{Result, RunError};
 
 /// Pick marks are green, place marks red, the place yaw yellow.
 pub const PICK: [u8; 3] = [0, 255, 0];
@@ -120,10 +120,10 @@ pub fn contact_sheet(
     per_row: usize,
     gap: usize,
 ) -> Result<Vec<u8>> {
-    let Some(first) = tiles.first() else { anyhow::bail!("a contact sheet needs a tile") };
+    let Some(first) = tiles.first() else { tptf_runner::bail!("a contact sheet needs a tile") };
     let (w, h) = first.size();
     if tiles.iter().any(|t| t.size() != (w, h)) {
-        anyhow::bail!("the tiles of a contact sheet must have one size");
+        tptf_runner::bail!("the tiles of a contact sheet must have one size");
     }
     let per_row = per_row.clamp(1, tiles.len());
     let rows = tiles.len().div_ceil(per_row);
@@ -156,8 +156,11 @@ pub fn encode_png(width: usize, height: usize, rgb: &[u8]) -> Result<Vec<u8>> {
         let mut enc = png::Encoder::new(&mut bytes, width as u32, height as u32);
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
-        let mut writer = enc.write_header().context("encoding PNG")?;
-        writer.write_image_data(rgb).context("encoding PNG")?;
+        let mut writer =
+            enc.write_header().map_err(|e| RunError::invalid(format!("encoding PNG: {e}")))?;
+        writer
+            .write_image_data(rgb)
+            .map_err(|e| RunError::invalid(format!("encoding PNG: {e}")))?;
     }
     Ok(bytes)
 }

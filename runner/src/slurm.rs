@@ -8,8 +8,8 @@
 //! status in `<runs>/state/<run>.json`. The batch script, with the job id and the runs of each
 //! submission, is kept under `<runs>/slurm/`.
 
+use crate::error::{bail, Context, Result};
 use crate::grid::runs::{in_queue, write_state, ExecState, Grid, RunStatus};
-use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -63,7 +63,7 @@ impl Aggregate {
 /// Per test seed, the mean total reward × 100 over the checkpoints of `evals` that played it.
 ///
 /// The checkpoints of a run replay the same test seeds, and every model plays the same ones,
-/// so a seed (not an episode) is the independent unit of a comparison ([`crate::claims`]).
+/// so a seed (not an episode) is the independent unit of a comparison (`tptf_report::claims`).
 pub fn seed_means(evals: &[CheckpointEval]) -> BTreeMap<u64, f64> {
     let mut sums: BTreeMap<u64, (f64, usize)> = BTreeMap::new();
     for e in evals.iter().flat_map(|c| &c.episodes) {

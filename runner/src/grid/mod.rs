@@ -6,16 +6,18 @@
 //! says how a cell is run at that scale: which tasks, demo counts and κ of the tables it keeps,
 //! the model sizes, the schedule and the evaluation, and where its cost estimate comes from.
 //!
-//! [`plan`] turns tables × a scale into the runs they need. Tables that share runs share them:
+//! [`plan()`] turns tables × a scale into the runs they need. Tables that share runs share them:
 //! a run is one model trained once (single-task: one task and demo count; multi-task: the
 //! scale's tasks at one demo count and κ), whatever tables read it (4.1 and A.2 read the same
 //! runs with another aggregate; 4.4 reads the 1 000-demo runs of both families). Each run is an
 //! ordinary experiment config, so `tptf run` trains, evaluates and resumes it.
 
+pub mod local;
+pub mod plan;
 pub mod runs;
 
+use crate::error::{bail, Context, Result};
 use crate::experiment::{ExperimentConfig, Scale};
-use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

@@ -3,11 +3,11 @@
 //! machine without fonts draws the same labels). Training curves (the loss log's moving average
 //! and the score of every checkpoint), panels of success rates, and bar charts.
 
-use anyhow::{anyhow, bail, Context, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
 use std::sync::OnceLock;
+use tptf_runner::error::{bail, Context, Result, RunError};
 
 /// One figure in both formats.
 #[derive(Debug, Clone, PartialEq)]
@@ -72,16 +72,16 @@ fn render(drawing: &impl Drawing) -> Result<Figure> {
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| anyhow!("plot: {e}"))?;
+        root.fill(&WHITE).map_err(|e| RunError::invalid(format!("plot: {e}")))?;
         drawing.draw(&root)?;
-        root.present().map_err(|e| anyhow!("plot: {e}"))?;
+        root.present().map_err(|e| RunError::invalid(format!("plot: {e}")))?;
     }
     let mut rgb = vec![255u8; w as usize * h as usize * 3];
     {
         let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| anyhow!("plot: {e}"))?;
+        root.fill(&WHITE).map_err(|e| RunError::invalid(format!("plot: {e}")))?;
         drawing.draw(&root)?;
-        root.present().map_err(|e| anyhow!("plot: {e}"))?;
+        root.present().map_err(|e| RunError::invalid(format!("plot: {e}")))?;
     }
     let png = crate::raster::encode_png(w as usize, h as usize, &rgb)?;
     Ok(Figure { svg, png })
@@ -108,8 +108,8 @@ pub fn read_losses(path: &Path) -> Result<Vec<LossRow>> {
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let mut lines = text.lines().enumerate().filter(|(_, line)| !line.starts_with('#'));
     let multi_task = match lines.next() {
-        Some((_, h)) if h == crate::commands::train::LOSS_HEADER => false,
-        Some((_, h)) if h == crate::commands::train::MULTI_TASK_LOSS_HEADER => true,
+        Some((_, h)) if h == tptf_runner::loss_log::LOSS_HEADER => false,
+        Some((_, h)) if h == tptf_runner::loss_log::MULTI_TASK_LOSS_HEADER => true,
         Some((i, h)) => bail!("{} line {}: unknown loss-log header {h:?}", path.display(), i + 1),
         None => return Ok(Vec::new()),
     };
@@ -118,11 +118,11 @@ pub fn read_losses(path: &Path) -> Result<Vec<LossRow>> {
         .map(|(i, line)| {
             let f: Vec<&str> = line.split(',').collect();
             let bad = || {
-                anyhow!(
+                RunError::invalid(format!(
                     "{} line {}: expected {columns} fields, got {line:?}",
                     path.display(),
                     i + 1
-                )
+                ))
             };
             if f.len() != columns {
                 return Err(bad());
@@ -196,17 +196,17 @@ impl Drawing for TrainingCurves<'_> {
             .x_label_area_size(35)
             .y_label_area_size(50)
             .build_cartesian_2d(0f64..max_it, (lo..hi).log_scale())
-            .map_err(|e| anyhow!("plot: {e}"))?;
+            .map_err(|e| RunError::invalid(format!("plot: {e}")))?;
         chart
             .configure_mesh()
             .x_desc("iteration")
             .y_desc("cross-entropy")
             .draw()
-            .map_err(|e| anyhow!("plot: {e}"))?;
+            .map_err(|e| RunError::invalid(format!("plot: {e}")))?;
         for (series, colour, label) in [(&pick, BLUE, "pick"), (&place, RED, "place")] {
             chart
                 .draw_series(LineSeries::new(series.iter().copied(), colour))
-                .map_err(|e| anyhow!("plot: {e}"))?
+                .map_err(|e| RunError::invalid(format!("plot: {e}")))?
                 .label(label)
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
         }
@@ -214,7 +214,7 @@ impl Drawing for TrainingCurves<'_> {
             .configure_series_labels()
             .border_style(BLACK)
             .draw()
-            .map_err(|e| anyhow!("plot: {e}"))?;
+            .map_err(|e| RunError::invalid(format!("plot: {e}")))?;
 
         let mut chart = ChartBuilder::on(&right)
             .caption("mean total reward on test episodes (± SD)", ("sans-serif", 16))
@@ -222,26 +222,26 @@ impl Drawing for TrainingCurves<'_> {
             .x_label_area_size(35)
             .y_label_area_size(50)
             .build_cartesian_2d(0f64..max_it * 1.05, 0f64..105f64)
-            .map_err(|e| anyhow!("plot: {e}"))?;
+            .map_err(|e| RunError::invalid(format!("plot: {e}")))?;
         chart
             .configure_mesh()
             .x_desc("iteration")
             .y_desc("%")
             .draw()
-            .map_err(|e| anyhow!("plot: {e}"))?;
+            .map_err(|e| RunError::invalid(format!("plot: {e}")))?;
         let points: Vec<(f64, f64)> = scores.iter().map(|&(it, m, _)| (it as f64, m)).collect();
         chart
             .draw_series(LineSeries::new(points.iter().copied(), GREEN.stroke_width(2)))
-            .map_err(|e| anyhow!("plot: {e}"))?;
+            .map_err(|e| RunError::invalid(format!("plot: {e}")))?;
         chart
             .draw_series(points.iter().map(|&p| Circle::new(p, 4, GREEN.filled())))
-            .map_err(|e| anyhow!("plot: {e}"))?;
+            .map_err(|e| RunError::invalid(format!("plot: {e}")))?;
         chart
             .draw_series(scores.iter().map(|&(it, m, sd)| {
                 let x = it as f64;
                 PathElement::new(vec![(x, (m - sd).max(0.0)), (x, (m + sd).min(100.0))], BLACK)
             }))
-            .map_err(|e| anyhow!("plot: {e}"))?;
+            .map_err(|e| RunError::invalid(format!("plot: {e}")))?;
         Ok(())
     }
 }
@@ -273,10 +273,10 @@ const PALETTE: [RGBColor; 6] = [
     RGBColor(23, 190, 207),
 ];
 
-/// The palette index of a model: its place in [`crate::config::MODEL_NAMES`], so that a model
+/// The palette index of a model: its place in [`tptf_runner::config::MODEL_NAMES`], so that a model
 /// has one colour in every figure (other labels take the next free colours).
 pub fn model_colour(model: &str) -> usize {
-    let names = crate::config::MODEL_NAMES;
+    let names = tptf_runner::config::MODEL_NAMES;
     names.iter().position(|m| *m == model).unwrap_or(names.len())
 }
 
@@ -380,7 +380,9 @@ impl Drawing for Panels<'_> {
         DB::ErrorType: 'static,
     {
         let rows = self.panels.len().div_ceil(self.cols).max(1);
-        let root = root.titled(self.title, ("sans-serif", 18)).map_err(|e| anyhow!("plot: {e}"))?;
+        let root = root
+            .titled(self.title, ("sans-serif", 18))
+            .map_err(|e| RunError::invalid(format!("plot: {e}")))?;
         for (panel, area) in self.panels.iter().zip(&root.split_evenly((rows, self.cols))) {
             draw_panel(area, panel)?;
         }
@@ -413,7 +415,7 @@ where
         .x_label_area_size(32)
         .y_label_area_size(42)
         .build_cartesian_2d((lo - pad)..(hi + pad), 0f64..105f64)
-        .map_err(|e| anyhow!("plot: {e}"))?;
+        .map_err(|e| RunError::invalid(format!("plot: {e}")))?;
     let log_x = panel.log_x;
     let label_x = move |x: &f64| {
         if log_x {
@@ -436,11 +438,11 @@ where
         .y_desc(panel.y_desc.as_str())
         .x_label_formatter(&label_x)
         .draw()
-        .map_err(|e| anyhow!("plot: {e}"))?;
+        .map_err(|e| RunError::invalid(format!("plot: {e}")))?;
     if let Some(y) = panel.reference_y {
         chart
             .draw_series(LineSeries::new([(lo - pad, y), (hi + pad, y)], BLACK.mix(0.3)))
-            .map_err(|e| anyhow!("plot: {e}"))?;
+            .map_err(|e| RunError::invalid(format!("plot: {e}")))?;
     }
     for s in &panel.series {
         let colour = PALETTE[s.colour % PALETTE.len()];
@@ -449,29 +451,29 @@ where
             if s.reference { colour.mix(0.6).stroke_width(1) } else { colour.stroke_width(2) };
         chart
             .draw_series(LineSeries::new(line.iter().copied(), style))
-            .map_err(|e| anyhow!("plot: {e}"))?
+            .map_err(|e| RunError::invalid(format!("plot: {e}")))?
             .label(s.label.as_str())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
         if s.reference {
             chart
                 .draw_series(line.iter().map(|&p| Circle::new(p, 4, colour.stroke_width(1))))
-                .map_err(|e| anyhow!("plot: {e}"))?;
+                .map_err(|e| RunError::invalid(format!("plot: {e}")))?;
         } else {
             chart
                 .draw_series(line.iter().map(|&p| Circle::new(p, 3, colour.filled())))
-                .map_err(|e| anyhow!("plot: {e}"))?;
+                .map_err(|e| RunError::invalid(format!("plot: {e}")))?;
         }
         chart
             .draw_series(s.points.iter().filter_map(|p| {
                 p.interval.map(|(a, b)| PathElement::new(vec![(fx(p.x), a), (fx(p.x), b)], colour))
             }))
-            .map_err(|e| anyhow!("plot: {e}"))?;
+            .map_err(|e| RunError::invalid(format!("plot: {e}")))?;
     }
     chart
         .draw_series(panel.notes.iter().map(|(x, y, text)| {
             Text::new(text.clone(), (fx(*x), *y), ("sans-serif", 10).into_font())
         }))
-        .map_err(|e| anyhow!("plot: {e}"))?;
+        .map_err(|e| RunError::invalid(format!("plot: {e}")))?;
     if !panel.series.is_empty() {
         chart
             .configure_series_labels()
@@ -480,7 +482,7 @@ where
             .border_style(BLACK)
             .background_style(WHITE.mix(0.8))
             .draw()
-            .map_err(|e| anyhow!("plot: {e}"))?;
+            .map_err(|e| RunError::invalid(format!("plot: {e}")))?;
     }
     Ok(())
 }
@@ -525,7 +527,9 @@ impl Drawing for BarPanels<'_> {
     {
         let (categories, panels, cols) = (self.categories, self.panels, self.cols);
         let rows = panels.len().div_ceil(cols).max(1);
-        let root = root.titled(self.title, ("sans-serif", 18)).map_err(|e| anyhow!("plot: {e}"))?;
+        let root = root
+            .titled(self.title, ("sans-serif", 18))
+            .map_err(|e| RunError::invalid(format!("plot: {e}")))?;
         for ((caption, sets), area) in panels.iter().zip(&root.split_evenly((rows, cols))) {
             let top =
                 sets.iter().flat_map(|s| s.values.iter().flatten()).fold(0f64, |a, &v| a.max(v));
@@ -536,7 +540,7 @@ impl Drawing for BarPanels<'_> {
                 .x_label_area_size(32)
                 .y_label_area_size(48)
                 .build_cartesian_2d(0f64..n as f64, 0f64..(top * 1.15).max(1e-9))
-                .map_err(|e| anyhow!("plot: {e}"))?;
+                .map_err(|e| RunError::invalid(format!("plot: {e}")))?;
             let names = categories.to_vec();
             let label = move |x: &f64| {
                 let k = x.floor() as usize;
@@ -552,7 +556,7 @@ impl Drawing for BarPanels<'_> {
                 .x_labels(2 * n + 1)
                 .x_label_formatter(&label)
                 .draw()
-                .map_err(|e| anyhow!("plot: {e}"))?;
+                .map_err(|e| RunError::invalid(format!("plot: {e}")))?;
             let width = 0.8 / sets.len().max(1) as f64;
             for (j, set) in sets.iter().enumerate() {
                 let colour = PALETTE[j % PALETTE.len()];
@@ -564,7 +568,7 @@ impl Drawing for BarPanels<'_> {
                             Rectangle::new([(x0, 0.0), (x0 + width * 0.95, v)], style)
                         })
                     }))
-                    .map_err(|e| anyhow!("plot: {e}"))?
+                    .map_err(|e| RunError::invalid(format!("plot: {e}")))?
                     .label(set.label.as_str())
                     .legend(move |(x, y)| Rectangle::new([(x, y - 4), (x + 12, y + 4)], style));
             }
@@ -575,7 +579,7 @@ impl Drawing for BarPanels<'_> {
                 .border_style(BLACK)
                 .background_style(WHITE.mix(0.8))
                 .draw()
-                .map_err(|e| anyhow!("plot: {e}"))?;
+                .map_err(|e| RunError::invalid(format!("plot: {e}")))?;
         }
         Ok(())
     }

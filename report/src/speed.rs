@@ -1,129 +1,10 @@
-//! The report of `tptf bench` (`results/bench/<machine>/iterations-<scale>.json`, and
-//! `results/bench/gpu/iterations.json` from `make gpu-check`): the wall time of one training
-//! iteration per model, precision and batch size. [`crate::commands::bench`] writes it,
-//! `tptf grid plan` reads a scale's step cost from it, and `tptf paper` renders every report
-//! into `paper/speed.md` ([`render_speed`]), bf16 against fp32 side by side.
+//! `paper/speed.md`: the training-speed reports of `make bench` ([`tptf_runner::bench`]) as
+//! one table per machine.
 
-use crate::provenance::{flags_have_bf16, Provenance};
-use anyhow::{Context, Result};
-use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
-
-/// One model, precision and batch size.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Row {
-    /// Model name.
-    pub model: String,
-    /// `fp32` or `bf16`.
-    pub precision: String,
-    /// Samples per iteration.
-    pub batch: usize,
-    /// Wall time of each timed iteration, seconds.
-    pub seconds: Vec<f64>,
-    /// Their median.
-    pub median_s: f64,
-    /// `batch / median_s`.
-    pub samples_per_s: f64,
-    /// The share of the machine's CPU time stolen by the hypervisor while the row was timed
-    /// ([`crate::provenance::CpuTimes`]); above [`STEAL_WARNING`] the row measured the host's
-    /// other guests as much as the model. Absent in reports of older versions.
-    #[serde(default)]
-    pub steal_fraction: Option<f64>,
-}
-
-/// The steal share above which a timing is flagged: `tptf bench` warns, `paper/speed.md`
-/// marks the row.
-pub const STEAL_WARNING: f64 = 0.05;
-
-/// The report of `tptf bench`.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Report {
-    /// What was timed.
-    pub what: String,
-    /// The scale whose model sizes were timed.
-    pub scale: String,
-    /// Observation rows.
-    pub height: i64,
-    /// Observation columns.
-    pub width: i64,
-    /// Whether the CPU has bf16 units (AVX512-BF16 or AMX); bf16 is emulated without them.
-    pub cpu_bf16: bool,
-    /// Every row measured so far.
-    pub rows: Vec<Row>,
-    /// Rows not measured, and why.
-    pub skipped: Vec<String>,
-    /// Where and how.
-    pub provenance: Provenance,
-}
-
-/// The median of `values` (the mean of the two middle ones for an even count; NaN for none).
-pub fn median(values: &[f64]) -> f64 {
-    let mut v = values.to_vec();
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n == 0 {
-        f64::NAN
-    } else if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        (v[n / 2 - 1] + v[n / 2]) / 2.0
-    }
-}
-
-impl Report {
-    /// Reads a report, naming the file and the field that does not parse.
-    pub fn read(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path)
-            .with_context(|| format!("cannot read bench report {}", path.display()))?;
-        let de = &mut serde_json::Deserializer::from_str(&text);
-        serde_path_to_error::deserialize(de)
-            .with_context(|| format!("{}: not a `tptf bench` report", path.display()))
-    }
-
-    /// The row of `model` in `precision` at `batch`, if measured.
-    pub fn row(&self, model: &str, precision: &str, batch: usize) -> Option<&Row> {
-        self.rows.iter().find(|r| r.model == model && r.precision == precision && r.batch == batch)
-    }
-
-    /// Prints the rows as a table.
-    pub fn print(&self) {
-        println!(
-            "{:<12} {:>5} {:>6} {:>12} {:>10} {:>7}",
-            "model", "prec", "batch", "s/iteration", "samples/s", "stolen"
-        );
-        for r in &self.rows {
-            let stolen =
-                r.steal_fraction.map(|f| format!("{:.0}%", 100.0 * f)).unwrap_or("-".into());
-            println!(
-                "{:<12} {:>5} {:>6} {:>12.3} {:>10.2} {:>7}",
-                r.model, r.precision, r.batch, r.median_s, r.samples_per_s, stolen
-            );
-        }
-    }
-}
-
-/// Every report of `make bench` and `make gpu-check` under `bench_dir` (`results/bench/`):
-/// the files `<dir>/iterations*.json`, sorted by path. Nothing when `bench_dir` is absent.
-pub fn find_reports(bench_dir: &Path) -> Result<Vec<(PathBuf, Report)>> {
-    let mut paths = Vec::new();
-    let Ok(dirs) = std::fs::read_dir(bench_dir) else { return Ok(Vec::new()) };
-    for dir in dirs {
-        let dir = dir.with_context(|| format!("cannot list {}", bench_dir.display()))?.path();
-        let Ok(files) = std::fs::read_dir(&dir) else { continue };
-        for file in files {
-            let path = file.with_context(|| format!("cannot list {}", dir.display()))?.path();
-            let name = path.file_name().and_then(|n| n.to_str()).unwrap_or_default();
-            if name.starts_with("iterations") && name.ends_with(".json") {
-                paths.push(path);
-            }
-        }
-    }
-    paths.sort();
-    paths.into_iter().map(|p| Report::read(&p).map(|r| (p, r))).collect()
-}
+use std::path::PathBuf;
+use tptf_runner::bench::{Report, Row, STEAL_WARNING};
+use tptf_runner::provenance::flags_have_bf16;
 
 fn seconds_cell(row: Option<&Row>) -> (String, String) {
     match row {
@@ -132,7 +13,7 @@ fn seconds_cell(row: Option<&Row>) -> (String, String) {
     }
 }
 
-/// `paper/speed.md`: for every report (`(path, report)` as [`find_reports`] gives them), its
+/// `paper/speed.md`: for every report (`(path, report)` as [`tptf_runner::bench::find_reports`] gives them), its
 /// machine and provenance, then one line per model and batch with the fp32 and bf16 iteration
 /// times, samples per second and bf16's speed-up (fp32 time over bf16 time). `None` when there
 /// is no report.
@@ -217,6 +98,7 @@ pub fn render_speed(reports: &[(PathBuf, Report)]) -> Option<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use tptf_runner::provenance::Provenance;
 
     fn row(model: &str, precision: &str, batch: usize, s: f64) -> Row {
         Row {
@@ -262,23 +144,5 @@ mod tests {
         );
         assert!(md.contains("* sptptf bf16 batch 4: interrupted"), "{md}");
         assert_eq!(render_speed(&[]), None);
-    }
-
-    #[test]
-    fn a_bench_report_that_does_not_parse_is_refused_naming_file_and_field() {
-        let dir = std::env::temp_dir().join(format!("tptf-bench-report-{}", std::process::id()));
-        std::fs::create_dir_all(dir.join("m")).unwrap();
-        let path = dir.join("m/iterations-cpu.json");
-        std::fs::write(&path, r#"{"what": "x", "scale": 3}"#).unwrap();
-        let err = format!("{:#}", find_reports(&dir).unwrap_err());
-        assert!(err.contains("iterations-cpu.json") && err.contains("scale"), "{err}");
-        std::fs::remove_dir_all(&dir).unwrap();
-    }
-
-    #[test]
-    fn the_median_of_an_even_count_is_the_mean_of_the_middle_two() {
-        assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
-        assert_eq!(median(&[4.0, 1.0, 2.0, 3.0]), 2.5);
-        assert!(median(&[]).is_nan());
     }
 }

@@ -1,6 +1,6 @@
 //! Model configs: a tagged enum over the model kinds, read from YAML and validated.
 
-use anyhow::{Context, Result};
+use crate::error::{Context, Result};
 use serde::{Deserialize, Serialize};
 use sptptf::SptptfConfig;
 use std::path::{Path, PathBuf};
