@@ -235,7 +235,9 @@ pub fn replay(
     };
     let paths = CheckpointPaths::new(run, iteration);
     let mut agent = Agent::new(cfg.build_model()?, AGENT).with_precision(cfg.check_precision()?);
-    let state = agent.load_checkpoint(&paths)?;
+    agent.load_weights(&paths)?;
+    // The demonstrations it trained on, from the checkpoint's state (no optimiser needed).
+    let state = checkpoint::read_state(&paths.state)?;
     let mut own = state.demos.clone();
     own.sort_unstable();
     let episodes = episodes.unwrap_or(cfg.eval.episodes);

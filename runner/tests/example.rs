@@ -25,5 +25,19 @@ fn the_example_trains_and_scores_the_smoke_config_from_the_library() {
     let (again, _) =
         train_smoke::run(&config, &scratch.join("runs"), &scratch.join("data")).unwrap();
     assert_eq!((again.resumed_from, again.iterations), (4, 0));
+    // The trained run replays on its own demonstration's scene and on a test seed, from a
+    // checkpoint loaded for acting only (no optimiser).
+    let out = scratch.join("replay.json");
+    let run = scratch.join("runs/smoke-block-insertion");
+    tptf_runner::diagnose::replay(&run, None, Some(1), Some(1), &out).unwrap();
+    let replay: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(replay["iteration"], 4);
+    let sets = replay["sets"].as_array().unwrap();
+    assert_eq!(
+        (sets[0]["split"].as_str(), sets[1]["split"].as_str()),
+        (Some("train"), Some("test"))
+    );
+    assert!(sets.iter().all(|s| s["episodes"].as_array().unwrap().len() == 1), "{replay}");
     std::fs::remove_dir_all(&scratch).unwrap();
 }
