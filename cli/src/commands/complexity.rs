@@ -47,8 +47,7 @@ pub fn run(args: &Args) -> Result<()> {
         no_memory: args.no_memory,
         device: args.device,
     };
-    let report =
-        report(&request, &|| crate::commands::this_executable().map_err(std::io::Error::other))?;
+    let report = report(&request, &|| crate::this_executable().map_err(std::io::Error::other))?;
     let json = serde_json::to_string_pretty(&report)?;
     if let Some(out) = &args.out {
         write_atomic(out, format!("{json}\n").as_bytes())?;

@@ -1,9 +1,9 @@
 //! `tptf eval --run DIR`: scores every checkpoint of a run ([`tptf_runner::eval`]) and draws
-//! the curves of what changed ([`tptf_report::plot::run_curves`]).
+//! the curves of what changed ([`tptf_report::plot::draw_curves`]).
 
 use anyhow::Result;
 use std::path::PathBuf;
-use tptf_runner::eval::{evaluate, Curve, RunSummary};
+use tptf_runner::eval::{evaluate, RunSummary};
 use tptf_runner::experiment::ExperimentConfig;
 
 /// Arguments of `tptf eval`.
@@ -36,14 +36,6 @@ pub fn run(args: &Args) -> Result<RunSummary> {
     let workers = args.workers.unwrap_or(cfg.workers);
     let episodes = args.episodes.unwrap_or(cfg.eval.episodes);
     let evaluation = evaluate(&cfg, workers, episodes, args.quiet)?;
-    draw_curves(&evaluation.curves)?;
+    tptf_report::plot::draw_curves(&evaluation.curves)?;
     Ok(evaluation.summary)
-}
-
-/// Draws the score curves an evaluation changed, each beside its run's loss log.
-pub fn draw_curves(curves: &[Curve]) -> tptf_runner::error::Result<()> {
-    for c in curves {
-        tptf_report::plot::run_curves(&c.run_dir, c.only.as_deref(), &c.title, &c.scores, &c.path)?;
-    }
-    Ok(())
 }

@@ -225,9 +225,8 @@ fn collect(g: &Grid) -> Result<()> {
 }
 
 fn run_local(g: &Grid, jobs: usize) -> Result<()> {
-    let ran = local::run_local(g, jobs, || {
-        crate::commands::this_executable().map_err(std::io::Error::other)
-    })?;
+    let ran =
+        local::run_local(g, jobs, || crate::this_executable().map_err(std::io::Error::other))?;
     println!(
         "{} runs trained here, {} done before, {} running elsewhere (of {}); results in {}",
         ran.trained,

@@ -1,9 +1,9 @@
 //! `tptf run --config FILE`: the whole pipeline of one experiment
 //! ([`tptf_runner::pipeline`]), with the curves drawn by [`tptf_report::plot`].
 
-use crate::commands::eval::draw_curves;
 use anyhow::Result;
 use std::path::PathBuf;
+use tptf_report::plot::draw_curves;
 use tptf_runner::experiment::ExperimentConfig;
 use tptf_runner::pipeline::{run_experiment, RunReport};
 

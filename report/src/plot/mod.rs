@@ -9,6 +9,10 @@ use std::path::Path;
 use std::sync::OnceLock;
 use tptf_runner::error::{bail, Context, Result, RunError};
 
+mod panels;
+
+pub use panels::{panels_figure, Panel, Point, Series};
+
 /// One figure in both formats.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Figure {
@@ -246,6 +250,15 @@ impl Drawing for TrainingCurves<'_> {
     }
 }
 
+/// Draws the score curves an evaluation changed ([`tptf_runner::eval::Evaluation::curves`]),
+/// each beside its run's loss log ([`run_curves`]).
+pub fn draw_curves(curves: &[tptf_runner::eval::Curve]) -> Result<()> {
+    for c in curves {
+        run_curves(&c.run_dir, c.only.as_deref(), &c.title, &c.scores, &c.path)?;
+    }
+    Ok(())
+}
+
 /// `curves.svg` of a run titled `title`: its loss log (only the iterations of task `only`,
 /// when given) and the `(iteration, mean %, SD %)` score of each evaluated checkpoint.
 pub fn run_curves(
@@ -307,184 +320,6 @@ pub fn score_curves(path: &Path, title: &str, series: &[ScoreSeries]) -> Result<
             .collect(),
     };
     panels_figure(title, &[panel], 1)?.write(path)
-}
-
-/// One point of a [`Series`]: x, y and an optional interval for y.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Point {
-    /// Position on the x axis (before any log transform).
-    pub x: f64,
-    /// Value, percent.
-    pub y: f64,
-    /// 95% interval of the value, drawn as an error bar.
-    pub interval: Option<(f64, f64)>,
-}
-
-/// One line of a [`Panel`].
-#[derive(Debug, Clone, PartialEq)]
-pub struct Series {
-    /// Legend entry.
-    pub label: String,
-    /// Colour index into the palette: a model keeps its colour across panels and figures.
-    pub colour: usize,
-    /// A reference series (the thesis's numbers): thin line, hollow markers.
-    pub reference: bool,
-    /// The points, in x order.
-    pub points: Vec<Point>,
-}
-
-/// One chart of a [`panels_figure`] figure.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Panel {
-    /// Caption.
-    pub title: String,
-    /// Axis descriptions.
-    pub x_desc: String,
-    /// Axis descriptions.
-    pub y_desc: String,
-    /// Plot x on a log₁₀ axis (demonstrations, κ).
-    pub log_x: bool,
-    /// A horizontal reference line (80% for success rates).
-    pub reference_y: Option<f64>,
-    /// The lines.
-    pub series: Vec<Series>,
-    /// Text drawn at `(x, y)` (x before any log transform), e.g. the model at each size.
-    pub notes: Vec<(f64, f64, String)>,
-}
-
-/// A figure of panels on a grid of `cols` columns, each a 0–105% chart of its series (mean
-/// with error bars; reference series hollow). Every plotting function of the crate goes
-/// through it or [`bars_figure`].
-pub fn panels_figure(title: &str, panels: &[Panel], cols: usize) -> Result<Figure> {
-    render(&Panels { title, panels, cols: cols.clamp(1, panels.len().max(1)) })
-}
-
-/// The drawing behind [`panels_figure`].
-struct Panels<'a> {
-    title: &'a str,
-    panels: &'a [Panel],
-    cols: usize,
-}
-
-impl Drawing for Panels<'_> {
-    fn size(&self) -> (u32, u32) {
-        let rows = self.panels.len().div_ceil(self.cols).max(1);
-        (
-            (360 * self.cols as u32 + 20).max(720).max(title_width(self.title)),
-            300 * rows as u32 + 50,
-        )
-    }
-
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
-    where
-        DB::ErrorType: 'static,
-    {
-        let rows = self.panels.len().div_ceil(self.cols).max(1);
-        let root = root
-            .titled(self.title, ("sans-serif", 18))
-            .map_err(|e| RunError::invalid(format!("plot: {e}")))?;
-        for (panel, area) in self.panels.iter().zip(&root.split_evenly((rows, self.cols))) {
-            draw_panel(area, panel)?;
-        }
-        Ok(())
-    }
-}
-
-fn draw_panel<DB: DrawingBackend>(
-    area: &DrawingArea<DB, plotters::coord::Shift>,
-    panel: &Panel,
-) -> Result<()>
-where
-    DB::ErrorType: 'static,
-{
-    let fx = |x: f64| if panel.log_x { x.max(1e-9).log10() } else { x };
-    // The x range holds every point and every note (notes sit in data coordinates).
-    let xs: Vec<f64> = panel
-        .series
-        .iter()
-        .flat_map(|s| s.points.iter().map(|p| fx(p.x)))
-        .chain(panel.notes.iter().map(|n| fx(n.0)))
-        .collect();
-    let (lo, hi) =
-        xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
-    let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 1.0) };
-    let pad = ((hi - lo) * 0.08).max(if panel.log_x { 0.2 } else { 0.5 });
-    let mut chart = ChartBuilder::on(area)
-        .caption(&panel.title, ("sans-serif", 14))
-        .margin(8)
-        .x_label_area_size(32)
-        .y_label_area_size(42)
-        .build_cartesian_2d((lo - pad)..(hi + pad), 0f64..105f64)
-        .map_err(|e| RunError::invalid(format!("plot: {e}")))?;
-    let log_x = panel.log_x;
-    let label_x = move |x: &f64| {
-        if log_x {
-            // Decades only: 1, 10, 100, 1000.
-            let near = (x - x.round()).abs() < 0.02;
-            if near {
-                format!("{}", 10f64.powf(x.round()))
-            } else {
-                String::new()
-            }
-        } else {
-            // Two decimals at most, without trailing zeros (no 1.2999999 from float steps).
-            let text = format!("{x:.2}");
-            text.trim_end_matches('0').trim_end_matches('.').to_string()
-        }
-    };
-    chart
-        .configure_mesh()
-        .x_desc(panel.x_desc.as_str())
-        .y_desc(panel.y_desc.as_str())
-        .x_label_formatter(&label_x)
-        .draw()
-        .map_err(|e| RunError::invalid(format!("plot: {e}")))?;
-    if let Some(y) = panel.reference_y {
-        chart
-            .draw_series(LineSeries::new([(lo - pad, y), (hi + pad, y)], BLACK.mix(0.3)))
-            .map_err(|e| RunError::invalid(format!("plot: {e}")))?;
-    }
-    for s in &panel.series {
-        let colour = PALETTE[s.colour % PALETTE.len()];
-        let line: Vec<(f64, f64)> = s.points.iter().map(|p| (fx(p.x), p.y)).collect();
-        let style =
-            if s.reference { colour.mix(0.6).stroke_width(1) } else { colour.stroke_width(2) };
-        chart
-            .draw_series(LineSeries::new(line.iter().copied(), style))
-            .map_err(|e| RunError::invalid(format!("plot: {e}")))?
-            .label(s.label.as_str())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
-        if s.reference {
-            chart
-                .draw_series(line.iter().map(|&p| Circle::new(p, 4, colour.stroke_width(1))))
-                .map_err(|e| RunError::invalid(format!("plot: {e}")))?;
-        } else {
-            chart
-                .draw_series(line.iter().map(|&p| Circle::new(p, 3, colour.filled())))
-                .map_err(|e| RunError::invalid(format!("plot: {e}")))?;
-        }
-        chart
-            .draw_series(s.points.iter().filter_map(|p| {
-                p.interval.map(|(a, b)| PathElement::new(vec![(fx(p.x), a), (fx(p.x), b)], colour))
-            }))
-            .map_err(|e| RunError::invalid(format!("plot: {e}")))?;
-    }
-    chart
-        .draw_series(panel.notes.iter().map(|(x, y, text)| {
-            Text::new(text.clone(), (fx(*x), *y), ("sans-serif", 10).into_font())
-        }))
-        .map_err(|e| RunError::invalid(format!("plot: {e}")))?;
-    if !panel.series.is_empty() {
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .label_font(("sans-serif", 11))
-            .border_style(BLACK)
-            .background_style(WHITE.mix(0.8))
-            .draw()
-            .map_err(|e| RunError::invalid(format!("plot: {e}")))?;
-    }
-    Ok(())
 }
 
 /// One group of bars of a [`bars_figure`] panel: a label per bar set and one value per category.
