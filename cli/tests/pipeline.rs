@@ -502,3 +502,35 @@ fn the_device_comes_from_the_config_or_the_flag_and_a_run_resumes_on_another_dev
     assert!(resolved.contains("device: auto"), "{resolved}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn dataset_inspect_counts_the_episodes_and_draws_the_sampled_steps() {
+    let dir = scratch("inspect");
+    synthetic_dataset(&dir, 3);
+    let data = dir.join("block-insertion-train");
+    let out = run_ok(
+        tptf()
+            .args(["dataset", "inspect"])
+            .arg(&data)
+            .args(["--samples", "2", "--json", "--out"])
+            .arg(dir.join("png")),
+    );
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["episodes"], 3);
+    assert_eq!(v["seeds"], serde_json::json!([0, 2, 4]));
+    // Two actions per synthetic episode, rewards 0 + 0.5 + 1.0.
+    assert_eq!(
+        (v["actions"]["min"].as_f64(), v["actions"]["max"].as_f64()),
+        (Some(2.0), Some(2.0))
+    );
+    assert_eq!(v["total_reward"]["mean"].as_f64(), Some(1.5));
+    let bins: u64 = v["rotation_bins"].as_array().unwrap().iter().filter_map(|c| c.as_u64()).sum();
+    assert_eq!(bins, 6, "every action's place rotation is binned once");
+    let images = v["images"].as_array().unwrap();
+    assert_eq!(images.len(), 2);
+    for p in images {
+        let bytes = std::fs::read(p.as_str().unwrap()).unwrap();
+        assert_eq!(&bytes[1..4], b"PNG", "{p}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

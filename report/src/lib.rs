@@ -6,6 +6,7 @@
 //!   Markdown, CSV and LaTeX, the complexity table, the learning-curve figures;
 //! * [`claims`]: the thesis's five claims decided from the results (`paper/claims.md`);
 //! * [`stats`]: the z-value and interval estimators every report shares;
+//! * [`dataset`]: a demonstration dataset's statistics and sampled steps;
 //! * [`speed`]: the training-speed reports (`paper/speed.md`);
 //! * [`plot`] and [`raster`]: the figures (SVG and PNG) and images;
 //! * [`viz`]: the figures of `tptf viz` and `tptf scenes`.
@@ -14,6 +15,7 @@
 //! wrote, and says which file.
 
 pub mod claims;
+pub mod dataset;
 pub mod paper;
 pub mod plot;
 pub mod raster;
