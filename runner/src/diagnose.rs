@@ -11,21 +11,17 @@
 //!   trained on) and on the test seeds: does the policy reproduce what it was shown?
 
 use crate::error::{bail, Context, Result};
+use crate::eval::{self, write_json};
 use crate::experiment::ExperimentConfig;
 use crate::provenance::Provenance;
-use crate::{eval, train};
+use crate::train;
 use ravens_bridge::heightmap::Fusion;
 use ravens_bridge::rollout::{run_oracle_as_policy, EpisodeJob, EpisodeResult};
 use ravens_bridge::{BridgeError, Flow, Pool};
 use serde::Serialize;
 use std::path::Path;
 use tptf_core::checkpoint::{self, CheckpointPaths};
-use tptf_core::Agent;
-use tptf_episode::{write_atomic, Dataset, Split, AGENT};
-
-fn write_json(path: &Path, value: &impl Serialize) -> Result<()> {
-    Ok(write_atomic(path, (serde_json::to_string_pretty(value)? + "\n").as_bytes())?)
-}
+use tptf_episode::{Dataset, Split};
 
 /// One task's step counts (`tptf diagnose steps`).
 #[derive(Debug, Clone, Serialize)]
@@ -225,19 +221,10 @@ pub fn replay(
         bail!("{}: replay takes a single-task run", run.display());
     }
     let task = cfg.tasks().remove(0);
-    let complete = checkpoint::complete(run)?;
-    let iteration = match iteration {
-        Some(it) if complete.contains(&it) => it,
-        Some(it) => bail!("{}: no complete checkpoint at iteration {it}", run.display()),
-        None => *complete
-            .last()
-            .with_context(|| format!("{} has no complete checkpoint", run.display()))?,
-    };
-    let paths = CheckpointPaths::new(run, iteration);
-    let mut agent = Agent::new(cfg.build_model()?, AGENT).with_precision(cfg.check_precision()?);
-    agent.load_weights(&paths)?;
+    let iteration = crate::viz::checkpoint_at(run, iteration)?;
+    let mut agent = crate::viz::load_agent(&cfg, run, iteration)?;
     // The demonstrations it trained on, from the checkpoint's state (no optimiser needed).
-    let state = checkpoint::read_state(&paths.state)?;
+    let state = checkpoint::read_state(&CheckpointPaths::new(run, iteration).state)?;
     let mut own = state.demos.clone();
     own.sort_unstable();
     let episodes = episodes.unwrap_or(cfg.eval.episodes);
@@ -251,9 +238,8 @@ pub fn replay(
     for (split, seeds) in
         [(Split::Train, own.clone()), (Split::Test, test.seeds[..episodes].to_vec())]
     {
-        let (back, eps) = eval::policy_episodes(&pool, &fusion, agent, &task, &seeds, |_, _| {})
+        let eps = eval::policy_episodes(&pool, &fusion, &mut agent, &task, &seeds, |_, _| {})
             .with_context(|| format!("replaying checkpoint {iteration} on {task}"))?;
-        agent = back;
         let mean = 100.0 * eps.iter().map(|e| e.total_reward).sum::<f64>() / eps.len() as f64;
         let solved = eps.iter().filter(|e| e.total_reward > 0.99).count();
         println!(

@@ -227,7 +227,7 @@ impl Ran {
 /// pool and fusion, the progress bar.
 struct Evaluator<'a> {
     cfg: &'a ExperimentConfig,
-    agent: Option<Agent>,
+    agent: Agent,
     pool: Pool,
     fusion: Fusion,
     bar: ProgressBar,
@@ -265,7 +265,7 @@ pub fn evaluate(
     );
     let mut ev = Evaluator {
         cfg,
-        agent: Some(Agent::new(cfg.build_model()?, AGENT).with_precision(cfg.check_precision()?)),
+        agent: Agent::new(cfg.build_model()?, AGENT).with_precision(cfg.check_precision()?),
         pool: Pool::from_env(workers),
         fusion: Fusion::agent(),
         bar,
@@ -404,20 +404,22 @@ impl Evaluator<'_> {
             self.bar.inc(seeds.len() as u64);
             return Ok(done);
         }
-        let Some(mut agent) = self.agent.take() else {
-            bail!("the evaluation's agent was lost to an earlier failed checkpoint");
-        };
-        agent.load_weights(&CheckpointPaths::new(&self.cfg.run_dir(), it))?;
+        self.agent.load_weights(&CheckpointPaths::new(&self.cfg.run_dir(), it))?;
         let started = Instant::now();
         let mut steal = StealMeter::start();
         let bar = &self.bar;
-        let (back, episodes) =
-            policy_episodes(&self.pool, &self.fusion, agent, task, seeds, |seed, reward| {
+        let episodes = policy_episodes(
+            &self.pool,
+            &self.fusion,
+            &mut self.agent,
+            task,
+            seeds,
+            |seed, reward| {
                 bar.inc(1);
                 bar.set_message(format!("{task} iter {it} seed {seed} reward {reward:.2}"));
-            })
-            .with_context(|| format!("evaluating checkpoint {it} on {task}"))?;
-        self.agent = Some(back);
+            },
+        )
+        .with_context(|| format!("evaluating checkpoint {it} on {task}"))?;
         let seconds = started.elapsed().as_secs_f64();
         self.ran.episodes += episodes.len();
         self.ran.seconds += seconds;
@@ -435,16 +437,16 @@ impl Evaluator<'_> {
 }
 
 /// Runs `agent` on `task`'s `seeds` over the pool's workers ([`run_policy_episode`], one torch
-/// thread per pool thread); `done(seed, total_reward)` after each episode. Returns the agent
-/// and the episodes in seed order, or the first failure.
+/// thread per pool thread); `done(seed, total_reward)` after each episode. Returns the episodes
+/// in seed order, or the first failure.
 pub fn policy_episodes(
     pool: &Pool,
     fusion: &Fusion,
-    agent: Agent,
+    agent: &mut Agent,
     task: &str,
     seeds: &[u64],
     mut done: impl FnMut(u64, f64),
-) -> Result<(Agent, Vec<EpisodeResult>)> {
+) -> Result<Vec<EpisodeResult>> {
     let shared = Mutex::new(agent);
     let mut episodes: Vec<EpisodeResult> = Vec::new();
     let mut failure: Option<BridgeError> = None;
@@ -470,15 +472,15 @@ pub fn policy_episodes(
             }
         },
     );
-    let agent = shared.into_inner().unwrap_or_else(|p| p.into_inner());
     if let Some(e) = failure {
         return Err(e.into());
     }
     episodes.sort_by_key(|e| e.seed);
-    Ok((agent, episodes))
+    Ok(episodes)
 }
 
-fn write_json(path: &Path, value: &impl Serialize) -> Result<()> {
+/// Writes `value` to `path` as pretty JSON with a final newline, atomically.
+pub(crate) fn write_json(path: &Path, value: &impl Serialize) -> Result<()> {
     Ok(write_atomic(path, (serde_json::to_string_pretty(value)? + "\n").as_bytes())?)
 }
 

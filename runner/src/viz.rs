@@ -55,8 +55,14 @@ pub fn target(
                 .with_context(|| format!("{} holds no test episode; pass --seed", dir.display()))?
         }
     };
+    Ok(Target { task, seed, iteration: checkpoint_at(run, iteration)? })
+}
+
+/// The complete checkpoint `iteration` of the run `run`, checked; the last complete one when
+/// `None`.
+pub fn checkpoint_at(run: &Path, iteration: Option<u64>) -> Result<u64> {
     let complete = checkpoint::complete(run)?;
-    let iteration = match iteration {
+    Ok(match iteration {
         Some(it) if complete.contains(&it) => it,
         Some(it) => bail!(
             "{}: no complete checkpoint at iteration {it} (complete: {complete:?})",
@@ -65,8 +71,7 @@ pub fn target(
         None => *complete
             .last()
             .with_context(|| format!("{} has no complete checkpoint", run.display()))?,
-    };
-    Ok(Target { task, seed, iteration })
+    })
 }
 
 /// The agent of `cfg` with the weights of checkpoint `iteration` of the run `run`.
