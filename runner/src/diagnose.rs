@@ -16,8 +16,8 @@ use crate::experiment::ExperimentConfig;
 use crate::provenance::Provenance;
 use crate::train;
 use ravens_bridge::heightmap::Fusion;
-use ravens_bridge::rollout::{run_oracle_as_policy, EpisodeJob, EpisodeResult};
-use ravens_bridge::{BridgeError, Flow, Pool};
+use ravens_bridge::rollout::{run_oracle_as_policy, EpisodeResult};
+use ravens_bridge::Pool;
 use serde::Serialize;
 use std::path::Path;
 use tptf_core::checkpoint::{self, CheckpointPaths};
@@ -127,26 +127,14 @@ pub fn oracle(
     let pool = Pool::from_env(workers);
     let fusion = Fusion::agent();
     let started = std::time::Instant::now();
-    let mut episodes: Vec<(EpisodeResult, bool)> = Vec::new();
-    let mut failure: Option<BridgeError> = None;
-    let jobs = seeds.iter().map(|&seed| EpisodeJob { task: task.to_string(), seed });
-    pool.run(
-        jobs,
+    let mut episodes = eval::episodes_on_pool(
+        &pool,
+        task,
+        seeds,
         |worker, job| run_oracle_as_policy(worker, &fusion, job),
-        |_, result| match result {
-            Ok(r) => {
-                episodes.push(r);
-                Flow::Continue
-            }
-            Err(e) => {
-                failure.get_or_insert(e);
-                Flow::Stop
-            }
-        },
-    );
-    if let Some(e) = failure {
-        return Err(e).context(format!("the oracle on {task}"));
-    }
+        |_, _| {},
+    )
+    .with_context(|| format!("the oracle on {task}"))?;
     episodes.sort_by_key(|(r, _)| r.seed);
     let mut out = Vec::with_capacity(episodes.len());
     for (result, gave_up) in episodes {

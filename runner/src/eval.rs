@@ -448,11 +448,10 @@ pub fn policy_episodes(
     mut done: impl FnMut(u64, f64),
 ) -> Result<Vec<EpisodeResult>> {
     let shared = Mutex::new(agent);
-    let mut episodes: Vec<EpisodeResult> = Vec::new();
-    let mut failure: Option<BridgeError> = None;
-    let jobs = seeds.iter().map(|&seed| EpisodeJob { task: task.to_string(), seed });
-    pool.run(
-        jobs,
+    let mut episodes = episodes_on_pool(
+        pool,
+        task,
+        seeds,
         |worker, job| {
             tch::set_num_threads(POLICY_THREADS);
             run_policy_episode(worker, fusion, job, |map| {
@@ -460,23 +459,39 @@ pub fn policy_episodes(
                 agent.act(map).map_err(|e| BridgeError::Job(e.to_string()))
             })
         },
-        |job, result| match result {
-            Ok(r) => {
-                done(job.seed, r.total_reward);
-                episodes.push(r);
-                Flow::Continue
-            }
-            Err(e) => {
-                failure.get_or_insert(e);
-                Flow::Stop
-            }
-        },
-    );
-    if let Some(e) = failure {
-        return Err(e.into());
-    }
+        |job, r| done(job.seed, r.total_reward),
+    )?;
     episodes.sort_by_key(|e| e.seed);
     Ok(episodes)
+}
+
+/// One `episode` per seed of `task` over the pool's workers, in the order they finish;
+/// `done(job, result)` after each. The first failure stops the pool and is returned.
+pub fn episodes_on_pool<R: Send>(
+    pool: &Pool,
+    task: &str,
+    seeds: &[u64],
+    episode: impl Fn(&mut ravens_bridge::Worker, &EpisodeJob) -> Result<R, BridgeError> + Sync,
+    mut done: impl FnMut(&EpisodeJob, &R),
+) -> Result<Vec<R>> {
+    let mut results = Vec::with_capacity(seeds.len());
+    let mut failure: Option<BridgeError> = None;
+    let jobs = seeds.iter().map(|&seed| EpisodeJob { task: task.to_string(), seed });
+    pool.run(jobs, episode, |job, result| match result {
+        Ok(r) => {
+            done(&job, &r);
+            results.push(r);
+            Flow::Continue
+        }
+        Err(e) => {
+            failure.get_or_insert(e);
+            Flow::Stop
+        }
+    });
+    match failure {
+        Some(e) => Err(e.into()),
+        None => Ok(results),
+    }
 }
 
 /// Writes `value` to `path` as pretty JSON with a final newline, atomically.
