@@ -77,6 +77,16 @@ fn bad_configs_are_refused_naming_the_file_and_field_and_write_nothing() {
             &[&name, field],
         );
     }
+    // Both at zero: the field at fault is the dataset's, not the evaluation's `1..=0`.
+    let path = dir.join("zero-episodes.yaml");
+    let zero = good.replace("test_episodes: 1", "test_episodes: 0");
+    std::fs::write(&path, zero.replace("eval: {episodes: 1}", "eval: {episodes: 0}")).unwrap();
+    refused(
+        "zero test and evaluation episodes",
+        &dir,
+        tptf().args(["train", "--quiet", "--config"]).arg(&path),
+        &["zero-episodes.yaml", "data.test_episodes", "must be >= 1"],
+    );
     let missing = dir.join("no-such-config.yaml");
     refused(
         "config that does not exist",
@@ -119,6 +129,10 @@ save("f64-height", height=d["height"].astype(np.float64))
 save("bad-color-shape", color=d["color"][:, :, :, :2])
 a = d["action"].copy(); a[0, 3] = np.nan
 save("nan-action", action=a)
+h = d["height"].copy(); h[1, 3, 2] = np.nan
+save("nan-height", height=h)
+a = d["action"].copy(); a[0, 0] = 5.0
+save("far-pick", action=a)
 "#;
     let status =
         Command::new(python()).arg("-c").arg(script).arg(&episode).arg(&dir).status().unwrap();
@@ -137,6 +151,11 @@ save("nan-action", action=a)
         ("f64-height", vec!["000002.npz", "height"]),
         ("bad-color-shape", vec!["000002.npz", "color"]),
         ("nan-action", vec!["000002.npz", "action"]),
+        ("nan-height", vec!["000002.npz", "steps[1].map.height: NaN at pixel (row 3, col 2)"]),
+        (
+            "far-pick",
+            vec!["000002.npz", "steps[0].action.pose0.position: x = 5 m is outside the workspace"],
+        ),
         ("wrong-task", vec!["000002.npz", "place-red-in-green"]),
     ];
     // Every demonstration is used (3 of 3), so the bad one is read before the run starts.
@@ -172,8 +191,39 @@ fn bad_checkpoints_and_result_files_are_refused_naming_the_file() {
         c.args(["train", "--quiet", "--config"]).arg(&config);
         c
     };
+    let state = std::fs::read_to_string(ckpt("run", "json")).unwrap();
+    let eval = || {
+        let mut c = tptf();
+        c.args(["eval", "--quiet", "--run"]).arg(dir.join("runs/run"));
+        c
+    };
+    // Evaluation lists the test split's seeds; the weights are refused before any episode.
+    let test_split = dir.join("data/block-insertion-test");
+    std::fs::create_dir_all(&test_split).unwrap();
+    std::fs::copy(dir.join("data/block-insertion-train/000000.npz"), test_split.join("000001.npz"))
+        .unwrap();
+    let mut flipped = weights.clone();
+    flipped[weights.len() / 2] ^= 0x10;
+    restore(&flipped);
+    let digest = ["iter-000010.safetensors", "SHA-256", "iter-000010.json records"];
+    refused("one flipped bit in the weights, on resume", &dir, &mut resume(), &digest);
+    for it in [5, 10] {
+        let path = dir.join(format!("runs/run/checkpoints/iter-{it:06}.safetensors"));
+        let mut bytes = std::fs::read(&path).unwrap();
+        let middle = bytes.len() / 2;
+        bytes[middle] ^= 0x10;
+        std::fs::write(&path, bytes).unwrap();
+    }
+    refused("one flipped bit in the weights, on evaluation", &dir, &mut eval(), &["SHA-256"]);
     restore(&weights[..weights.len() / 2]);
-    refused("truncated safetensors", &dir, &mut resume(), &["iter-000010.safetensors"]);
+    refused("truncated safetensors", &dir, &mut resume(), &["iter-000010.safetensors", "bytes"]);
+    // A marker written before digests: the weights are not checked against it, but what
+    // loading them finds wrong is still refused, naming the file.
+    let mut old: serde_json::Value = serde_json::from_str(&state).unwrap();
+    assert!(old.as_object_mut().unwrap().remove("files").is_some(), "the marker has digests");
+    std::fs::write(ckpt("run", "json"), serde_json::to_string_pretty(&old).unwrap()).unwrap();
+    restore(&weights[..weights.len() / 2]);
+    refused("truncated safetensors, old marker", &dir, &mut resume(), &["iter-000010.safetensors"]);
     restore(&std::fs::read(ckpt("wide", "safetensors")).unwrap());
     refused("weights of other shapes", &dir, &mut resume(), &["iter-000010.safetensors"]);
     restore(&std::fs::read(ckpt("other", "safetensors")).unwrap());
@@ -181,7 +231,12 @@ fn bad_checkpoints_and_result_files_are_refused_naming_the_file() {
     std::fs::remove_file(ckpt("run", "safetensors")).unwrap();
     refused("a JSON marker without weights", &dir, &mut resume(), &["iter-000010.safetensors"]);
     restore(&weights);
-    let state = std::fs::read_to_string(ckpt("run", "json")).unwrap();
+    // ... and the intact checkpoint loads, with a warning that it was not checked.
+    let out = resume().output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "an old marker's checkpoint was refused: {err}");
+    assert!(err.contains("iter-000010.json records no file digests"), "no warning: {err}");
+    std::fs::write(ckpt("run", "json"), &state).unwrap();
     std::fs::write(ckpt("run", "json"), state.replace("\"iteration\"", "\"iterations\"")).unwrap();
     refused(
         "a checkpoint state with a wrong field",
@@ -226,5 +281,61 @@ fn bad_checkpoints_and_result_files_are_refused_naming_the_file() {
         &["iter-000002.json", "missing field"],
     );
     assert!(!paper.exists(), "paper/ was written from bad results");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_config_finds_its_model_from_its_own_folder_and_names_the_folders_searched() {
+    let dir = scratch("config-folder");
+    synthetic_dataset(&dir.join("data"), 3);
+    let models = dir.join("configs/models");
+    std::fs::create_dir_all(&models).unwrap();
+    let body: String = TINY_TPTF.lines().map(|l| format!("{}\n", &l[2..])).collect();
+    std::fs::write(models.join("tiny.yaml"), body).unwrap();
+    let cpu = dir.join("configs/cpu");
+    std::fs::create_dir_all(&cpu).unwrap();
+    let config = tiny_train_config(&dir, "by-name", "  name: tiny\n", 2, 1);
+    std::fs::rename(&config, cpu.join("by-name.yaml")).unwrap();
+    for arg in ["by-name.yaml", "./by-name.yaml"] {
+        run_ok(tptf().current_dir(&cpu).args(["train", "--quiet", "--config", arg]));
+    }
+    assert!(dir.join("runs/by-name/checkpoints/iter-000002.json").exists());
+    let text = std::fs::read_to_string(cpu.join("by-name.yaml")).unwrap();
+    std::fs::write(cpu.join("no-model.yaml"), text.replace("name: tiny", "name: tinier")).unwrap();
+    let searched = [
+        cpu.join("models/tinier.yaml").display().to_string(),
+        models.join("tinier.yaml").display().to_string(),
+    ];
+    refused(
+        "a model config that is nowhere",
+        &dir,
+        tptf().current_dir(&cpu).args(["train", "--quiet", "--config", "no-model.yaml"]),
+        &["no-model.yaml", "model.name", &searched[0], &searched[1]],
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_diverging_run_names_the_sample_of_its_non_finite_loss_and_keeps_its_checkpoint() {
+    let dir = scratch("non-finite-loss");
+    synthetic_dataset(&dir.join("data"), 3);
+    let config = tiny_train_config(&dir, "diverge", TINY_TPTF, 10, 1);
+    let text = std::fs::read_to_string(&config).unwrap();
+    std::fs::write(&config, text.replace("learning_rate: 1.0e-3", "learning_rate: 1.0e30"))
+        .unwrap();
+    let out = tptf().args(["train", "--quiet", "--config"]).arg(&config).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "a learning rate of 1e30 trained 10 iterations: {err}");
+    for name in [
+        "iteration 2, task block-insertion, episode",
+        "block-insertion-train/0000",
+        ".npz, step",
+        "loss is not finite",
+        "logits are not",
+    ] {
+        assert!(err.contains(name), "the error does not say {name:?}: {err}");
+    }
+    let run = dir.join("runs/diverge");
+    assert_eq!(tptf_core::checkpoint::complete(&run).unwrap(), vec![1], "the last good checkpoint");
     std::fs::remove_dir_all(&dir).unwrap();
 }

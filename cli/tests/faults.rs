@@ -285,3 +285,54 @@ fn an_evaluation_result_that_does_not_fit_on_disk_fails_naming_it_and_changes_no
     assert!(again.keys().eq(finished.keys()));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+#[ignore = "slow (simulator): make test-slow"]
+fn a_nan_in_a_workers_observation_is_an_error_naming_task_and_seed_and_scores_nothing() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = scratch("faults-nan-observation");
+    let run = smoke_run(&dir, 2);
+    std::fs::remove_dir_all(run.join("eval")).unwrap();
+    // A `python` that serves the real worker with one NaN depth pixel in seed 3's reset.
+    let python = std::env::var_os("TPTF_PYTHON")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| common::repo().join(".venv/bin/python"));
+    let inject = "import runpy, sys\n\
+        import ravens_sim.env as env\n\
+        reset = env.Environment.reset\n\
+        def poisoned(self, task, seed):\n    \
+            result = reset(self, task, seed)\n    \
+            if seed == 3:\n        \
+                result['obs']['depth'][2, 100, 200] = float('nan')\n    \
+            return result\n\
+        env.Environment.reset = poisoned\n\
+        sys.argv = ['ravens_sim'] + sys.argv[3:]\n\
+        runpy.run_module('ravens_sim', run_name='__main__')\n";
+    std::fs::write(dir.join("inject.py"), inject).unwrap();
+    let wrapper = dir.join("python");
+    let script = format!(
+        "#!/bin/sh\nexec '{}' -c \"$(cat '{}')\" \"$@\"\n",
+        python.display(),
+        dir.join("inject.py").display()
+    );
+    std::fs::write(&wrapper, script).unwrap();
+    std::fs::set_permissions(&wrapper, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let out = tptf()
+        .env("TPTF_PYTHON", &wrapper)
+        .args(["eval", "--quiet", "--workers", "1", "--run"])
+        .arg(&run)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "an evaluation on a NaN observation succeeded");
+    assert!(
+        stderr.contains("block-insertion seed 3"),
+        "the error does not name task and seed: {stderr}"
+    );
+    assert!(stderr.contains("depth holds 1 non-finite"), "the error does not say what: {stderr}");
+    let scored: Vec<_> = std::fs::read_dir(run.join("eval"))
+        .map(|d| d.map(|e| e.unwrap().file_name()).collect())
+        .unwrap_or_default();
+    assert!(scored.is_empty(), "the failed evaluation recorded {scored:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -22,6 +22,7 @@ use serde_json::{json, Value};
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
 use tch::Tensor;
+use tptf_core::checkpoint::CheckpointState;
 use tptf_core::testing::seeded;
 use tptf_core::Agent;
 use tptf_episode::{Episode, AGENT};
@@ -91,7 +92,27 @@ fn training_run(name: &str, model: &str) -> Value {
             let path = run.join("checkpoints").join(&file);
             let mut entry = json!({"sha256": sha256(&path)});
             if ext == "json" {
-                let mut state = common::json(&path);
+                // The marker's digests are those of its two files; without them it is the
+                // marker of the blessed format, byte for byte.
+                let text = std::fs::read_to_string(&path).unwrap();
+                let mut marker: CheckpointState = serde_json::from_str(&text).unwrap();
+                let names: Vec<&String> = marker.files.keys().collect();
+                let expected =
+                    [format!("iter-{it:06}.adam.safetensors"), format!("iter-{it:06}.safetensors")];
+                assert_eq!(names, expected.iter().collect::<Vec<_>>(), "{file}: digested files");
+                for (name, digest) in &marker.files {
+                    let digested = run.join("checkpoints").join(name);
+                    assert_eq!(digest.sha256, sha256(&digested), "{file}: digest of {name}");
+                    assert_eq!(digest.bytes, std::fs::metadata(&digested).unwrap().len());
+                }
+                marker.files.clear();
+                let unmarked = serde_json::to_string_pretty(&marker).unwrap() + "\n";
+                let digest: String = Sha256::digest(unmarked.as_bytes())
+                    .iter()
+                    .map(|b| format!("{b:02x}"))
+                    .collect();
+                entry = json!({"sha256": digest});
+                let mut state = serde_json::to_value(&marker).unwrap();
                 let obj = state.as_object_mut().unwrap();
                 entry["mean_losses"] =
                     json!([obj.remove("mean_pick_loss"), obj.remove("mean_place_loss")]);

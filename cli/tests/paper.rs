@@ -78,6 +78,7 @@ fn fake_run_with(
             steal_fraction: None,
             episodes,
             provenance: None,
+            weights: None,
         };
         let path = dir.join(format!("eval/iter-{it:06}.json"));
         write_atomic(&path, serde_json::to_string(&eval).unwrap().as_bytes()).unwrap();

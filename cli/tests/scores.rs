@@ -45,6 +45,7 @@ fn checkpoint(iteration: u64, rewards: &[f64]) -> CheckpointEval {
         steal_fraction: None,
         episodes,
         provenance: None,
+        weights: None,
     }
 }
 

@@ -222,11 +222,7 @@ impl Agent {
         let opt = self.optimizer.as_mut().ok_or_else(|| {
             CoreError::config("agent", "train_step needs an optimiser (Agent::with_optimizer)")
         })?;
-        let losses = train::train_batch_step(self.model.as_ref(), opt, &batch)?;
-        if !(losses.pick.is_finite() && losses.place.is_finite()) {
-            return Err(CoreError::NonFinite { pick: losses.pick, place: losses.place });
-        }
-        Ok(losses)
+        train::train_batch_step(self.model.as_ref(), opt, &batch)
     }
 
     /// Acts on a fused map (docs/benchmark.md §12.8): [`act_on_input`] with the map's input
@@ -355,7 +351,8 @@ impl Agent {
         checkpoint::save(paths, self.model.var_store(), opt, state)
     }
 
-    /// Restores the weights and the optimiser from a complete checkpoint; returns its state.
+    /// Restores the weights and the optimiser from a complete checkpoint, each file checked
+    /// against its marker's digest ([`checkpoint::load`]); returns its state.
     pub fn load_checkpoint(
         &mut self,
         paths: &CheckpointPaths,
@@ -367,8 +364,13 @@ impl Agent {
         checkpoint::load(paths, self.model.var_store_mut(), opt)
     }
 
-    /// Loads only the weights of a checkpoint (for acting).
-    pub fn load_weights(&mut self, paths: &CheckpointPaths) -> Result<(), CoreError> {
-        checkpoint::load_weights(self.model.var_store_mut(), &paths.weights)
+    /// Loads only the weights of a complete checkpoint (for acting), checked against the
+    /// digest its marker records ([`checkpoint::load_weights_verified`]); returns that
+    /// digest and whether the check was made.
+    pub fn load_weights(
+        &mut self,
+        paths: &CheckpointPaths,
+    ) -> Result<(Option<checkpoint::FileDigest>, checkpoint::Verification), CoreError> {
+        checkpoint::load_weights_verified(paths, self.model.var_store_mut())
     }
 }

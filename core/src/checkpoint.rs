@@ -6,7 +6,11 @@
 //! * `iter-NNNNNN.safetensors`: the model's weights;
 //! * `iter-NNNNNN.adam.safetensors`: Adam's moments and step count ([`crate::optim`]);
 //! * `iter-NNNNNN.json`: [`CheckpointState`], written last, so that its presence marks a
-//!   complete checkpoint.
+//!   complete checkpoint. It records the size and SHA-256 of the two files it completes
+//!   ([`FileDigest`]); [`load`] and [`load_weights_verified`] check them before reading the
+//!   tensors and refuse a file that differs (a flipped bit, a truncated or half-synced copy),
+//!   naming it. A marker written before digests existed records none: such a checkpoint
+//!   loads as before, reported as [`Verification::Unrecorded`] for the caller to warn about.
 //!
 //! Every file is written atomically ([`tptf_episode::atomic`]). On CPU, a run resumed from a
 //! checkpoint writes bit-identical later checkpoints: all sampling randomness is the
@@ -16,8 +20,51 @@ use crate::optim::Adam;
 use crate::rng::Rng;
 use crate::CoreError;
 use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use std::collections::BTreeMap;
+use std::io::Read;
 use std::path::{Path, PathBuf};
 use tch::nn;
+
+/// Size and SHA-256 of one file of a checkpoint, as its marker records them.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FileDigest {
+    /// Size in bytes.
+    pub bytes: u64,
+    /// SHA-256 of the contents, lower-case hex.
+    pub sha256: String,
+}
+
+impl FileDigest {
+    /// Reads `path` and digests it; errors name the file.
+    pub fn of_file(path: &Path) -> Result<Self, CoreError> {
+        let io = |source| CoreError::Io { path: path.into(), source };
+        let mut file = std::fs::File::open(path).map_err(io)?;
+        let mut hasher = Sha256::new();
+        let mut buffer = vec![0u8; 1 << 20];
+        let mut bytes = 0u64;
+        loop {
+            let n = file.read(&mut buffer).map_err(io)?;
+            if n == 0 {
+                break;
+            }
+            hasher.update(&buffer[..n]);
+            bytes += n as u64;
+        }
+        let sha256 = hasher.finalize().iter().map(|b| format!("{b:02x}")).collect();
+        Ok(Self { bytes, sha256 })
+    }
+}
+
+/// Whether a loaded checkpoint file was checked against its marker.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Verification {
+    /// The file's size and SHA-256 are those its marker records.
+    Verified,
+    /// The marker predates digests: the file was loaded unchecked.
+    Unrecorded,
+}
 
 /// The JSON half of a checkpoint.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -36,6 +83,17 @@ pub struct CheckpointState {
     pub mean_pick_loss: f64,
     /// Mean place loss since the previous checkpoint.
     pub mean_place_loss: f64,
+    /// Size and SHA-256 of the weights and Adam files, by file name. [`save`] fills it in
+    /// (whatever the caller's state holds); empty in markers written before digests.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub files: BTreeMap<String, FileDigest>,
+}
+
+impl CheckpointState {
+    /// The digest the marker records for `file` (one of its checkpoint's files), if any.
+    pub fn digest_of(&self, file: &Path) -> Option<&FileDigest> {
+        self.files.get(&file_key(file))
+    }
 }
 
 /// Paths of one checkpoint's three files.
@@ -119,7 +177,47 @@ pub fn load_weights(vs: &mut nn::VarStore, path: &Path) -> Result<(), CoreError>
     vs.load(path).map_err(|source| CoreError::Checkpoint { path: path.into(), source })
 }
 
-/// Writes a complete checkpoint: weights, Adam's state, then the JSON marker.
+/// The name a marker records a file under (its file name).
+fn file_key(path: &Path) -> String {
+    path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
+}
+
+/// Checks `file` against the digest `state` (read from `marker`) records for it.
+pub fn verify_file(
+    state: &CheckpointState,
+    marker: &Path,
+    file: &Path,
+) -> Result<Verification, CoreError> {
+    if state.files.is_empty() {
+        return Ok(Verification::Unrecorded);
+    }
+    let key = file_key(file);
+    let Some(expected) = state.files.get(&key) else {
+        return Err(CoreError::CheckpointContent {
+            path: marker.into(),
+            message: format!("records no digest for {key}"),
+        });
+    };
+    let found = FileDigest::of_file(file)?;
+    if &found != expected {
+        return Err(CoreError::CheckpointContent {
+            path: file.into(),
+            message: format!(
+                "{} bytes with SHA-256 {}, but its marker {} records {} bytes with SHA-256 {}: \
+                 the file is corrupt or not the one this checkpoint wrote",
+                found.bytes,
+                found.sha256,
+                marker.display(),
+                expected.bytes,
+                expected.sha256
+            ),
+        });
+    }
+    Ok(Verification::Verified)
+}
+
+/// Writes a complete checkpoint: weights, Adam's state, then the JSON marker with both
+/// files' digests ([`CheckpointState::files`]).
 pub fn save(
     paths: &CheckpointPaths,
     vs: &nn::VarStore,
@@ -129,7 +227,12 @@ pub fn save(
     let written = (|| {
         save_weights(vs, &paths.weights)?;
         adam.save(&paths.adam)?;
-        let json = serde_json::to_string_pretty(state).map_err(|e| {
+        let mut state = state.clone();
+        state.files = BTreeMap::new();
+        for file in [&paths.weights, &paths.adam] {
+            state.files.insert(file_key(file), FileDigest::of_file(file)?);
+        }
+        let json = serde_json::to_string_pretty(&state).map_err(|e| {
             CoreError::CheckpointContent { path: paths.state.clone(), message: e.to_string() }
         })? + "\n";
         tptf_episode::write_atomic(&paths.state, json.as_bytes())?;
@@ -143,14 +246,31 @@ pub fn save(
     written
 }
 
-/// Loads a complete checkpoint into `vs` and `adam`; returns its JSON state.
+/// Loads a complete checkpoint into `vs` and `adam`, each file checked against its marker
+/// first ([`verify_file`]); returns its JSON state (whose empty [`CheckpointState::files`]
+/// says the files were not checked).
 pub fn load(
     paths: &CheckpointPaths,
     vs: &mut nn::VarStore,
     adam: &mut Adam,
 ) -> Result<CheckpointState, CoreError> {
     let state = read_state(&paths.state)?;
+    verify_file(&state, &paths.state, &paths.weights)?;
+    verify_file(&state, &paths.state, &paths.adam)?;
     load_weights(vs, &paths.weights)?;
     adam.load(&paths.adam)?;
     Ok(state)
+}
+
+/// Loads only the weights of a complete checkpoint into `vs` (for acting), checked against
+/// the marker first; returns the marker's digest of them (`None` for a marker without
+/// digests) and whether they were verified.
+pub fn load_weights_verified(
+    paths: &CheckpointPaths,
+    vs: &mut nn::VarStore,
+) -> Result<(Option<FileDigest>, Verification), CoreError> {
+    let state = read_state(&paths.state)?;
+    let verification = verify_file(&state, &paths.state, &paths.weights)?;
+    load_weights(vs, &paths.weights)?;
+    Ok((state.digest_of(&paths.weights).cloned(), verification))
 }

@@ -70,13 +70,19 @@ pub enum CoreError {
         /// What is wrong, naming the entry or field.
         message: String,
     },
-    /// A training step produced a loss that is not finite.
-    #[error("loss is not finite (pick {pick}, place {place})")]
+    /// A training step produced a loss that is not finite; no update was made.
+    #[error(
+        "loss is not finite (pick {pick}, place {place}) on sample {sample} of the batch: {cause}"
+    )]
     NonFinite {
-        /// Pick loss.
+        /// Pick loss of the sample.
         pick: f64,
-        /// Place loss.
+        /// Place loss of the sample.
         place: f64,
+        /// Index of the sample in the batch.
+        sample: usize,
+        /// Where the non-finite value first appears.
+        cause: NonFiniteCause,
     },
     /// Reading or writing the benchmark's data failed.
     #[error(transparent)]
@@ -90,6 +96,27 @@ pub enum CoreError {
     /// A libtorch operation failed.
     #[error(transparent)]
     Torch(#[from] tch::TchError),
+}
+
+/// Where a non-finite training loss comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NonFiniteCause {
+    /// The sample's input tensor holds a NaN or an infinity.
+    Input,
+    /// The input is finite, the model's logits are not (diverged or overflowing weights).
+    Logits,
+    /// Input and logits are finite, the cross-entropy is not.
+    Loss,
+}
+
+impl std::fmt::Display for NonFiniteCause {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            NonFiniteCause::Input => "its input holds non-finite values",
+            NonFiniteCause::Logits => "its input is finite, the model's logits are not",
+            NonFiniteCause::Loss => "its input and logits are finite, the loss is not",
+        })
+    }
 }
 
 impl CoreError {

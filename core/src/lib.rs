@@ -48,4 +48,4 @@ pub mod thesis;
 pub mod train;
 
 pub use agent::Agent;
-pub use error::CoreError;
+pub use error::{CoreError, NonFiniteCause};

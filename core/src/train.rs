@@ -10,7 +10,7 @@ use crate::decode::Labels;
 use crate::loss::{cross_entropy, flat_index};
 use crate::model::{Logits, PickPlaceModel};
 use crate::optim::Adam;
-use crate::CoreError;
+use crate::{CoreError, NonFiniteCause};
 use tch::nn;
 use tch::Tensor;
 
@@ -59,22 +59,54 @@ pub fn logit_losses(logits: &Logits, labels: &Labels) -> Result<(Tensor, Tensor)
     Ok((pick, place))
 }
 
-/// One Adam step on one labelled observation.
+/// True when every element of `t` is finite.
+fn all_finite(t: &Tensor) -> bool {
+    t.isfinite().all().int64_value(&[]) != 0
+}
+
+/// The differentiable losses of sample `index` of a batch and their values, or, when a loss
+/// is not finite, [`CoreError::NonFinite`] saying whether the input, the logits or only the
+/// loss holds the first non-finite value (checked before any gradient is taken).
+fn checked_losses(
+    model: &dyn PickPlaceModel,
+    obs: &Tensor,
+    labels: &Labels,
+    index: usize,
+) -> Result<(Tensor, Tensor, StepLosses), CoreError> {
+    let logits = model.forward_t(obs, Some(labels.pick), true)?;
+    let (pick, place) = logit_losses(&logits, labels)?;
+    let values = StepLosses { pick: pick.double_value(&[]), place: place.double_value(&[]) };
+    if values.pick.is_finite() && values.place.is_finite() {
+        return Ok((pick, place, values));
+    }
+    let cause = if !all_finite(obs) {
+        NonFiniteCause::Input
+    } else if !(all_finite(&logits.pick) && all_finite(&logits.place)) {
+        NonFiniteCause::Logits
+    } else {
+        NonFiniteCause::Loss
+    };
+    Err(CoreError::NonFinite { pick: values.pick, place: values.place, sample: index, cause })
+}
+
+/// One Adam step on one labelled observation; a non-finite loss is an error
+/// ([`CoreError::NonFinite`]) and leaves the weights and Adam's state as they were.
 pub fn train_step(
     model: &dyn PickPlaceModel,
     opt: &mut Adam,
     obs: &Tensor,
     labels: &Labels,
 ) -> Result<StepLosses, CoreError> {
-    let (pick, place) = losses(model, obs, labels, true)?;
+    let (pick, place, values) = checked_losses(model, obs, labels, 0)?;
     opt.backward_step(&(&pick + &place));
-    Ok(StepLosses { pick: pick.double_value(&[]), place: place.double_value(&[]) })
+    Ok(values)
 }
 
 /// One Adam step on the mean loss of a batch of labelled observations: each sample's forward
 /// and backward pass in turn, `(pick + place) / B` accumulating into the gradients, then one
 /// update (the gradient of the mean; the models take one observation, so the batch is not one
-/// tensor). A batch of one is exactly [`train_step`]. Returns the mean losses.
+/// tensor). A batch of one is exactly [`train_step`]. Returns the mean losses; a sample
+/// whose loss is not finite is an error naming its index, and no update is made.
 pub fn train_batch_step(
     model: &dyn PickPlaceModel,
     opt: &mut Adam,
@@ -87,11 +119,11 @@ pub fn train_batch_step(
             let n = batch.len() as f64;
             opt.zero_grad();
             let mut mean = StepLosses { pick: 0.0, place: 0.0 };
-            for (obs, labels) in batch {
-                let (pick, place) = losses(model, obs, labels, true)?;
+            for (index, (obs, labels)) in batch.iter().enumerate() {
+                let (pick, place, values) = checked_losses(model, obs, labels, index)?;
                 ((&pick + &place) / n).backward();
-                mean.pick += pick.double_value(&[]) / n;
-                mean.place += place.double_value(&[]) / n;
+                mean.pick += values.pick / n;
+                mean.place += values.place / n;
             }
             opt.update();
             Ok(mean)

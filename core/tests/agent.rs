@@ -211,3 +211,95 @@ fn gradient_norms_are_per_block_and_per_loss() {
     let expect = (x.iter().map(|v| v * v.exp()).sum::<f64>() / z - x[31]).abs();
     assert!((norms["pick"].pick - expect).abs() < 1e-5, "{norms:?} against {expect}");
 }
+
+/// A one-parameter model: both logit maps are `w` times the first height channel.
+#[derive(Debug)]
+struct Scaled {
+    vs: tch::nn::VarStore,
+    w: tch::Tensor,
+}
+
+impl Scaled {
+    fn new(w: f64) -> Self {
+        let vs = tch::nn::VarStore::new(tch::Device::Cpu);
+        let w = vs.root().var("w", &[1], tch::nn::Init::Const(w));
+        Self { vs, w }
+    }
+}
+
+impl tptf_core::model::ForwardCounts for Scaled {
+    fn forward_counts(
+        &self,
+        _: tptf_core::complexity::Convention,
+        _: i64,
+        _: i64,
+    ) -> tptf_core::complexity::Counts {
+        tptf_core::complexity::Counts { macs: 0.0, flops: 0.0 }
+    }
+}
+
+impl tptf_core::model::PickPlaceModel for Scaled {
+    fn name(&self) -> &str {
+        "scaled"
+    }
+    fn var_store(&self) -> &tch::nn::VarStore {
+        &self.vs
+    }
+    fn var_store_mut(&mut self) -> &mut tch::nn::VarStore {
+        &mut self.vs
+    }
+    fn n_rotations(&self) -> i64 {
+        2
+    }
+    fn forward_t(
+        &self,
+        obs: &tch::Tensor,
+        pick: Option<tptf_episode::Pixel>,
+        _train: bool,
+    ) -> Result<tptf_core::model::Logits, tptf_core::CoreError> {
+        let map = obs.get(3).unsqueeze(0) * &self.w;
+        Ok(tptf_core::model::Logits {
+            place: map.repeat([2, 1, 1]),
+            pick: map,
+            pick_pixel: pick.unwrap_or(tptf_episode::Pixel::new(0, 0)),
+        })
+    }
+}
+
+#[test]
+fn a_non_finite_loss_names_its_sample_and_cause_and_updates_nothing() {
+    use tptf_core::augment::Sample;
+    use tptf_core::decode::Labels;
+    use tptf_core::{Agent, CoreError, NonFiniteCause};
+    use tptf_episode::{Pixel, AGENT};
+    let sample = |height: f32| {
+        let mut map = Heightmap::zeros(8, 4);
+        map.height[5] = height;
+        Sample {
+            map,
+            labels: Labels { pick: Pixel::new(1, 1), place: Pixel::new(2, 3), rotation: 1 },
+        }
+    };
+    let weight =
+        |agent: &Agent| agent.model().var_store().root().get("w").unwrap().double_value(&[0]);
+    let cases = [
+        (1.0, vec![sample(0.1), sample(f32::NAN)], 1, NonFiniteCause::Input),
+        (f64::INFINITY, vec![sample(0.0)], 0, NonFiniteCause::Logits),
+    ];
+    for (w, batch, at, expected) in cases {
+        let mut agent = Agent::new(Box::new(Scaled::new(w)), AGENT).with_optimizer(0.1);
+        match agent.train_batch(&batch) {
+            Err(CoreError::NonFinite { sample, cause, .. }) => {
+                assert_eq!((sample, cause), (at, expected), "w = {w}");
+            }
+            other => panic!("w = {w}: expected a non-finite loss, got {other:?}"),
+        }
+        assert_eq!(weight(&agent), w, "the failed step made no update");
+        let err = agent.train_batch(&batch).unwrap_err().to_string();
+        assert!(err.contains(&format!("sample {at} of the batch: {expected}")), "{err}");
+    }
+    // a finite batch still trains
+    let mut agent = Agent::new(Box::new(Scaled::new(1.0)), AGENT).with_optimizer(0.1);
+    assert!(agent.train_batch(&[sample(0.1)]).unwrap().pick.is_finite());
+    assert_ne!(weight(&agent), 1.0);
+}

@@ -185,6 +185,7 @@ impl Episode {
                 ));
             }
             step.map.check().map_err(|m| dataset_error(path, format!("steps[{k}].map.{m}")))?;
+            check_values(step).map_err(|m| dataset_error(path, format!("steps[{k}].{m}")))?;
             match (&step.action, k == last) {
                 (None, false) => return err(format!("steps[{k}].action: missing before the end")),
                 (Some(_), true) => {
@@ -217,6 +218,11 @@ impl Episode {
                 }
                 _ => {}
             }
+        }
+        if self.steps[0].reward != 0.0 || self.steps[0].info.is_some() {
+            return err(
+                "steps[0]: the first entry has no previous action (reward 0, no info)".into()
+            );
         }
         Ok(())
     }
@@ -406,8 +412,74 @@ impl Episode {
                 raw,
             });
         }
-        Ok(Self { task: meta.task, split: meta.split, seed: meta.seed, rows, cols, steps })
+        let episode =
+            Self { task: meta.task, split: meta.split, seed: meta.seed, rows, cols, steps };
+        episode.validate(path)?;
+        let total = episode.total_reward();
+        if (total - meta.total_reward).abs() > 1e-9 {
+            return Err(err(format!(
+                "meta.npy: total_reward {} but the rewards sum to {total}",
+                meta.total_reward
+            )));
+        }
+        Ok(episode)
     }
+}
+
+/// Rounding allowed beyond a step reward's `[-1, 1]`: a reward is the change of the episode's
+/// progress, which lies in `[0, 1]` (docs/benchmark.md §7.3), so it may be negative.
+pub const REWARD_SLACK: f64 = 1e-9;
+
+/// Largest deviation of a quaternion's norm from 1 that counts as a unit quaternion.
+pub const UNIT_QUATERNION_TOLERANCE: f64 = 1e-6;
+
+/// Checks the values of one entry (docs/benchmark.md §10.1): heights finite and within the
+/// agent workspace's height span `[0, z1 − z0]` (the fusion drops points outside it), the
+/// action's poses finite with unit quaternions and positions inside [`AGENT`]'s bounds, the
+/// reward finite and in `[-1, 1]` ([`REWARD_SLACK`]). Colours are `u8`, in range by their type. The error names
+/// the field and, for a map, the first offending pixel.
+fn check_values(step: &Step) -> Result<(), String> {
+    let span = (AGENT.z[1] - AGENT.z[0]) as f32;
+    if let Some((i, h)) = step
+        .map
+        .height
+        .iter()
+        .enumerate()
+        .find(|(_, h)| !(h.is_finite() && (0.0..=span).contains(*h)))
+    {
+        return Err(format!(
+            "map.height: {h} at pixel (row {}, col {}); heights are metres above the workspace \
+             floor, finite and in [0, {span}]",
+            i / step.map.cols,
+            i % step.map.cols
+        ));
+    }
+    if !(step.reward.is_finite() && step.reward.abs() <= 1.0 + REWARD_SLACK) {
+        return Err(format!("reward: {}; a step's reward is finite and in [-1, 1]", step.reward));
+    }
+    let Some(action) = &step.action else { return Ok(()) };
+    for (name, pose) in [("pose0", &action.pose0), ("pose1", &action.pose1)] {
+        let q = pose.orientation;
+        if q.iter().any(|v| !v.is_finite()) {
+            return Err(format!("action.{name}.orientation: {q:?} is not finite"));
+        }
+        let norm = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if (norm - 1.0).abs() > UNIT_QUATERNION_TOLERANCE {
+            return Err(format!(
+                "action.{name}.orientation: {q:?} has norm {norm}, not a unit quaternion"
+            ));
+        }
+        let bounds = [("x", AGENT.x), ("y", AGENT.y), ("z", AGENT.z)];
+        for ((axis, [lo, hi]), v) in bounds.into_iter().zip(pose.position) {
+            if !(v.is_finite() && (lo..=hi).contains(&v)) {
+                return Err(format!(
+                    "action.{name}.position: {axis} = {v} m is outside the workspace \
+                     [{lo}, {hi}] (docs/benchmark.md §1)"
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The 14 numbers of an action row.

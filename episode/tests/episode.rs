@@ -48,10 +48,12 @@ fn episode(seed: u64, t: usize, rows: usize, cols: usize) -> Episode {
                     rows,
                     cols,
                     color: (0..rows * cols * 3).map(|i| ((i * 7 + k * 13) % 256) as u8).collect(),
-                    height: (0..rows * cols).map(|i| (i as f32) * 1e-3 + k as f32 * 0.5).collect(),
+                    height: (0..rows * cols)
+                        .map(|i| ((i * 7 + k * 13) % 250) as f32 * 1e-3)
+                        .collect(),
                 },
                 action: (k < t).then(|| action(k)),
-                reward: if k == t { 1.0 } else { 0.0 },
+                reward: if k == t && k > 0 { 1.0 } else { 0.0 },
                 info,
                 raw: None,
             }
@@ -119,7 +121,7 @@ assert h.dtype == np.float32 and h.shape == (3, 6, 3), (h.dtype, h.shape)
 assert a.dtype == np.float64 and a.shape == (3, 14), (a.dtype, a.shape)
 assert r.dtype == np.float64 and r.shape == (3,), (r.dtype, r.shape)
 assert c[1, 0, 0, 0] == 13 and c[0, 0, 1, 2] == (5 * 7) % 256
-assert abs(h[2, 5, 2] - (17e-3 + 1.0)) < 1e-6
+assert abs(h[2, 5, 2] - 145e-3) < 1e-6
 assert np.isnan(a[2]).all() and not np.isnan(a[:2]).any()
 assert abs(a[1, 0] - 0.31) < 1e-12 and a[0, 6] == 1.0
 assert list(r) == [0.0, 0.0, 1.0]
@@ -178,7 +180,7 @@ fn corrupt_and_truncated_files_give_errors_naming_the_file() {
 }
 
 #[test]
-fn a_missing_or_malformed_member_is_named() {
+fn a_missing_malformed_or_out_of_range_member_is_named() {
     let python = python();
     let dir = scratch("member");
     let path = dir.join("000000.npz");
@@ -193,6 +195,10 @@ b = dict(d); b['height'] = d['height'].astype(np.float64)
 np.savez_compressed(sys.argv[2] + '/f8_height.npz', **b)
 c = dict(d); c['action'] = d['action'][:1]
 np.savez_compressed(sys.argv[2] + '/short_action.npz', **c)
+e = dict(d); e['height'] = d['height'].copy(); e['height'][1, 2, 1] = np.nan
+np.savez_compressed(sys.argv[2] + '/nan_height.npz', **e)
+f = dict(d); f['action'] = d['action'].copy(); f['action'][0, 0] = 5.0
+np.savez_compressed(sys.argv[2] + '/far_pick.npz', **f)
 "#;
     let status = Command::new(&python).arg("-c").arg(script).arg(&path).arg(&dir).status().unwrap();
     assert!(status.success());
@@ -201,6 +207,14 @@ np.savez_compressed(sys.argv[2] + '/short_action.npz', **c)
     {
         let err = Episode::read_npz(&dir.join(format!("{file}.npz"))).unwrap_err().to_string();
         assert!(err.contains(&format!("{file}.npz")) && err.contains(member), "{err}");
+    }
+    // values are checked where they are read, naming the file, the step and the field
+    for (file, field) in [
+        ("nan_height", "steps[1].map.height: NaN at pixel (row 2, col 1)"),
+        ("far_pick", "steps[0].action.pose0.position: x = 5 m is outside the workspace"),
+    ] {
+        let err = Episode::read_npz(&dir.join(format!("{file}.npz"))).unwrap_err().to_string();
+        assert!(err.contains(&format!("{file}.npz")) && err.contains(field), "{err}");
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -244,6 +258,28 @@ fn writes_are_atomic_and_invalid_episodes_write_nothing() {
     ep.steps[1].raw = Some(RawImages { color: vec![], depth: vec![] });
     check(ep, "steps[1].raw");
     check(Episode { steps: vec![], ..episode(10, 0, 8, 4) }, "steps");
+    // values (docs/benchmark.md §10.1): the field and, in a map, the pixel
+    let mut ep = episode(10, 2, 8, 4);
+    ep.steps[1].map.height[9] = f32::NAN;
+    check(ep, "steps[1].map.height: NaN at pixel (row 2, col 1)");
+    let mut ep = episode(10, 2, 8, 4);
+    ep.steps[0].map.height[0] = 0.5;
+    check(ep, "steps[0].map.height: 0.5 at pixel (row 0, col 0)");
+    let mut ep = episode(10, 2, 8, 4);
+    ep.steps[1].action.as_mut().unwrap().pose0.position[0] = 5.0;
+    check(ep, "steps[1].action.pose0.position: x = 5 m is outside the workspace [0.25, 0.75]");
+    let mut ep = episode(10, 2, 8, 4);
+    ep.steps[0].action.as_mut().unwrap().pose1.position[2] = f64::INFINITY;
+    check(ep, "steps[0].action.pose1.position: z = inf m");
+    let mut ep = episode(10, 2, 8, 4);
+    ep.steps[1].action.as_mut().unwrap().pose1.orientation = [0.0, 0.0, 0.0, 2.0];
+    check(ep, "steps[1].action.pose1.orientation: [0.0, 0.0, 0.0, 2.0] has norm 2");
+    let mut ep = episode(10, 2, 8, 4);
+    ep.steps[2].reward = 1.5;
+    check(ep, "steps[2].reward: 1.5");
+    let mut ep = episode(10, 2, 8, 4);
+    ep.steps[0].reward = 0.25;
+    check(ep, "steps[0]: the first entry has no previous action");
 
     // an I/O failure (the parent "directory" is a file) leaves nothing behind either
     std::fs::write(dir.join("a-file"), b"not a directory").unwrap();

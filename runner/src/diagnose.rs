@@ -209,8 +209,8 @@ pub fn replay(
         bail!("{}: replay takes a single-task run", run.display());
     }
     let task = cfg.tasks().remove(0);
-    let iteration = crate::viz::checkpoint_at(run, iteration)?;
-    let mut agent = crate::viz::load_agent(&cfg, run, iteration)?;
+    let iteration = crate::checkpoints::checkpoint_at(run, iteration)?;
+    let mut agent = crate::checkpoints::load_agent(&cfg, run, iteration)?;
     // The demonstrations it trained on, from the checkpoint's state (no optimiser needed).
     let state = checkpoint::read_state(&CheckpointPaths::new(run, iteration).state)?;
     let mut own = state.demos.clone();

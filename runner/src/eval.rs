@@ -398,13 +398,18 @@ impl Evaluator<'_> {
         it: u64,
         out: &Path,
     ) -> Result<CheckpointEval> {
-        if let Some(done) = read_eval(out)?
-            .filter(|e| e.episodes.iter().map(|r| r.seed).collect::<Vec<_>>() == seeds)
-        {
+        // A finished evaluation is kept if it scored these seeds on these weights (the digest
+        // its file names against the one the checkpoint's marker records, where both have one).
+        let paths = CheckpointPaths::new(&self.cfg.run_dir(), it);
+        let recorded = checkpoint::read_state(&paths.state)?.digest_of(&paths.weights).cloned();
+        if let Some(done) = read_eval(out)?.filter(|e| {
+            e.episodes.iter().map(|r| r.seed).collect::<Vec<_>>() == seeds
+                && (e.weights.is_none() || recorded.is_none() || e.weights == recorded)
+        }) {
             self.bar.inc(seeds.len() as u64);
             return Ok(done);
         }
-        self.agent.load_weights(&CheckpointPaths::new(&self.cfg.run_dir(), it))?;
+        let weights = crate::checkpoints::load_weights(&mut self.agent, &self.cfg.run_dir(), it)?;
         let started = Instant::now();
         let mut steal = StealMeter::start();
         let bar = &self.bar;
@@ -430,6 +435,7 @@ impl Evaluator<'_> {
             steal_fraction: steal.lap(),
             episodes,
             provenance: Some(eval_provenance(self.cfg)?),
+            weights,
         };
         write_atomic(out, (serde_json::to_string_pretty(&eval)? + "\n").as_bytes())?;
         Ok(eval)

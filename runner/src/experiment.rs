@@ -304,6 +304,9 @@ impl ExperimentConfig {
         if d.train_episodes == 0 {
             field("data.train_episodes", "must be >= 1".into())?;
         }
+        if d.test_episodes == 0 {
+            field("data.test_episodes", "must be >= 1 (the evaluation's episodes)".into())?;
+        }
         if t.n_demos == 0 || t.n_demos > d.train_episodes {
             field(
                 "train.n_demos",
@@ -354,7 +357,12 @@ impl ExperimentConfig {
             std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
         let value: serde_yaml::Value =
             serde_yaml::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
-        let dir = path.parent().unwrap_or(Path::new("."));
+        // Model references resolve from the file's own folder, whatever the working directory
+        // (`configs/cpu/quickstart.yaml` finds `configs/models/` from inside `configs/cpu/`).
+        let canonical = path
+            .canonicalize()
+            .with_context(|| format!("resolving the folder of {}", path.display()))?;
+        let dir = canonical.parent().unwrap_or(Path::new("/"));
         Self::from_value(value, dir, &path.display().to_string())
     }
 
@@ -489,15 +497,14 @@ fn resolve_model(dir: &Path, model: &mut serde_yaml::Value) -> Result<()> {
     if fields.contains_key("kind") {
         bail!("`model` has both `name` and `kind`: the kind comes from models/{name}.yaml");
     }
-    let file = dir
-        .ancestors()
-        .map(|d| d.join("models").join(format!("{name}.yaml")))
-        .find(|f| f.is_file())
-        .with_context(|| {
-            format!("`model.name`: no models/{name}.yaml in {} or any parent", dir.display())
-        })?;
+    let candidates: Vec<PathBuf> =
+        dir.ancestors().map(|d| d.join("models").join(format!("{name}.yaml"))).collect();
+    let file = candidates.iter().find(|f| f.is_file()).with_context(|| {
+        let searched: Vec<String> = candidates.iter().map(|f| f.display().to_string()).collect();
+        format!("`model.name`: no models/{name}.yaml; searched {}", searched.join(", "))
+    })?;
     let text =
-        std::fs::read_to_string(&file).with_context(|| format!("reading {}", file.display()))?;
+        std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;
     let mut base: serde_yaml::Value =
         serde_yaml::from_str(&text).with_context(|| format!("parsing {}", file.display()))?;
     merge(&mut base, std::mem::take(model));

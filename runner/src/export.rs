@@ -2,11 +2,14 @@
 //! the grid's collect): what is committed under `results/`.
 
 use crate::error::{Context, Result};
+use std::collections::BTreeMap;
 use std::path::Path;
+use tptf_core::checkpoint::{self, CheckpointPaths};
 use tptf_episode::write_atomic;
 
 /// Copies the small outputs of a run directory into `dir`: `run.json` (stages, summary and
-/// provenance of the `tptf run` call), `config.yaml`, `loss.csv`, `eval/*.json` (and a
+/// provenance of the `tptf run` call), `config.yaml`, `loss.csv`, `checkpoints.json` (the
+/// checkpoint files' digests, [`write_checkpoint_digests`]), `eval/*.json` (and a
 /// multi-task run's `eval/<task>/*.json` and curves) and the curves (`curves.svg`, and
 /// `curves.png` where the run has one). A loss log without provenance comments (written before
 /// training recorded them) gets one naming `run.json` and its commit. `dir` is replaced as a
@@ -36,11 +39,26 @@ fn export_into(run_dir: &Path, dir: &Path) -> Result<()> {
         losses.splice(0..0, line.into_bytes());
     }
     write_atomic(&dir.join("loss.csv"), &losses)?;
+    write_checkpoint_digests(run_dir, dir)?;
     let eval_dir = run_dir.join("eval");
     copy_eval_files(&eval_dir, &dir.join("eval"))?;
     write_atomic(&dir.join("curves.svg"), &read(&eval_dir.join("curves.svg"))?)?;
     // Runs evaluated before figures had a PNG have only the SVG.
     copy_if_present(&eval_dir, dir, "curves.png")
+}
+
+/// Writes `dir/checkpoints.json`: per complete checkpoint of the run (by iteration), the
+/// size and SHA-256 of each file as its marker records them, so that the exported scores
+/// (whose evaluation files name the weights they scored) can be traced to, and checked
+/// against, the exact checkpoint files. Markers without digests give empty entries.
+fn write_checkpoint_digests(run_dir: &Path, dir: &Path) -> Result<()> {
+    let mut digests = BTreeMap::new();
+    for it in checkpoint::complete(run_dir)? {
+        let state = checkpoint::read_state(&CheckpointPaths::new(run_dir, it).state)?;
+        digests.insert(format!("{it}"), state.files);
+    }
+    let json = serde_json::to_string_pretty(&digests)? + "\n";
+    Ok(write_atomic(&dir.join("checkpoints.json"), json.as_bytes())?)
 }
 
 /// Copies `from/file` into `to/file`, where it exists.

@@ -5,6 +5,7 @@
 //! * [`demos`]: oracle demonstrations collected into datasets, resumably;
 //! * [`train`]: training and resuming a run (schedule, checkpoints, the multi-task sampler's
 //!   state), writing the [`loss_log`];
+//! * [`checkpoints`]: which checkpoint, its weights loaded and checked against their digests;
 //! * [`eval`]: scoring a run's checkpoints on test seeds over a pool of simulator workers;
 //! * [`diagnose`]: checks that tell a bug from a schedule (sampler, oracle, replay);
 //! * [`probe`]: a checkpoint's pick and place errors on held-out train-split episodes;
@@ -33,6 +34,7 @@
 //! ```
 
 pub mod bench;
+pub mod checkpoints;
 pub mod complexity;
 pub mod config;
 pub mod demos;

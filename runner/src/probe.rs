@@ -21,7 +21,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 use tptf_core::agent::{GradNorms, Probe};
 use tptf_core::augment::Sample;
-use tptf_core::checkpoint::{self, CheckpointPaths};
+use tptf_core::checkpoint;
 use tptf_core::decode::Labels;
 use tptf_core::Agent;
 use tptf_episode::{write_atomic, Dataset, Split, AGENT};
@@ -208,7 +208,7 @@ pub fn probe(
             results.push((it, done.means));
             continue;
         }
-        agent.load_weights(&CheckpointPaths::new(&run_dir, it))?;
+        crate::checkpoints::load_weights(&mut agent, &run_dir, it)?;
         let started = Instant::now();
         let mut steps = Vec::with_capacity(samples.len());
         for (seed, step, sample) in &samples {

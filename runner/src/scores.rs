@@ -121,4 +121,9 @@ pub struct CheckpointEval {
     /// Where and how this checkpoint was evaluated (absent in files of older versions).
     #[serde(default)]
     pub provenance: Option<Provenance>,
+    /// Size and SHA-256 of the weights file scored, as its checkpoint's marker records and
+    /// the load verified them: the exact weights the score came from (absent in files of
+    /// older versions and for checkpoints written before digests).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub weights: Option<tptf_core::checkpoint::FileDigest>,
 }

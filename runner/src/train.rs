@@ -15,7 +15,7 @@
 //!
 //! Each call appends to the run's loss log ([`crate::loss_log`]).
 
-use crate::error::{bail, Context, Result};
+use crate::error::{bail, Context, Result, RunError};
 use crate::experiment::ExperimentConfig;
 use crate::loss_log::{open_loss_log, steal_comment, LOSS_HEADER, MULTI_TASK_LOSS_HEADER};
 use crate::provenance::StealMeter;
@@ -150,13 +150,19 @@ pub fn train(cfg: &ExperimentConfig, until: Option<u64>, quiet: bool) -> Result<
         // Finished: nothing to train, and the loss log stays as it is (no line for a call
         // that trained nothing). Its last checkpoint is still read, so a damaged one is
         // refused here rather than by the evaluation that loads it next.
-        agent.load_checkpoint(&CheckpointPaths::new(&run_dir, last))?;
+        let paths = CheckpointPaths::new(&run_dir, last);
+        if agent.load_checkpoint(&paths)?.files.is_empty() {
+            crate::checkpoints::warn_unrecorded(&paths.state);
+        }
         return Ok(Report { run_dir, resumed_from: last, iterations: 0, seconds: 0.0 });
     }
     let (start, mut rng, mut sampler) = match (done.last(), fresh_start) {
         (Some(&it), _) => {
             let paths = CheckpointPaths::new(&run_dir, it);
             let state = agent.load_checkpoint(&paths)?;
+            if state.files.is_empty() {
+                crate::checkpoints::warn_unrecorded(&paths.state);
+            }
             let sampler = match (state.multi_task, &cfg.multi_task) {
                 (None, None) => Sampler::Single(state.demos),
                 (Some(s), Some(_)) if s.demos.len() == tasks.len() => Sampler::Multi(s),
@@ -201,7 +207,24 @@ pub fn train(cfg: &ExperimentConfig, until: Option<u64>, quiet: bool) -> Result<
             draw_batch(cfg, &agent, &datasets, &mut sampler, &mut rng, &mut cache)?;
         let task = batch_tasks[0].task;
         let one_task = batch_tasks.iter().all(|d| d.task == task);
-        let losses = agent.train_batch(&samples).with_context(|| format!("iteration {it}"))?;
+        let losses = agent.train_batch(&samples).map_err(|e| {
+            // A non-finite loss names the demonstration it came from; the run keeps its last
+            // checkpoint (none is written for this iteration).
+            let sample = match &e {
+                tptf_core::CoreError::NonFinite { sample, .. } => batch_tasks.get(*sample),
+                _ => None,
+            };
+            let what = match sample {
+                Some(d) => format!(
+                    "iteration {it}, task {}, episode {}, step {}",
+                    tasks[d.task],
+                    datasets[d.task].path(d.seed).display(),
+                    d.step
+                ),
+                None => format!("iteration {it}"),
+            };
+            RunError::Context { what, cause: Box::new(e.into()) }
+        })?;
         let seconds = t.elapsed().as_secs_f64();
         match &sampler {
             Sampler::Single(_) => {
@@ -234,6 +257,7 @@ pub fn train(cfg: &ExperimentConfig, until: Option<u64>, quiet: bool) -> Result<
                 multi_task,
                 mean_pick_loss: pick_sum / since as f64,
                 mean_place_loss: place_sum / since as f64,
+                files: Default::default(), // the digests, filled in by the save
             };
             agent.save_checkpoint(&CheckpointPaths::new(&run_dir, it), &state)?;
             (pick_sum, place_sum, since) = (0.0, 0.0, 0);

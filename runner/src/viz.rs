@@ -9,9 +9,8 @@ use ravens_bridge::rollout::{run_policy_episode, EpisodeJob, EpisodeResult};
 use ravens_bridge::{BridgeError, Worker};
 use std::path::Path;
 use tptf_core::agent::Heatmaps;
-use tptf_core::checkpoint::{self, CheckpointPaths};
 use tptf_core::Agent;
-use tptf_episode::{Dataset, Heightmap, Split, AGENT};
+use tptf_episode::{Dataset, Heightmap, Split};
 
 /// Which checkpoint, task and scene to show.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -55,30 +54,7 @@ pub fn target(
                 .with_context(|| format!("{} holds no test episode; pass --seed", dir.display()))?
         }
     };
-    Ok(Target { task, seed, iteration: checkpoint_at(run, iteration)? })
-}
-
-/// The complete checkpoint `iteration` of the run `run`, checked; the last complete one when
-/// `None`.
-pub fn checkpoint_at(run: &Path, iteration: Option<u64>) -> Result<u64> {
-    let complete = checkpoint::complete(run)?;
-    Ok(match iteration {
-        Some(it) if complete.contains(&it) => it,
-        Some(it) => bail!(
-            "{}: no complete checkpoint at iteration {it} (complete: {complete:?})",
-            run.display()
-        ),
-        None => *complete
-            .last()
-            .with_context(|| format!("{} has no complete checkpoint", run.display()))?,
-    })
-}
-
-/// The agent of `cfg` with the weights of checkpoint `iteration` of the run `run`.
-pub fn load_agent(cfg: &ExperimentConfig, run: &Path, iteration: u64) -> Result<Agent> {
-    let mut agent = Agent::new(cfg.build_model()?, AGENT).with_precision(cfg.check_precision()?);
-    agent.load_weights(&CheckpointPaths::new(run, iteration))?;
-    Ok(agent)
+    Ok(Target { task, seed, iteration: crate::checkpoints::checkpoint_at(run, iteration)? })
 }
 
 /// The agent's heightmap of `task`'s scene at `seed`, as a reset observes it.

@@ -27,9 +27,10 @@ use ravens_bridge::{Worker, WorkerConfig};
 use std::path::PathBuf;
 use tptf_report::viz::{argmaxes, film_sheet, frame, scenes_svg, write_with_record};
 use tptf_report::viz::{Film, Record, FILM_STEPS_PER_ROW};
+use tptf_runner::checkpoints::load_agent;
 use tptf_runner::experiment::ExperimentConfig;
 use tptf_runner::provenance::Provenance;
-use tptf_runner::viz::{film_episode, first_scene, load_agent, target};
+use tptf_runner::viz::{film_episode, first_scene, target};
 
 /// Arguments of `tptf viz`.
 #[derive(Debug, Clone, clap::Args)]

@@ -46,6 +46,9 @@ A step result is {"ok": true, "reward": float, "done": bool,
 (3, 480, 640, 3) and "depth" float32 (3, 480, 640) (docs/benchmark.md §2.7),
 unless the step was not to be observed: then it has no arrays.
 
+A step result's values are checked before it is sent (`check_step_values`): a NaN or a
+negative depth, a reward outside [0, 1], is an error reply, never an observation.
+
 Any exception while serving a request is reported, and the worker carries on:
 {"ok": false, "error": {"type": "KeyError", "message": str, "traceback": str}}.
 
@@ -75,6 +78,8 @@ PROTOCOL_VERSION = 4
 #: The values of a step request's "observe" (`Environment.step`).
 OBSERVE = ("always", "unless-done", "never")
 DTYPES = {"u8": np.uint8, "f32": np.float32, "f64": np.float64}
+#: Rounding allowed beyond a step reward's [-1, 1] (the Rust side's `REWARD_SLACK` too).
+REWARD_SLACK = 1e-9
 
 
 class ProtocolError(Exception):
@@ -183,6 +188,41 @@ def hello_reply() -> dict[str, Any]:
     }
 
 
+def check_step_values(reward: float, obs: dict | None) -> None:
+    """Refuse a step result whose values cannot be right, before it is sent.
+
+    The reward must be finite and in [-1, 1] (a delta of the episode's progress, which
+    lies in [0, 1], so it can be negative; docs/benchmark.md §7.3), with `REWARD_SLACK` for
+    rounding; the observation's depth images finite and
+    non-negative (metres along the camera axis), its colours uint8 of the documented shapes.
+    The Rust side names the task and seed of the episode in the error it reports.
+
+    Args:
+        reward: the step's reward.
+        obs: the observation ({"color", "depth"}) or None.
+
+    Raises:
+        ValueError: naming the array and the first offending element.
+    """
+    if not (np.isfinite(reward) and abs(reward) <= 1.0 + REWARD_SLACK):
+        raise ValueError(f"simulator step: reward {reward} is not finite and in [-1, 1]")
+    if obs is None:
+        return
+    color, depth = obs["color"], obs["depth"]
+    if color.dtype != np.uint8 or color.shape != (3, 480, 640, 3):
+        raise ValueError(f"simulator observation: color is {color.dtype} {color.shape}, "
+                         "expected uint8 (3, 480, 640, 3)")
+    if depth.shape != (3, 480, 640):
+        raise ValueError(f"simulator observation: depth has shape {depth.shape}, "
+                         "expected (3, 480, 640)")
+    bad = ~np.isfinite(depth) | (depth < 0)
+    if bad.any():
+        camera, row, col = (int(i) for i in np.argwhere(bad)[0])
+        raise ValueError(f"simulator observation: depth holds {int(bad.sum())} non-finite or "
+                         f"negative values, the first {depth[camera, row, col]} at camera "
+                         f"{camera}, row {row}, col {col}")
+
+
 class Server:
     """Dispatches requests to one `Environment`."""
 
@@ -194,6 +234,7 @@ class Server:
                   "timed_out": bool(result["timed_out"]), "info": _info_json(result["info"]),
                   "max_steps": int(self.env.task.max_steps)}
         obs = result["obs"]
+        check_step_values(header["reward"], obs)
         if obs is None:
             return header, None
         return header, {"color": obs["color"], "depth": obs["depth"]}

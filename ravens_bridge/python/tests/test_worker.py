@@ -24,6 +24,7 @@ from ravens_sim.worker import (
     PROTOCOL_VERSION,
     ProtocolError,
     Server,
+    check_step_values,
     hello_reply,
     read_frame,
     write_frame,
@@ -54,6 +55,26 @@ def test_frame_round_trip_keeps_header_and_arrays():
     assert header["x"] == 1
     assert header["arrays"] == [{"name": "depth", "dtype": "f32", "shape": [2, 3]}]
     assert np.array_equal(np.frombuffer(buf.read(), "<f4").reshape(2, 3), depth)
+
+
+def test_step_values_that_cannot_be_right_are_refused_naming_the_element():
+    color = np.zeros((3, 480, 640, 3), np.uint8)
+    depth = np.ones((3, 480, 640), np.float32)
+    check_step_values(-0.25, {"color": color, "depth": depth})  # a delta reward may be negative
+    check_step_values(1.0, None)
+    bad = depth.copy()
+    bad[1, 7, 9] = np.nan
+    with pytest.raises(ValueError, match=r"depth holds 1 non-finite .* nan at camera 1, row 7, col 9"):
+        check_step_values(0.0, {"color": color, "depth": bad})
+    bad[1, 7, 9] = -0.5
+    with pytest.raises(ValueError, match=r"negative values, the first -0.5 at camera 1"):
+        check_step_values(0.0, {"color": color, "depth": bad})
+    with pytest.raises(ValueError, match=r"reward nan"):
+        check_step_values(float("nan"), None)
+    with pytest.raises(ValueError, match=r"reward 1.5"):
+        check_step_values(1.5, None)
+    with pytest.raises(ValueError, match=r"color is float32"):
+        check_step_values(0.0, {"color": color.astype(np.float32), "depth": depth})
 
 
 def test_truncated_frame_is_a_protocol_error():
