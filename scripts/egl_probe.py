@@ -115,7 +115,7 @@ def closest_figures(tiny: Environment) -> list[dict]:
     for task in TASKS:
         nearest = {camera.name: np.inf for camera in AGENT_CAMERAS}
 
-        def on_step(_index, result, nearest=nearest):
+        def on_step(_index, result, _action, nearest=nearest):
             for camera, depth in zip(AGENT_CAMERAS, result["obs"]["depth"], strict=True):
                 nearest[camera.name] = min(nearest[camera.name], float(depth.min()))
 

@@ -32,6 +32,9 @@ enum Command {
     /// evaluation loop, a checkpoint on its own demonstrations.
     #[command(subcommand)]
     Diagnose(commands::diagnose::Command),
+    /// Check a run's checkpoint files against the size and SHA-256 their markers record.
+    #[command(subcommand)]
+    Checkpoints(commands::checkpoints::Command),
     /// Copy a run's small outputs (run.json, config, losses, scores, curves) to a results folder.
     Export(commands::run::ExportArgs),
     /// Training-iteration time of every model per precision and batch size (JSON report).
@@ -90,6 +93,7 @@ fn dispatch(command: Command) -> Result<()> {
             Ok(())
         }
         Command::Diagnose(cmd) => commands::diagnose::run(&cmd),
+        Command::Checkpoints(cmd) => commands::checkpoints::run(&cmd),
         Command::Export(args) => {
             tptf_runner::export::export(&args.run, &args.results)?;
             println!("results in {}", args.results.display());

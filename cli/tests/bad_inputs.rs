@@ -202,11 +202,23 @@ fn bad_checkpoints_and_result_files_are_refused_naming_the_file() {
     std::fs::create_dir_all(&test_split).unwrap();
     std::fs::copy(dir.join("data/block-insertion-train/000000.npz"), test_split.join("000001.npz"))
         .unwrap();
+    let verify = || {
+        let mut c = tptf();
+        c.args(["checkpoints", "verify", "--run"]).arg(dir.join("runs/run"));
+        c
+    };
+    let verified = run_ok(&mut verify());
+    assert_eq!(
+        verified.matches("verified ").count(),
+        4,
+        "two checkpoints, two files each:\n{verified}"
+    );
     let mut flipped = weights.clone();
     flipped[weights.len() / 2] ^= 0x10;
     restore(&flipped);
     let digest = ["iter-000010.safetensors", "SHA-256", "iter-000010.json records"];
     refused("one flipped bit in the weights, on resume", &dir, &mut resume(), &digest);
+    restore(&weights);
     for it in [5, 10] {
         let path = dir.join(format!("runs/run/checkpoints/iter-{it:06}.safetensors"));
         let mut bytes = std::fs::read(&path).unwrap();
@@ -215,6 +227,12 @@ fn bad_checkpoints_and_result_files_are_refused_naming_the_file() {
         std::fs::write(&path, bytes).unwrap();
     }
     refused("one flipped bit in the weights, on evaluation", &dir, &mut eval(), &["SHA-256"]);
+    refused(
+        "one flipped bit in the weights of each checkpoint, verified",
+        &dir,
+        &mut verify(),
+        &["2 of 4", "iter-000005.safetensors", "iter-000010.safetensors"],
+    );
     restore(&weights[..weights.len() / 2]);
     refused("truncated safetensors", &dir, &mut resume(), &["iter-000010.safetensors", "bytes"]);
     // A marker written before digests: the weights are not checked against it, but what

@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 pub mod bench;
+pub mod checkpoints;
 pub mod complexity;
 pub mod dataset;
 pub mod demos;

@@ -12,6 +12,11 @@
         ravens_sim.provenance). The report is rewritten atomically after
         every episode; --resume continues it.
 
+    python -m ravens_sim digest --tasks T,...|all --seeds 1,3 --json OUT
+        SHA-256 digests of every part of every step of the oracle's episodes
+        (ravens_sim.digest): what tests/test_digest.py replays to show that a
+        change of the simulator changed no episode.
+
     python -m ravens_sim worker [--renderer tiny|egl]
         Serves one environment over stdin/stdout for the Rust bridge
         (framed JSON + arrays; see ravens_sim.worker).
@@ -28,6 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from .constants import AGENT_BOUNDS
+from .digest import episode_digests
 from .env import RENDERERS, Environment
 from .heightmap import fuse
 from .png import depth_to_uint8, write_png
@@ -56,7 +62,8 @@ def run_episode(env: Environment, task: str, seed: int, on_step=None) -> dict:
         env: the environment.
         task: task name.
         seed: episode seed.
-        on_step: optional callback(step_index, step_result) after reset and every step.
+        on_step: optional callback(step_index, step_result, action) after reset (action
+            None) and every step.
 
     Returns:
         {"seed", "total_reward", "success", "steps", "rewards", "timed_out",
@@ -70,7 +77,7 @@ def run_episode(env: Environment, task: str, seed: int, on_step=None) -> dict:
     result = env.reset(task, seed)
     reset_time = time.perf_counter() - start
     if on_step:
-        on_step(0, result)
+        on_step(0, result, None)
     rewards, timed_out = [], False
     for step in range(env.task.max_steps):
         if result["done"]:
@@ -82,7 +89,7 @@ def run_episode(env: Environment, task: str, seed: int, on_step=None) -> dict:
         rewards.append(result["reward"])
         timed_out |= result["timed_out"]
         if on_step:
-            on_step(step + 1, result)
+            on_step(step + 1, result, action)
     total_time = time.perf_counter() - start
     spent = env.timers.snapshot()
     times = {k: spent.get(k, 0.0) for k in ("physics", "ik", "render_agent", "render_oracle")}
@@ -99,7 +106,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     with Environment(assets_root=args.assets, renderer=args.renderer) as env:
-        def on_step(index, result):
+        def on_step(index, result, _action):
             _dump_step(out, index, result["obs"])
             if index:
                 print(f"step {index}: reward {result['reward']:+.4f} done {result['done']}"
@@ -191,6 +198,25 @@ def cmd_oracle(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_digest(args: argparse.Namespace) -> int:
+    """`digest` sub-command: the step digests of the oracle's episodes, every task and seed."""
+    tasks = sorted(TASKS) if args.tasks == "all" else args.tasks.split(",")
+    unknown = sorted(set(tasks) - set(TASKS))
+    if unknown:
+        raise SystemExit(f"--tasks: unknown task(s) {', '.join(unknown)}; valid: {', '.join(sorted(TASKS))}")
+    episode_seeds = [int(s) for s in args.seeds.split(",")]
+    report = {"provenance": provenance(command=args.command_line, device="cpu"),
+              "renderer": args.renderer, "episodes": []}
+    with Environment(assets_root=args.assets, renderer=args.renderer) as env:
+        for task in tasks:
+            for seed in episode_seeds:
+                digests = episode_digests(env, task, seed)
+                report["episodes"].append({"task": task, "seed": seed, "digests": digests})
+                print(f"{task} seed {seed}: {len(digests)} steps", flush=True)
+    write_json_atomic(Path(args.json), report)
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     """Parse arguments and dispatch.
 
@@ -222,6 +248,13 @@ def main(argv: list[str] | None = None) -> int:
     oracle.add_argument("--resume", action="store_true",
                         help="continue an unfinished report at --json (same task and renderer)")
     oracle.set_defaults(func=cmd_oracle)
+    digest = sub.add_parser("digest", help="step digests of oracle episodes (ravens_sim.digest)")
+    digest.add_argument("--tasks", required=True, help="comma-separated task names, or all")
+    digest.add_argument("--seeds", required=True, help="comma-separated episode seeds")
+    digest.add_argument("--json", required=True, help="output JSON file")
+    digest.add_argument("--renderer", choices=RENDERERS, default="tiny", help="renderer")
+    digest.add_argument("--assets", default=None, help="asset cache directory")
+    digest.set_defaults(func=cmd_digest)
     worker = sub.add_parser("worker", help="serve an environment to the Rust bridge on stdin/stdout")
     worker.add_argument("--renderer", choices=RENDERERS, default="tiny", help="renderer")
     worker.add_argument("--assets", default=None, help="asset cache directory")

@@ -1,0 +1,226 @@
+#!/usr/bin/env python3
+"""Our oracle and the original Ravens' oracle on the same test seeds, one after the other.
+
+    scripts/side_by_side.py --original ORIG --original-python PY --out DIR [--tasks T,...] [--n N]
+
+ORIG is an extracted copy of the original Ravens repository (the directory holding its
+`ravens/` package; `../shared/reference/ravens-original/README.md` says how to unpack it and
+which venv it needs, PY). The original is run, never copied: its own episode loop is
+`run_oracle.py` beside the archive (`--runner`), which this script calls as a subprocess.
+
+For each task, ours (`python -m ravens_sim oracle`, agent cameras rendered as in data
+collection) then the original run alone on the machine, each as one process on the test
+seeds 1, 3, 5, ... (`--n` of them). Writes `DIR/ours-TASK.json`, `DIR/original-TASK.json`
+(each tool's own episode records) and `DIR/side-by-side.json` + `.md`: per task both success
+rates, seconds per episode and per step, our time over the original's, our time by stage, and
+the machine, commit and load average of the hour it ran in. Nothing else may run meanwhile:
+the original's `movej` has a wall-clock timeout, and any timing shares the cores. The script
+refuses to start above `--max-load` (1-minute load average) and records the load before each
+run. Its episodes are the tools' own: a seed of ours is not the original's scene.
+"""
+
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+DEFAULT_RUNNER = ROOT.parent / "shared" / "reference" / "ravens-original" / "run_oracle.py"
+DEFAULT_TASKS = "block-insertion,towers-of-hanoi,stack-block-pyramid,palletizing-boxes"
+STAGES = ("physics", "ik", "render_agent", "render_oracle", "other")
+
+
+def cpu_model():
+    for line in Path("/proc/cpuinfo").read_text().splitlines():
+        if line.startswith("model name"):
+            return line.split(":", 1)[1].strip()
+    return platform.processor() or "unknown"
+
+
+def commit():
+    out = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True, text=True)
+    dirty = subprocess.run(
+        ["git", "-C", str(ROOT), "status", "--porcelain", "--untracked-files=no"],
+        capture_output=True,
+        text=True,
+    ).stdout.strip()
+    return out.stdout.strip() + ("-dirty" if dirty else "")
+
+
+def load1():
+    return os.getloadavg()[0]
+
+
+def run(cmd, env=None):
+    began = time.time()
+    proc = subprocess.run(cmd, env=env, capture_output=True, text=True)
+    if proc.returncode != 0:
+        sys.exit(
+            f"side_by_side: {' '.join(map(str, cmd))} failed ({proc.returncode}):\n{proc.stderr[-4000:]}"
+        )
+    return time.time() - began
+
+
+def ours(task, n, out):
+    cmd = [
+        str(ROOT / ".venv" / "bin" / "python"),
+        "-m",
+        "ravens_sim",
+        "oracle",
+        "--task",
+        task,
+        "--split",
+        "test",
+        "--n",
+        str(n),
+        "--json",
+        str(out),
+    ]
+    load = load1()
+    wall = run(cmd, env={**os.environ, "PYTHONDONTWRITEBYTECODE": "1"})
+    report = json.loads(out.read_text())
+    episodes = report["episodes"]
+    steps = sum(e["steps"] for e in episodes)
+    seconds = sum(e["time"]["total"] for e in episodes)
+    stages = {s: sum(e["time"][s] for e in episodes) / len(episodes) for s in STAGES + ("reset",)}
+    return {
+        "command": " ".join(cmd[1:]),
+        "load_before": load,
+        "process_seconds": wall,
+        "episodes": len(episodes),
+        "successes": sum(bool(e["success"]) for e in episodes),
+        "mean_steps": steps / len(episodes),
+        "seconds_per_episode": seconds / len(episodes),
+        "seconds_per_step": seconds / steps,
+        "timeouts": sum(bool(e["timed_out"]) for e in episodes),
+        "seconds_per_episode_by_stage": stages,
+    }
+
+
+def original(task, n, out, orig_root, python, runner):
+    cmd = [python, str(runner), task, str(n)]
+    env = {**os.environ, "RAVENS_ROOT": str(orig_root), "OUT": str(out)}
+    load = load1()
+    wall = run(cmd, env=env)
+    report = json.loads(out.read_text())
+    episodes = report["episodes"]
+    steps = sum(e["steps"] for e in episodes)
+    seconds = sum(e["wall_s"] for e in episodes)
+    return {
+        "command": f"RAVENS_ROOT={orig_root} OUT={out} {python} {runner} {task} {n}",
+        "load_before": load,
+        "process_seconds": wall,
+        "episodes": len(episodes),
+        "successes": sum(bool(e["success"]) for e in episodes),
+        "mean_steps": steps / len(episodes),
+        "seconds_per_episode": seconds / len(episodes),
+        "seconds_per_step": seconds / steps,
+        "episodes_with_timeout": sum(e["timeouts"] > 0 for e in episodes),
+    }
+
+
+def markdown(report):
+    lines = [
+        "# Our oracle against the original Ravens', same host, same hour",
+        "",
+        f"Made by `{report['command']}` on {report['machine']['cpu']} ({report['machine']['cores']} cores), "
+        f"{report['utc_start']} to {report['utc_end']}, commit {report['commit']}. Test seeds 1, 3, 5, ...; "
+        "each tool alone on the machine, one process, ours first. Seconds are wall seconds per episode "
+        "(reset included) and per step; a seed of ours is not the original's scene, so the success rates "
+        "are two samples, not pairs. Our breakdown: physics / IK / agent cameras / oracle renders / "
+        "everything else (reset's own time inside them).",
+        "",
+        "| task | episodes | success ours | success original | s/episode ours | s/episode original "
+        "| s/step ours | s/step original | ours / original (per step) | ours by stage |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for t in report["tasks"]:
+        o, g = t["ours"], t["original"]
+        stages = " / ".join(f"{o['seconds_per_episode_by_stage'][s]:.2f}" for s in STAGES)
+        cells = [
+            t["task"],
+            o["episodes"],
+            f"{o['successes']}/{o['episodes']}",
+            f"{g['successes']}/{g['episodes']}",
+            f"{o['seconds_per_episode']:.2f}",
+            f"{g['seconds_per_episode']:.2f}",
+            f"{o['seconds_per_step']:.2f}",
+            f"{g['seconds_per_step']:.2f}",
+            f"{t['ratio_per_step']:.2f}",
+            stages,
+        ]
+        lines.append("| " + " | ".join(map(str, cells)) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument(
+        "--original", required=True, type=Path, help="extracted original repository (holds ravens/)"
+    )
+    ap.add_argument("--original-python", required=True, help="python of the original's venv")
+    ap.add_argument("--runner", type=Path, default=DEFAULT_RUNNER, help="the original's episode loop")
+    ap.add_argument("--tasks", default=DEFAULT_TASKS)
+    ap.add_argument("--n", type=int, default=10, help="test episodes per task and tool")
+    ap.add_argument("--out", required=True, type=Path)
+    ap.add_argument("--max-load", type=float, default=0.5, help="refuse to start above this load average")
+    args = ap.parse_args()
+    if not (args.original / "ravens" / "environments").is_dir():
+        sys.exit(
+            f"side_by_side: --original {args.original}: no ravens/environments (unpack the archive there)"
+        )
+    if not args.runner.is_file():
+        sys.exit(f"side_by_side: --runner {args.runner}: no such file")
+    if args.n < 1:
+        sys.exit("side_by_side: --n must be >= 1")
+    if load1() > args.max_load:
+        sys.exit(
+            f"side_by_side: load average {load1():.2f} > --max-load {args.max_load}: "
+            "something else runs, and the timings would share its cores"
+        )
+    args.out.mkdir(parents=True, exist_ok=True)
+    began = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+    tasks = []
+    for task in args.tasks.split(","):
+        mine = ours(task, args.n, args.out / f"ours-{task}.json")
+        theirs = original(
+            task,
+            args.n,
+            args.out / f"original-{task}.json",
+            args.original.resolve(),
+            args.original_python,
+            args.runner.resolve(),
+        )
+        tasks.append(
+            {
+                "task": task,
+                "ours": mine,
+                "original": theirs,
+                "ratio_per_episode": mine["seconds_per_episode"] / theirs["seconds_per_episode"],
+                "ratio_per_step": mine["seconds_per_step"] / theirs["seconds_per_step"],
+            }
+        )
+        print(
+            f"{task}: ours {mine['seconds_per_step']:.2f} s/step ({mine['successes']}/{mine['episodes']}), "
+            f"original {theirs['seconds_per_step']:.2f} s/step ({theirs['successes']}/{theirs['episodes']})",
+            flush=True,
+        )
+    report = {
+        "command": "scripts/side_by_side.py " + " ".join(sys.argv[1:]),
+        "commit": commit(),
+        "machine": {"cpu": cpu_model(), "cores": os.cpu_count(), "hostname": platform.node()},
+        "utc_start": began,
+        "utc_end": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "tasks": tasks,
+    }
+    (args.out / "side-by-side.json").write_text(json.dumps(report, indent=1) + "\n")
+    (args.out / "side-by-side.md").write_text(markdown(report))
+    print(markdown(report))
+
+
+if __name__ == "__main__":
+    main()
