@@ -81,10 +81,12 @@ smoke: build
 
 ## Demo-generation and evaluation throughput with 1 and 2 simulator workers, and heightmap
 ## fusion in Rust vs numpy, into results/bridge/. The evaluation runs the last checkpoint of
-## THROUGHPUT_RUN (default the quickstart's run; any trained block-insertion run will do).
-THROUGHPUT_RUN ?= runs/quickstart-sptptf-block-insertion
+## each of THROUGHPUT_RUNS: by default the quickstart's SpTpTf (the cheapest policy) and the
+## Transporter of configs/cpu/throughput/ (the heaviest; `tptf train` it first); any trained
+## runs will do, of any task.
+THROUGHPUT_RUNS ?= runs/quickstart-sptptf-block-insertion runs/throughput-transporter-block-insertion
 throughput: build
-	$(VENV)/bin/python scripts/throughput.py --run $(THROUGHPUT_RUN) \
+	$(VENV)/bin/python scripts/throughput.py $(foreach r,$(THROUGHPUT_RUNS),--run $(r)) \
 	  --out results/bridge/throughput-$(MACHINE).json
 
 ## Thesis Table 4.3 for every model, written to results/complexity/ with provenance.

@@ -3,15 +3,17 @@
 
 * Demonstrations: `tptf demos` for N block-insertion train episodes into a fresh dataset root,
   with 1 and with 2 workers (episodes attempted per minute, as the command reports them).
-* Evaluation: `tptf eval` of one checkpoint of a finished run on N test episodes, with 1 and
-  with 2 workers (episodes per minute from the evaluation summary), in three rounds of one
-  worker then two; the speed-up is the median of the rounds' ratios.
+* Evaluation: `tptf eval` of the last checkpoint of each run given (`--run`, repeatable: a
+  cheap and a heavy policy, other tasks) on N test episodes, with 1 and with 2 workers
+  (episodes per minute from the evaluation summary), in three rounds of one worker then two;
+  a run's speed-up is the median of its rounds' ratios. Every evaluation of a run must score
+  the same episodes (seeds, rewards, steps) as its first, or the script fails.
 * Heightmap fusion: the criterion median of `fusion/rust_fuse` (cargo bench -p ravens-bridge
   --bench fusion) and the numpy reference's median on the same recorded observation, in three
   alternating rounds; the speed-up is the median of the rounds' ratios.
 
 Run on a quiet machine: every number is wall time. Usage:
-    scripts/throughput.py --run runs/quickstart-sptptf-block-insertion [--n 10]
+    scripts/throughput.py --run runs/quickstart-sptptf-block-insertion [--run RUN ...] [--n 10]
 """
 
 import argparse
@@ -67,20 +69,34 @@ def eval_rate(tmp, run, workers, n, tag):
     sh(TPTF, "eval", "--quiet", "--run", copy, "--workers", workers, "--episodes", n)
     summary = json.loads((copy / "eval" / "summary.json").read_text())
     (it, score), = summary["checkpoints"]
-    return {"workers": workers, "episodes": score["episodes"], "checkpoint": it,
+    episodes = json.loads((copy / "eval" / f"{last}.json").read_text())["episodes"]
+    rate = {"workers": workers, "episodes": score["episodes"], "checkpoint": it,
+            "mean_percent": score["mean_percent"],
             "episodes_per_minute": summary["episodes_per_minute"]}
+    return rate, {"model": summary["model"], "task": summary["task"]}, episodes
 
 
 def eval_rounds(tmp, run, n, rounds=3):
-    """Evaluation with 1 then 2 workers, `rounds` times: each round's rates and their ratio;
-    the speed-up is the median of the rounds' ratios (as for fusion, so that the machine's
-    drift between two measurements does not decide it)."""
-    per_round = []
+    """Evaluation of `run` with 1 then 2 workers, `rounds` times: each round's rates and their
+    ratio; the speed-up is the median of the rounds' ratios (as for fusion, so that the
+    machine's drift between two measurements does not decide it). Fails unless every
+    evaluation scored the same episodes."""
+    per_round, first, what = [], None, None
     for r in range(rounds):
-        one, two = (eval_rate(tmp, run, w, n, f"round{r}") for w in (1, 2))
+        rates = []
+        for w in (1, 2):
+            rate, what, episodes = eval_rate(tmp, run, w, n, f"{run.name}-round{r}")
+            if first is None:
+                first = episodes
+            elif episodes != first:
+                sys.exit(f"{run}: the evaluation with {w} workers in round {r} scored other "
+                         f"episodes than the first:\n{episodes}\n{first}")
+            rates.append(rate)
+        one, two = rates
         per_round.append({"one_worker": one, "two_workers": two,
                           "speedup": two["episodes_per_minute"] / one["episodes_per_minute"]})
-    return {"rounds": per_round, "speedup": statistics.median(r["speedup"] for r in per_round)}
+    return {"run": str(run), **what, "same_episodes": True, "rounds": per_round,
+            "speedup": statistics.median(r["speedup"] for r in per_round)}
 
 
 def fusion_times(rounds=3):
@@ -109,7 +125,8 @@ def main():
     """Parse the arguments, measure, and write the report atomically."""
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--run", type=Path, required=True, help="a trained run directory")
+    parser.add_argument("--run", type=Path, action="append", required=True,
+                        help="a trained run directory (repeat for several policies or tasks)")
     parser.add_argument("--n", type=int, default=10, help="episodes per measurement")
     parser.add_argument("--out", type=Path, required=True,
                         help="output JSON (`make throughput`: results/bridge/throughput-<machine>.json, "
@@ -122,7 +139,7 @@ def main():
             "provenance": provenance(command=" ".join(["scripts/throughput.py", *sys.argv[1:]]),
                                      device="cpu"),
             "demos": [demos_rate(tmp, w, args.n) for w in (1, 2)],
-            "eval": eval_rounds(tmp, args.run.resolve(), args.n),
+            "eval": [eval_rounds(tmp, run.resolve(), args.n) for run in args.run],
             "fusion": fusion_times(),
         }
     # The share of the machine's time the hypervisor stole while measuring: above a few

@@ -534,3 +534,63 @@ fn dataset_inspect_counts_the_episodes_and_draws_the_sampled_steps() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Copies the files of `from` into `to`, recursively.
+fn copy_tree(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for entry in std::fs::read_dir(from).unwrap() {
+        let entry = entry.unwrap();
+        let target = to.join(entry.file_name());
+        if entry.file_type().unwrap().is_dir() {
+            copy_tree(&entry.path(), &target);
+        } else {
+            std::fs::copy(entry.path(), &target).unwrap();
+        }
+    }
+}
+
+#[test]
+fn a_run_trained_on_another_machine_evaluates_here_from_its_copied_directory() {
+    // "There": a run trained beside its demonstrations, then copied here and gone there.
+    let dir = scratch("remote-run");
+    let there = dir.join("there");
+    synthetic_dataset(&there.join("data"), 3);
+    let config = tiny_train_config(&there, "run", TINY_TRANSPORTER, 4, 2);
+    run_ok(tptf().args(["train", "--quiet", "--config"]).arg(&config));
+    let run = dir.join("here/runs/run");
+    copy_tree(&there.join("runs/run"), &run);
+    std::fs::remove_dir_all(&there).unwrap();
+    let trained_log = std::fs::read_to_string(run.join("loss.csv")).unwrap();
+    // "Here": the test episodes live under another root than the resolved config names.
+    let data = dir.join("here/data");
+    let test_split = data.join("block-insertion-test");
+    std::fs::create_dir_all(&test_split).unwrap();
+    let seed_file = test_split.join("000001.npz");
+    synthetic_dataset(&dir.join("synthetic"), 1);
+    std::fs::copy(dir.join("synthetic/block-insertion-train/000000.npz"), &seed_file).unwrap();
+    let eval = || {
+        let mut c = tptf();
+        c.args(["eval", "--quiet", "--run"]).arg(&run);
+        c
+    };
+    let out = eval().output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "evaluated without its test episodes");
+    let gone = there.join("data/block-insertion-test");
+    assert!(stderr.contains(&gone.display().to_string()), "names the missing dataset: {stderr}");
+    assert!(!run.join("eval").exists(), "a refused evaluation wrote results");
+    run_ok(eval().arg("--data").arg(&data));
+    // Both checkpoints scored on this machine, each with its weights' digest and the
+    // evaluation's own provenance; the training's provenance (the loss log) is kept as it was.
+    for it in [2, 4] {
+        let scored = json(&run.join(format!("eval/iter-{it:06}.json")));
+        assert_eq!(scored["episodes"][0]["seed"], 1);
+        assert_eq!(scored["provenance"]["device"], "cpu", "{scored}");
+        let state = json(&run.join(format!("checkpoints/iter-{it:06}.json")));
+        let recorded = &state["files"][format!("iter-{it:06}.safetensors")]["sha256"];
+        assert!(recorded.is_string(), "{state}");
+        assert_eq!(&scored["weights"]["sha256"], recorded, "{scored}");
+    }
+    assert_eq!(std::fs::read_to_string(run.join("loss.csv")).unwrap(), trained_log);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

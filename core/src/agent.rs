@@ -364,6 +364,42 @@ impl Agent {
         checkpoint::load(paths, self.model.var_store_mut(), opt)
     }
 
+    /// Sets this agent's weights to `source`'s, value for value, from memory (no file read,
+    /// nothing verified again): a replica of an agent for a second thread, since a tensor is
+    /// not shared between threads. Fails naming the first variable `source` lacks or holds
+    /// in another shape (the two must be the same architecture).
+    pub fn copy_weights_from(&mut self, source: &Agent) -> Result<(), CoreError> {
+        let theirs = source.model.var_store().variables();
+        let ours = self.model.var_store_mut().variables();
+        if ours.len() != theirs.len() {
+            return Err(CoreError::config(
+                "agent",
+                format!(
+                    "copying weights: {} variables here, {} in the source",
+                    ours.len(),
+                    theirs.len()
+                ),
+            ));
+        }
+        for (name, mut mine) in ours {
+            let Some(src) = theirs.get(&name) else {
+                return Err(CoreError::config(
+                    "agent",
+                    format!("the source has no variable {name}"),
+                ));
+            };
+            if src.size() != mine.size() {
+                return Err(CoreError::Shape {
+                    what: "copied variable",
+                    expected: format!("{name} of shape {:?}", mine.size()),
+                    got: src.size(),
+                });
+            }
+            tch::no_grad(|| mine.f_copy_(src))?;
+        }
+        Ok(())
+    }
+
     /// Loads only the weights of a complete checkpoint (for acting), checked against the
     /// digest its marker records ([`checkpoint::load_weights_verified`]); returns that
     /// digest and whether the check was made.

@@ -303,3 +303,35 @@ fn a_non_finite_loss_names_its_sample_and_cause_and_updates_nothing() {
     assert!(agent.train_batch(&[sample(0.1)]).unwrap().pick.is_finite());
     assert_ne!(weight(&agent), 1.0);
 }
+
+#[test]
+fn a_replica_takes_its_sources_weights_and_then_acts_as_it_does() {
+    use tptf_core::Agent;
+    use tptf_episode::AGENT;
+    let mut map = Heightmap::zeros(8, 4);
+    map.height[5] = 0.1; // the highest cell: the argmax where w > 0
+    map.height[30] = -0.1; // the lowest: the argmax where w < 0
+    let source = Agent::new(Box::new(Scaled::new(2.0)), AGENT);
+    let mut replica = Agent::new(Box::new(Scaled::new(-1.0)), AGENT);
+    assert_ne!(replica.act(&map).unwrap(), source.act(&map).unwrap(), "differ before the copy");
+    replica.copy_weights_from(&source).unwrap();
+    let w = |a: &Agent| a.model().var_store().root().get("w").unwrap().double_value(&[0]);
+    assert_eq!(w(&replica), 2.0);
+    assert_eq!(replica.act(&map).unwrap(), source.act(&map).unwrap());
+    // The copy is of values: training the source later leaves the replica as it was.
+    let _ = source.model().var_store().root().get("w").unwrap().detach().fill_(5.0);
+    assert_eq!((w(&source), w(&replica)), (5.0, 2.0));
+}
+
+#[test]
+fn weights_are_not_copied_between_different_architectures() {
+    use tptf_core::Agent;
+    use tptf_episode::AGENT;
+    let vs = tch::nn::VarStore::new(tch::Device::Cpu);
+    let a = vs.root().sub("pick").var("w", &[1], tch::nn::Init::Const(1.0));
+    let b = vs.root().sub("place").var("w", &[1], tch::nn::Init::Const(1.0));
+    let mut two = Agent::new(Box::new(TwoScalars { vs, a, b }), AGENT);
+    let one = Agent::new(Box::new(Scaled::new(3.0)), AGENT);
+    let err = two.copy_weights_from(&one).unwrap_err().to_string();
+    assert!(err.contains("2 variables here, 1 in the source"), "{err}");
+}

@@ -210,7 +210,7 @@ pub fn replay(
     }
     let task = cfg.tasks().remove(0);
     let iteration = crate::checkpoints::checkpoint_at(run, iteration)?;
-    let mut agent = crate::checkpoints::load_agent(&cfg, run, iteration)?;
+    let agent = crate::checkpoints::load_agent(&cfg, run, iteration)?;
     // The demonstrations it trained on, from the checkpoint's state (no optimiser needed).
     let state = checkpoint::read_state(&CheckpointPaths::new(run, iteration).state)?;
     let mut own = state.demos.clone();
@@ -221,12 +221,13 @@ pub fn replay(
         bail!("{} holds {} test episodes, {episodes} asked", test.dir.display(), test.seeds.len());
     }
     let pool = Pool::from_env(workers.unwrap_or(cfg.workers));
+    let agents = eval::Replicas::of(&cfg, agent, pool.workers)?;
     let fusion = Fusion::agent();
     let mut sets = Vec::new();
     for (split, seeds) in
         [(Split::Train, own.clone()), (Split::Test, test.seeds[..episodes].to_vec())]
     {
-        let eps = eval::policy_episodes(&pool, &fusion, &mut agent, &task, &seeds, |_, _| {})
+        let eps = eval::policy_episodes(&pool, &fusion, &agents, &task, &seeds, |_, _| {})
             .with_context(|| format!("replaying checkpoint {iteration} on {task}"))?;
         let mean = 100.0 * eps.iter().map(|e| e.total_reward).sum::<f64>() / eps.len() as f64;
         let solved = eps.iter().filter(|e| e.total_reward > 0.99).count();

@@ -227,7 +227,7 @@ impl Ran {
 /// pool and fusion, the progress bar.
 struct Evaluator<'a> {
     cfg: &'a ExperimentConfig,
-    agent: Agent,
+    agents: Replicas,
     pool: Pool,
     fusion: Fusion,
     bar: ProgressBar,
@@ -265,7 +265,7 @@ pub fn evaluate(
     );
     let mut ev = Evaluator {
         cfg,
-        agent: Agent::new(cfg.build_model()?, AGENT).with_precision(cfg.check_precision()?),
+        agents: Replicas::new(cfg, workers)?,
         pool: Pool::from_env(workers),
         fusion: Fusion::agent(),
         bar,
@@ -409,22 +409,16 @@ impl Evaluator<'_> {
             self.bar.inc(seeds.len() as u64);
             return Ok(done);
         }
-        let weights = crate::checkpoints::load_weights(&mut self.agent, &self.cfg.run_dir(), it)?;
+        let weights = self.agents.load_weights(&self.cfg.run_dir(), it)?;
         let started = Instant::now();
         let mut steal = StealMeter::start();
         let bar = &self.bar;
-        let episodes = policy_episodes(
-            &self.pool,
-            &self.fusion,
-            &mut self.agent,
-            task,
-            seeds,
-            |seed, reward| {
+        let episodes =
+            policy_episodes(&self.pool, &self.fusion, &self.agents, task, seeds, |seed, reward| {
                 bar.inc(1);
                 bar.set_message(format!("{task} iter {it} seed {seed} reward {reward:.2}"));
-            },
-        )
-        .with_context(|| format!("evaluating checkpoint {it} on {task}"))?;
+            })
+            .with_context(|| format!("evaluating checkpoint {it} on {task}"))?;
         let seconds = started.elapsed().as_secs_f64();
         self.ran.episodes += episodes.len();
         self.ran.seconds += seconds;
@@ -442,18 +436,78 @@ impl Evaluator<'_> {
     }
 }
 
-/// Runs `agent` on `task`'s `seeds` over the pool's workers ([`run_policy_episode`], one torch
-/// thread per pool thread); `done(seed, total_reward)` after each episode. Returns the episodes
-/// in seed order, or the first failure.
+/// One agent per simulator worker of an evaluation, all with the same weights, so that the pool
+/// threads' forward passes run side by side instead of queueing for one agent (a tensor is not
+/// shared between threads). Which replica computes an action does not change it: each forward
+/// pass runs on one torch thread ([`POLICY_THREADS`]) over the same weights.
+#[derive(Debug)]
+pub struct Replicas {
+    agents: Vec<Mutex<Agent>>,
+}
+
+impl Replicas {
+    /// `n` (at least one) agents of `cfg`'s model in its precision, with initial weights.
+    pub fn new(cfg: &ExperimentConfig, n: usize) -> Result<Self> {
+        let first = Agent::new(cfg.build_model()?, AGENT).with_precision(cfg.check_precision()?);
+        Self::of(cfg, first, n)
+    }
+
+    /// `first` and `n - 1` more agents of `cfg`'s model holding `first`'s weights.
+    pub fn of(cfg: &ExperimentConfig, first: Agent, n: usize) -> Result<Self> {
+        let mut agents = Vec::with_capacity(n.max(1));
+        for _ in 1..n {
+            let mut agent = Agent::new(cfg.build_model()?, AGENT).with_precision(first.precision());
+            agent.copy_weights_from(&first)?;
+            agents.push(Mutex::new(agent));
+        }
+        agents.insert(0, Mutex::new(first));
+        Ok(Self { agents })
+    }
+
+    /// Loads the weights of checkpoint `iteration` of the run `run` into the first replica,
+    /// checked against their recorded digest ([`crate::checkpoints::load_weights`]), and copies
+    /// them into the others; returns the digest.
+    pub fn load_weights(
+        &mut self,
+        run: &Path,
+        iteration: u64,
+    ) -> Result<Option<checkpoint::FileDigest>> {
+        let (first, rest) = self.agents.split_first_mut().expect("at least one replica");
+        let first = first.get_mut().unwrap_or_else(|p| p.into_inner());
+        let digest = crate::checkpoints::load_weights(first, run, iteration)?;
+        for other in rest {
+            other.get_mut().unwrap_or_else(|p| p.into_inner()).copy_weights_from(first)?;
+        }
+        Ok(digest)
+    }
+
+    /// [`Agent::act`] on a replica no other thread is using, else (more threads than
+    /// replicas) on the first once it is free.
+    fn act(
+        &self,
+        map: &tptf_episode::Heightmap,
+    ) -> Result<tptf_episode::PickPlace, tptf_core::CoreError> {
+        let free = self.agents.iter().find_map(|a| a.try_lock().ok());
+        let agent = match free {
+            Some(agent) => agent,
+            None => self.agents[0].lock().unwrap_or_else(|p| p.into_inner()),
+        };
+        agent.act(map)
+    }
+}
+
+/// Runs the policy of `agents` on `task`'s `seeds` over the pool's workers
+/// ([`run_policy_episode`], one torch thread per pool thread, each action on a free replica);
+/// `done(seed, total_reward)` after each episode. Returns the episodes in seed order, or the
+/// first failure.
 pub fn policy_episodes(
     pool: &Pool,
     fusion: &Fusion,
-    agent: &mut Agent,
+    agents: &Replicas,
     task: &str,
     seeds: &[u64],
     mut done: impl FnMut(u64, f64),
 ) -> Result<Vec<EpisodeResult>> {
-    let shared = Mutex::new(agent);
     let mut episodes = episodes_on_pool(
         pool,
         task,
@@ -461,8 +515,7 @@ pub fn policy_episodes(
         |worker, job| {
             tch::set_num_threads(POLICY_THREADS);
             run_policy_episode(worker, fusion, job, |map| {
-                let agent = shared.lock().unwrap_or_else(|p| p.into_inner());
-                agent.act(map).map_err(|e| BridgeError::Job(e.to_string()))
+                agents.act(map).map_err(|e| BridgeError::Job(e.to_string()))
             })
         },
         |job, r| done(job.seed, r.total_reward),

@@ -18,6 +18,10 @@ pub struct Args {
     /// Test episodes per checkpoint (default: the config's `eval.episodes`).
     #[arg(long)]
     pub episodes: Option<usize>,
+    /// Read the test episodes under this dataset root instead of the config's `data.root`:
+    /// for a run trained on another machine, whose demonstrations are elsewhere here.
+    #[arg(long)]
+    pub data: Option<PathBuf>,
     /// Device (default: the config's `device`, else cpu).
     #[arg(long, value_enum)]
     pub device: Option<tptf_runner::experiment::DeviceChoice>,
@@ -33,6 +37,9 @@ pub struct Args {
 pub fn run(args: &Args) -> Result<RunSummary> {
     let mut cfg = ExperimentConfig::from_run_dir(&args.run)?;
     cfg.apply_overrides(args.device, args.precision);
+    if let Some(data) = &args.data {
+        cfg.data.root.clone_from(data);
+    }
     let workers = args.workers.unwrap_or(cfg.workers);
     let episodes = args.episodes.unwrap_or(cfg.eval.episodes);
     let evaluation = evaluate(&cfg, workers, episodes, args.quiet)?;
