@@ -12,7 +12,8 @@ For each task, ours (`python -m ravens_sim oracle`, agent cameras rendered as in
 collection) then the original run alone on the machine, each as one process on the test
 seeds 1, 3, 5, ... (`--n` of them). Writes `DIR/ours-TASK.json`, `DIR/original-TASK.json`
 (each tool's own episode records) and `DIR/side-by-side.json` + `.md`: per task both success
-rates, seconds per episode and per step, our time over the original's, our time by stage, and
+rates, seconds per episode and per step, our time over the original's, both times by stage
+(the original's timed by wrapping three pybullet calls, see BOOTSTRAP), and
 the machine, commit and load average of the hour it ran in. Nothing else may run meanwhile:
 the original's `movej` has a wall-clock timeout, and any timing shares the cores. The script
 refuses to start above `--max-load` (1-minute load average) and records the load before each
@@ -32,6 +33,34 @@ ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_RUNNER = ROOT.parent / "shared" / "reference" / "ravens-original" / "run_oracle.py"
 DEFAULT_TASKS = "block-insertion,towers-of-hanoi,stack-block-pyramid,palletizing-boxes"
 STAGES = ("physics", "ik", "render_agent", "render_oracle", "other")
+# The original's stages, timed from outside: the runner is started under this bootstrap, which
+# wraps the three pybullet calls that make our stages (physics steps, IK, camera renders) with
+# wall-clock accumulators before the runner imports anything, and writes their totals to
+# $OUT.stages.json at exit. The original renders only its agent cameras; the oracle reads poses.
+ORIGINAL_STAGES = {"physics": "stepSimulation", "ik": "calculateInverseKinematics",
+                   "render_agent": "getCameraImage"}
+BOOTSTRAP = """
+import atexit, json, os, runpy, sys, time
+import pybullet
+stages = {stage: 0.0 for stage in %r}
+def timed(stage, call):
+    def wrapper(*args, **kwargs):
+        began = time.perf_counter()
+        try:
+            return call(*args, **kwargs)
+        finally:
+            stages[stage] += time.perf_counter() - began
+    return wrapper
+for stage, name in %r.items():
+    setattr(pybullet, name, timed(stage, getattr(pybullet, name)))
+def write():
+    with open(os.environ["OUT"] + ".stages.json", "w") as f:
+        json.dump(stages, f)
+atexit.register(write)
+runner = sys.argv[1]
+sys.argv = sys.argv[1:]
+runpy.run_path(runner, run_name="__main__")
+""" % (tuple(ORIGINAL_STAGES), ORIGINAL_STAGES)
 
 
 def cpu_model():
@@ -102,7 +131,7 @@ def ours(task, n, out):
 
 
 def original(task, n, out, orig_root, python, runner):
-    cmd = [python, str(runner), task, str(n)]
+    cmd = [python, "-c", BOOTSTRAP, str(runner), task, str(n)]
     env = {**os.environ, "RAVENS_ROOT": str(orig_root), "OUT": str(out)}
     load = load1()
     wall = run(cmd, env=env)
@@ -110,8 +139,16 @@ def original(task, n, out, orig_root, python, runner):
     episodes = report["episodes"]
     steps = sum(e["steps"] for e in episodes)
     seconds = sum(e["wall_s"] for e in episodes)
+    stages_file = Path(str(out) + ".stages.json")
+    totals = json.loads(stages_file.read_text())
+    stages_file.unlink()
+    # The process's totals per episode (its set-up's few calls included); the rest of the
+    # episode time is everything else.
+    stages = {k: v / len(episodes) for k, v in totals.items()}
+    stages["other"] = seconds / len(episodes) - sum(stages.values())
     return {
-        "command": f"RAVENS_ROOT={orig_root} OUT={out} {python} {runner} {task} {n}",
+        "command": f"RAVENS_ROOT={orig_root} OUT={out} {python} {runner} {task} {n}, "
+                   "under a bootstrap that times pybullet's " + ", ".join(ORIGINAL_STAGES.values()),
         "load_before": load,
         "process_seconds": wall,
         "episodes": len(episodes),
@@ -120,6 +157,7 @@ def original(task, n, out, orig_root, python, runner):
         "seconds_per_episode": seconds / len(episodes),
         "seconds_per_step": seconds / steps,
         "episodes_with_timeout": sum(e["timeouts"] > 0 for e in episodes),
+        "seconds_per_episode_by_stage": stages,
     }
 
 
@@ -132,15 +170,22 @@ def markdown(report):
         "each tool alone on the machine, one process, ours first. Seconds are wall seconds per episode "
         "(reset included) and per step; a seed of ours is not the original's scene, so the success rates "
         "are two samples, not pairs. Our breakdown: physics / IK / agent cameras / oracle renders / "
-        "everything else (reset's own time inside them).",
+        "everything else (reset's own time inside them); the original's: physics / IK / agent cameras / "
+        "everything else, timed by wrapping pybullet's stepSimulation, calculateInverseKinematics and "
+        "getCameraImage (it renders no oracle view).",
         "",
         "| task | episodes | success ours | success original | s/episode ours | s/episode original "
-        "| s/step ours | s/step original | ours / original (per step) | ours by stage |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| s/step ours | s/step original | ours / original (per step) | ours by stage "
+        "| original by stage |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for t in report["tasks"]:
         o, g = t["ours"], t["original"]
         stages = " / ".join(f"{o['seconds_per_episode_by_stage'][s]:.2f}" for s in STAGES)
+        theirs = g.get("seconds_per_episode_by_stage")
+        original_stages = (
+            " / ".join(f"{theirs[s]:.2f}" for s in (*ORIGINAL_STAGES, "other")) if theirs else "-"
+        )
         cells = [
             t["task"],
             o["episodes"],
@@ -152,6 +197,7 @@ def markdown(report):
             f"{g['seconds_per_step']:.2f}",
             f"{t['ratio_per_step']:.2f}",
             stages,
+            original_stages,
         ]
         lines.append("| " + " | ".join(map(str, cells)) + " |")
     return "\n".join(lines) + "\n"
