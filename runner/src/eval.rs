@@ -439,7 +439,7 @@ impl Evaluator<'_> {
 /// One agent per simulator worker of an evaluation, all with the same weights, so that the pool
 /// threads' forward passes run side by side instead of queueing for one agent (a tensor is not
 /// shared between threads). Which replica computes an action does not change it: each forward
-/// pass runs on one torch thread ([`POLICY_THREADS`]) over the same weights.
+/// pass runs on one torch thread (`POLICY_THREADS`) over the same weights.
 #[derive(Debug)]
 pub struct Replicas {
     agents: Vec<Mutex<Agent>>,

@@ -9,8 +9,9 @@ use tptf_episode::write_atomic;
 
 /// Copies the small outputs of a run directory into `dir`: `run.json` (stages, summary and
 /// provenance of the `tptf run` call), `config.yaml`, `loss.csv`, `checkpoints.json` (the
-/// checkpoint files' digests, [`write_checkpoint_digests`]), `eval/*.json` (and a
-/// multi-task run's `eval/<task>/*.json` and curves) and the curves (`curves.svg`, and
+/// checkpoint files' sizes and SHA-256 digests, from their completion markers),
+/// `eval/*.json` (and a multi-task run's `eval/<task>/*.json` and curves) and the curves
+/// (`curves.svg`, and
 /// `curves.png` where the run has one). A loss log without provenance comments (written before
 /// training recorded them) gets one naming `run.json` and its commit. `dir` is replaced as a
 /// whole ([`tptf_episode::replace_dir_with`]): files of an earlier export are not kept.
