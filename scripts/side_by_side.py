@@ -94,6 +94,28 @@ def run(cmd, env=None):
     return time.time() - began
 
 
+def summary(command, load, wall, episodes, steps, seconds, stages, **extra):
+    """One tool's measurement of a task: what ran, the load before it, and its rates."""
+    return {
+        "command": command,
+        "load_before": load,
+        "process_seconds": wall,
+        "episodes": len(episodes),
+        "successes": sum(bool(e["success"]) for e in episodes),
+        "mean_steps": steps / len(episodes),
+        "seconds_per_episode": seconds / len(episodes),
+        "seconds_per_step": seconds / steps,
+        **extra,
+        "seconds_per_episode_by_stage": stages,
+    }
+
+
+def provenance(command):
+    """Where and from what a tool's episode file was made: the machine, our commit, the command."""
+    return {"command": command, "commit": commit(), "cpu": cpu_model(), "cores": os.cpu_count(),
+            "utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+
+
 def ours(task, n, out):
     cmd = [
         str(ROOT / ".venv" / "bin" / "python"),
@@ -116,18 +138,8 @@ def ours(task, n, out):
     steps = sum(e["steps"] for e in episodes)
     seconds = sum(e["time"]["total"] for e in episodes)
     stages = {s: sum(e["time"][s] for e in episodes) / len(episodes) for s in STAGES + ("reset",)}
-    return {
-        "command": " ".join(cmd[1:]),
-        "load_before": load,
-        "process_seconds": wall,
-        "episodes": len(episodes),
-        "successes": sum(bool(e["success"]) for e in episodes),
-        "mean_steps": steps / len(episodes),
-        "seconds_per_episode": seconds / len(episodes),
-        "seconds_per_step": seconds / steps,
-        "timeouts": sum(bool(e["timed_out"]) for e in episodes),
-        "seconds_per_episode_by_stage": stages,
-    }
+    return summary(" ".join(cmd[1:]), load, wall, episodes, steps, seconds, stages,
+                   timeouts=sum(bool(e["timed_out"]) for e in episodes))
 
 
 def original(task, n, out, orig_root, python, runner):
@@ -146,19 +158,12 @@ def original(task, n, out, orig_root, python, runner):
     # episode time is everything else.
     stages = {k: v / len(episodes) for k, v in totals.items()}
     stages["other"] = seconds / len(episodes) - sum(stages.values())
-    return {
-        "command": f"RAVENS_ROOT={orig_root} OUT={out} {python} {runner} {task} {n}, "
-                   "under a bootstrap that times pybullet's " + ", ".join(ORIGINAL_STAGES.values()),
-        "load_before": load,
-        "process_seconds": wall,
-        "episodes": len(episodes),
-        "successes": sum(bool(e["success"]) for e in episodes),
-        "mean_steps": steps / len(episodes),
-        "seconds_per_episode": seconds / len(episodes),
-        "seconds_per_step": seconds / steps,
-        "episodes_with_timeout": sum(e["timeouts"] > 0 for e in episodes),
-        "seconds_per_episode_by_stage": stages,
-    }
+    command = (f"RAVENS_ROOT={orig_root} OUT={out} {python} {runner} {task} {n}, under a "
+               "bootstrap that times pybullet's " + ", ".join(ORIGINAL_STAGES.values()))
+    # The original's runner records episodes only: the file gets where and how it was made.
+    out.write_text(json.dumps({**report, "provenance": provenance(command)}, indent=2) + "\n")
+    return summary(command, load, wall, episodes, steps, seconds, stages,
+                   episodes_with_timeout=sum(e["timeouts"] > 0 for e in episodes))
 
 
 def markdown(report):

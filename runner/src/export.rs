@@ -40,7 +40,7 @@ fn export_into(run_dir: &Path, dir: &Path) -> Result<()> {
         losses.splice(0..0, line.into_bytes());
     }
     write_atomic(&dir.join("loss.csv"), &losses)?;
-    write_checkpoint_digests(run_dir, dir)?;
+    write_checkpoint_digests(run_dir, dir, &report["provenance"])?;
     let eval_dir = run_dir.join("eval");
     copy_eval_files(&eval_dir, &dir.join("eval"))?;
     write_atomic(&dir.join("curves.svg"), &read(&eval_dir.join("curves.svg"))?)?;
@@ -48,17 +48,24 @@ fn export_into(run_dir: &Path, dir: &Path) -> Result<()> {
     copy_if_present(&eval_dir, dir, "curves.png")
 }
 
-/// Writes `dir/checkpoints.json`: per complete checkpoint of the run (by iteration), the
+/// Writes `dir/checkpoints.json`: the run's provenance and, per complete checkpoint of the run
+/// (by iteration), the
 /// size and SHA-256 of each file as its marker records them, so that the exported scores
 /// (whose evaluation files name the weights they scored) can be traced to, and checked
 /// against, the exact checkpoint files. Markers without digests give empty entries.
-fn write_checkpoint_digests(run_dir: &Path, dir: &Path) -> Result<()> {
+fn write_checkpoint_digests(
+    run_dir: &Path,
+    dir: &Path,
+    provenance: &serde_json::Value,
+) -> Result<()> {
     let mut digests = BTreeMap::new();
     for it in checkpoint::complete(run_dir)? {
         let state = checkpoint::read_state(&CheckpointPaths::new(run_dir, it).state)?;
         digests.insert(format!("{it}"), state.files);
     }
-    let json = serde_json::to_string_pretty(&digests)? + "\n";
+    // With the run's provenance (commit, machine), as every result file carries it.
+    let record = serde_json::json!({"provenance": provenance, "checkpoints": digests});
+    let json = serde_json::to_string_pretty(&record)? + "\n";
     Ok(write_atomic(&dir.join("checkpoints.json"), json.as_bytes())?)
 }
 
