@@ -242,7 +242,7 @@ fn grid_of(scale: &str, tables: &str) -> Vec<(RunKey, ExperimentConfig)> {
         .map(|t| ScaledTable::new(t, &scale))
         .collect();
     let multi = grid::multi_task_tasks(&tables, &scale);
-    grid::plan(&tables)
+    grid::plan(&tables, &scale)
         .into_iter()
         .map(|k| {
             let cfg = grid::experiment(
@@ -320,6 +320,130 @@ fn a_grid_runs_every_model_of_one_setting_before_the_next_setting() {
         [&Family::MultiTask { kappa: 1 }, &Family::MultiTask { kappa: 100 }]
     );
 }
+/// The cpu grid's file with `extra` YAML appended, parsed and validated as `name.yaml` would be.
+fn cpu_grid_with(extra: &str) -> Result<ScaleSpec, String> {
+    let dir = std::env::temp_dir().join(format!("tptf-grid-spec-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(repo().join("configs/grid/cpu.yaml")).unwrap();
+    let path = dir.join("cpu-long.yaml");
+    std::fs::write(&path, format!("{text}\n{extra}")).unwrap();
+    let spec = ScaleSpec::from_yaml_file(&path).map_err(|e| format!("{e:#}"));
+    std::fs::remove_dir_all(&dir).unwrap();
+    spec
+}
+
+fn planned(scale: &ScaleSpec) -> Vec<(RunKey, ExperimentConfig)> {
+    let configs = repo().join("configs");
+    let tables: Vec<ScaledTable> = grid::load_tables(&configs.join("tables"), "all")
+        .unwrap()
+        .into_iter()
+        .map(|t| ScaledTable::new(t, scale))
+        .collect();
+    let multi = grid::multi_task_tasks(&tables, scale);
+    grid::plan(&tables, scale)
+        .into_iter()
+        .map(|k| {
+            let runs = (Path::new("runs"), Path::new("data"));
+            let cfg = grid::experiment(&k, scale, &multi, &configs, runs.0, runs.1).unwrap();
+            (k, cfg)
+        })
+        .collect()
+}
+
+#[test]
+fn a_grid_gives_a_task_its_own_schedule_and_a_cell_several_seeds_named_apart() {
+    let spec = cpu_grid_with(
+        "schedules:\n  towers-of-hanoi: {iterations: 8000, interval: 1000}\n  \
+         multi-task: {iterations: 12000, interval: 2000}\nseeds:\n  multi-task: [0, 1]\n",
+    )
+    .unwrap();
+    assert_eq!(spec.grid_name(), "cpu-long", "a grid is named by its file");
+    let runs = planned(&spec);
+    let base = grid_of("cpu", "all");
+    // Every cell of the 2 000-iteration grid, plus a second seed of each multi-task cell.
+    let multi_cells = base.iter().filter(|(k, _)| matches!(k.family, Family::MultiTask { .. }));
+    assert_eq!(runs.len(), base.len() + multi_cells.count());
+    for (key, cfg) in &runs {
+        let schedule = match &key.family {
+            Family::SingleTask { task } if task == "towers-of-hanoi" => (8000, 1000),
+            Family::SingleTask { .. } => (2000, 250),
+            Family::MultiTask { .. } => (12000, 2000),
+        };
+        assert_eq!((cfg.train.iterations, cfg.train.interval), schedule, "{}", cfg.name);
+        assert_eq!(cfg.train.seed, key.seed, "{}", cfg.name);
+        assert!(cfg.name.starts_with("cpu-long-"), "{}", cfg.name);
+        assert_eq!(cfg.name.ends_with("-seed1"), key.seed == 1, "{}", cfg.name);
+    }
+    // Seed 0 keeps the names the grid's runs had before it had a second seed.
+    let names: std::collections::BTreeSet<String> =
+        runs.iter().map(|(_, c)| c.name.clone()).collect();
+    for (_, cfg) in &base {
+        let renamed = cfg.name.replacen("cpu-", "cpu-long-", 1);
+        assert!(names.contains(&renamed), "{renamed} is planned");
+    }
+    assert!(names.contains("cpu-long-tptf-multi-k100-10-seed1"), "{names:?}");
+    assert_eq!(names.len(), runs.len(), "run names collide");
+    // Every first seed's run starts before any second seed's.
+    let first_second = runs.iter().position(|(k, _)| k.seed == 1).unwrap();
+    assert!(runs[first_second..].iter().all(|(k, _)| k.seed == 1));
+}
+
+#[test]
+fn bad_schedules_and_seeds_are_refused_naming_the_field() {
+    for (extra, field) in [
+        (
+            "schedules:\n  towers-of-hano: {iterations: 8000, interval: 1000}\n",
+            "schedules.towers-of-hano",
+        ),
+        (
+            "schedules:\n  towers-of-hanoi: {iterations: 8000, interval: 3000}\n",
+            "schedules.towers-of-hanoi.interval",
+        ),
+        (
+            "schedules:\n  multi-task: {iterations: 3000, interval: 1000}\n",
+            "schedules.multi-task.iterations",
+        ),
+        ("schedules:\n  multi-task: {iterations: 3000, every: 1000}\n", "every"),
+        ("seeds:\n  multi-task: [0, 0]\n", "seeds.multi-task"),
+        ("seeds:\n  multi-task: []\n", "seeds.multi-task"),
+        ("seeds:\n  multitask: [0, 1]\n", "seeds.multitask"),
+    ] {
+        let err = cpu_grid_with(extra).expect_err(extra);
+        assert!(err.contains(field) && err.contains("cpu-long.yaml"), "{extra}: {err}");
+    }
+}
+
+#[test]
+fn a_superseding_grid_is_read_before_the_one_it_supersedes_and_must_name_one_of_its_scale() {
+    let grids = grid::load_grids(&repo().join("configs/grid")).unwrap();
+    let order: Vec<&str> = grid::table_order(&grids).iter().map(|g| g.grid_name()).collect();
+    assert_eq!(order.len(), grids.len(), "every grid once: {order:?}");
+    for g in &grids {
+        if let Some(old) = &g.supersedes {
+            let (new_at, old_at) = (
+                order.iter().position(|n| *n == g.grid).unwrap(),
+                order.iter().position(|n| n == old).unwrap(),
+            );
+            assert!(new_at < old_at, "{order:?}");
+        }
+    }
+    let dir = std::env::temp_dir().join(format!("tptf-grid-supersedes-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for name in ["cpu", "smoke"] {
+        let from = repo().join(format!("configs/grid/{name}.yaml"));
+        std::fs::copy(from, dir.join(format!("{name}.yaml"))).unwrap();
+    }
+    let cpu = std::fs::read_to_string(dir.join("cpu.yaml")).unwrap();
+    std::fs::write(dir.join("cpu-long.yaml"), format!("{cpu}\nsupersedes: smoke\n")).unwrap();
+    let err = format!("{:#}", grid::load_grids(&dir).unwrap_err());
+    assert!(err.contains("cpu-long.yaml") && err.contains("supersedes"), "{err}");
+    std::fs::write(dir.join("cpu-long.yaml"), format!("{cpu}\nsupersedes: cpu\n")).unwrap();
+    let grids = grid::load_grids(&dir).unwrap();
+    let order: Vec<&str> = grid::table_order(&grids).iter().map(|g| g.grid_name()).collect();
+    assert_eq!(order, ["cpu-long", "cpu", "smoke"]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 #[test]
 fn an_aggregates_label_is_its_serde_name() {
     for over in [grid::Over::L4, grid::Over::All] {

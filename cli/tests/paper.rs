@@ -49,13 +49,25 @@ fn fake_run_with(
 ) {
     let scale =
         ScaleSpec::from_yaml_file(&configs().join(format!("grid/{scale_name}.yaml"))).unwrap();
-    let key =
-        RunKey { model: model.into(), family: Family::SingleTask { task: task.into() }, demos };
+    let family = Family::SingleTask { task: task.into() };
+    let key = RunKey { model: model.into(), family, demos, seed: 0 };
+    fake_grid_run(root, &scale, &key, checkpoints, edit);
+}
+
+/// An exported single-task run `key` of grid `scale` (`grid/<its name>/`), its config changed
+/// by `edit`, whose checkpoints are given as (iteration, episode rewards in percent).
+fn fake_grid_run(
+    root: &Path,
+    scale: &ScaleSpec,
+    key: &RunKey,
+    checkpoints: &[(u64, Vec<f64>)],
+    edit: impl Fn(&mut tptf_runner::experiment::ExperimentConfig),
+) {
     let mut cfg =
-        grid::experiment(&key, &scale, &[], &configs(), Path::new("runs"), Path::new("data"))
+        grid::experiment(key, scale, &[], &configs(), Path::new("runs"), Path::new("data"))
             .unwrap();
     edit(&mut cfg);
-    let dir = root.join("grid").join(scale_name).join(&cfg.name);
+    let dir = root.join("grid").join(scale.grid_name()).join(&cfg.name);
     write_atomic(&dir.join("config.yaml"), serde_yaml::to_string(&cfg).unwrap().as_bytes())
         .unwrap();
     // The loss log the export carries: one row per checkpoint's iteration, 900 s each.
@@ -117,6 +129,72 @@ fn table_a5s_50_9_20_3_is_the_mean_of_table_4_1s_task_means_and_task_sds() {
     assert_eq!(all.episodes, 100);
     // Cells without runs are missing, not zero.
     assert!(rows.iter().filter(|r| r.model != "tptf" || r.demos != 1).all(|r| r.ours.is_none()));
+    std::fs::remove_dir_all(&root).unwrap();
+}
+
+#[test]
+fn a_cell_of_two_training_seeds_pools_both_runs_shows_each_seeds_mean_and_waits_for_both() {
+    let root = common::scratch("paper-seeds");
+    let mut long = ScaleSpec::from_yaml_file(&configs().join("grid/cpu.yaml")).unwrap();
+    long.grid = "cpu-long".into();
+    long.seeds.insert("block-insertion".into(), vec![0, 1]);
+    let spec = TableSpec::from_yaml_file(&configs().join("tables/4.1.yaml")).unwrap();
+    let key = |seed| RunKey {
+        model: "sptptf".into(),
+        family: Family::SingleTask { task: "block-insertion".into() },
+        demos: 10,
+        seed,
+    };
+    let cps = |percent: f64| -> Vec<(u64, Vec<f64>)> {
+        (5..=8).map(|k| (k * 250, vec![percent, percent])).collect()
+    };
+    let cell = |results: &mut Results| {
+        let rows = table_rows(&spec, &configs().join("tables"), results).unwrap();
+        rows.into_iter()
+            .find(|r| {
+                r.model == "sptptf"
+                    && r.task == "block-insertion"
+                    && r.demos == 10
+                    && r.over == Over::L4
+            })
+            .and_then(|r| r.ours)
+    };
+    fake_grid_run(&root, &long, &key(0), &cps(100.0), |_| {});
+    let mut results = Results::new(&root.join("grid")).with_grid(long.clone());
+    assert_eq!(cell(&mut results), None, "seed 1 is not exported yet: the cell is missing");
+
+    fake_grid_run(&root, &long, &key(1), &cps(50.0), |_| {});
+    assert!(root.join("grid/cpu-long/cpu-long-sptptf-block-insertion-10-seed1").is_dir());
+    let mut results = Results::new(&root.join("grid")).with_grid(long.clone());
+    let ours = cell(&mut results).expect("both seeds exported");
+    assert_eq!((ours.mean, ours.episodes), (75.0, 16));
+    assert_eq!(ours.seed_means, [(0, 100.0), (1, 50.0)]);
+    assert_eq!(ours.grid, "cpu-long");
+    let rows = table_rows(&spec, &configs().join("tables"), &mut results).unwrap();
+    let (md, _, _) = tptf_report::paper::render(&spec, &rows);
+    assert!(md.contains("100.0 (seed 0), 50.0 (seed 1)"), "{md}");
+
+    // A grid that supersedes another reads its own cells first and the other's for the rest.
+    let cpu = ScaleSpec::from_yaml_file(&configs().join("grid/cpu.yaml")).unwrap();
+    let other = RunKey { model: "tptf".into(), ..key(0) };
+    fake_grid_run(&root, &cpu, &other, &cps(20.0), |_| {});
+    fake_grid_run(&root, &cpu, &key(0), &cps(10.0), |_| {});
+    let mut results =
+        Results::new(&root.join("grid")).with_grid(long.clone()).with_fallback(cpu.clone());
+    let rows = table_rows(&spec, &configs().join("tables"), &mut results).unwrap();
+    let of = |model: &str| {
+        rows.iter()
+            .find(|r| {
+                r.model == model
+                    && r.task == "block-insertion"
+                    && r.demos == 10
+                    && r.over == Over::L4
+            })
+            .and_then(|r| r.ours.clone())
+            .unwrap()
+    };
+    assert_eq!((of("sptptf").mean, of("sptptf").grid.as_str()), (75.0, "cpu-long"));
+    assert_eq!((of("tptf").mean, of("tptf").grid.as_str()), (20.0, "cpu"));
     std::fs::remove_dir_all(&root).unwrap();
 }
 
@@ -427,6 +505,7 @@ fn a_runs_cost_counts_the_stolen_share_its_loss_log_and_evaluations_record() {
         model: "tptf".into(),
         family: Family::SingleTask { task: "block-insertion".into() },
         demos: 10,
+        seed: 0,
     };
     // The first checkpoint's evaluation (1 s) had a quarter of the machine's time stolen.
     let eval_path = dir.join("eval/iter-000001.json");
@@ -470,6 +549,7 @@ fn a_runs_builds_are_those_of_the_training_calls_whose_iterations_it_kept() {
         model: "tptf".into(),
         family: Family::SingleTask { task: "block-insertion".into() },
         demos: 10,
+        seed: 0,
     };
     let mut results = Results::new(&root.join("grid"));
     let cost = results.cost_at(tptf_runner::experiment::Scale::Cpu, &key).unwrap().unwrap();

@@ -24,7 +24,16 @@ struct Site {
 pub fn render(configs: &Path, results: &Path, out: &Path) -> Result<usize> {
     let tables_dir = configs.join("tables");
     let specs = grid::load_tables(&tables_dir, "all")?;
+    let grids = grid::load_grids(&configs.join("grid"))?;
     let mut grid_results = Results::new(&results.join("grid"));
+    let mut seen = std::collections::BTreeSet::new();
+    for g in grid::table_order(&grids) {
+        grid_results = if seen.insert(g.scale) {
+            grid_results.with_grid(g.clone())
+        } else {
+            grid_results.with_fallback(g.clone())
+        };
+    }
     let mut site = Site {
         out: out.to_path_buf(),
         outputs: Vec::new(),
@@ -42,8 +51,9 @@ pub fn render(configs: &Path, results: &Path, out: &Path) -> Result<usize> {
     for spec in &specs {
         site.table(spec, &tables_dir, &complexity, &sizes, &mut grid_results)?;
     }
-    site.claims(configs, results, &sizes, &mut grid_results)?;
-    site.curves(&results.join("grid"))?;
+    site.claims(configs, results, &sizes, &grids)?;
+    site.curves(&results.join("grid"), &grids)?;
+    site.curve_study(&results.join("curves"))?;
     site.speed(&results.join("bench"))?;
     site.viz(&results.join("viz"))?;
     for (path, bytes) in &site.outputs {
@@ -95,21 +105,22 @@ impl Site {
         Ok(())
     }
 
-    /// The thesis's claims, decided at each scale below the paper's that has runs, and at the
-    /// paper scale itself.
+    /// The thesis's claims, decided in each grid that has runs (`paper/<grid>-scale.md`),
+    /// the smoke scale's excepted.
     fn claims(
         &mut self,
         configs: &Path,
         results_dir: &Path,
         sizes: &std::collections::BTreeMap<String, ModelSize>,
-        results: &mut Results,
+        grids: &[grid::ScaleSpec],
     ) -> Result<()> {
         let thesis = paper::read_all_thesis_csvs(&configs.join("tables").join("thesis"))?;
         let mut claim_docs = Vec::new();
-        for scale in ["cpu", "paper"] {
-            let path = configs.join("grid").join(format!("{scale}.yaml"));
-            let spec = grid::ScaleSpec::from_yaml_file(&path)?;
-            let ctx = claims::Context { scale: &spec, thesis: &thesis, sizes };
+        for spec in grids.iter().filter(|g| g.scale != tptf_runner::experiment::Scale::Smoke) {
+            let scale = spec.grid_name();
+            let mut results = Results::new(&results_dir.join("grid")).with_grid(spec.clone());
+            let results = &mut results;
+            let ctx = claims::Context { scale: spec, thesis: &thesis, sizes };
             let mut ablation = claims::Ablation {
                 results: Results::new(&results_dir.join("ablation").join("head-stages")),
                 planned: planned_ablation(&configs.join(scale).join("ablation/head-stages"))?,
@@ -134,15 +145,16 @@ impl Site {
         Ok(())
     }
 
-    /// The learning-curve figures of every grid, one per scale, task and demo count.
-    fn curves(&mut self, grid_dir: &Path) -> Result<()> {
-        let figures = paper::learning_curves(grid_dir, &self.out)?;
+    /// The learning-curve figures of every grid, one per grid, task and demo count.
+    fn curves(&mut self, grid_dir: &Path, grids: &[grid::ScaleSpec]) -> Result<()> {
+        let names: Vec<&str> = grids.iter().map(grid::ScaleSpec::grid_name).collect();
+        let figures = paper::learning_curves(grid_dir, &names, &self.out)?;
         if figures.is_empty() {
             return Ok(());
         }
         self.index.push_str(
             "\nLearning curves (test score of every checkpoint with its 95% interval; the grey \
-             line is 80%), one figure per scale, task (or multi-task κ) and demo count:\n\n",
+             line is 80%), one figure per grid, task (or multi-task κ) and demo count:\n\n",
         );
         for f in &figures {
             let rel = f.strip_prefix(&self.out).unwrap_or(f);
@@ -154,6 +166,20 @@ impl Site {
                 png.display()
             ));
         }
+        Ok(())
+    }
+
+    /// `curves.md` from the learning curves of `results/curves/`, with where each plateaus.
+    fn curve_study(&mut self, curves_dir: &Path) -> Result<()> {
+        let Some((md, _figures)) = paper::curve_study(curves_dir, &self.out)? else {
+            return Ok(());
+        };
+        self.outputs.push((self.out.join("curves.md"), md.into_bytes()));
+        self.index.push_str(
+            "\nLearning curves run past the grids' schedules to find where each task stops \
+             rising (`results/curves/`, the plateau rule and iteration per curve): \
+             [curves.md](curves.md).\n",
+        );
         Ok(())
     }
 

@@ -5,7 +5,8 @@
 //! interrupted ones from their last checkpoint (each run is an ordinary `tptf run`), `collect`
 //! re-exports what finished.
 //!
-//! Layout: run directories under `--runs` (default `runs/grid-<scale>`, outside version
+//! Layout (`<scale>`: the grid file's name): run directories under `--runs` (default
+//! `runs/grid-<scale>`, outside version
 //! control), with `configs/<run>.yaml` (the resolved config of each run), `logs/<run>.log`
 //! and `state/<run>.json` (the executor's record: running with its PID, finished, failed with
 //! the exit status); the small outputs of each finished run in `--results` (default
@@ -20,7 +21,8 @@ use tptf_runner::grid::runs::{Grid, RunStatus};
 /// Arguments shared by every `tptf grid` subcommand.
 #[derive(Debug, Clone, clap::Args)]
 pub struct GridArgs {
-    /// Scale: `configs/grid/<scale>.yaml` (smoke, cpu, paper).
+    /// The grid: `configs/grid/<scale>.yaml` (smoke, cpu, paper, or another grid of a scale
+    /// such as a longer cpu protocol); its name prefixes its runs.
     #[arg(long)]
     pub scale: String,
     /// Tables: `all` or a comma-separated list of ids (`4.1,4.2,A.5`).
@@ -202,7 +204,7 @@ pub fn status(g: &Grid) -> Result<()> {
         println!("{:<48} {s}", cfg.name);
     }
     for t in &g.tables {
-        let runs = t.runs();
+        let runs = t.runs(&g.scale);
         let mut done = 0;
         for key in &runs {
             let cfg =

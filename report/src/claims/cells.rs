@@ -56,8 +56,12 @@ pub(super) fn sides(
 ) -> Result<(Vec<Option<tptf_runner::scores::Aggregate>>, Sample)> {
     let (mut aggs, mut seeds) = (Vec::new(), Vec::new());
     for task in tasks {
-        let key =
-            RunKey { model: model.to_string(), family: setting.family(task), demos: setting.demos };
+        let key = RunKey {
+            model: model.to_string(),
+            family: setting.family(task),
+            demos: setting.demos,
+            seed: 0,
+        };
         let evals = results.evals_at(scale, &key, task, Over::L4)?;
         aggs.push(evals.as_deref().map(tptf_runner::scores::Aggregate::of));
         seeds.push(evals.as_deref().map(tptf_runner::scores::seed_means));
@@ -108,6 +112,7 @@ impl Cells<'_> {
                 model: model.to_string(),
                 family: setting.family(&task),
                 demos: setting.demos,
+                seed: 0,
             };
             out.push(self.results.aggregate_at(self.scale, &key, &task, over)?);
         }

@@ -27,10 +27,25 @@ pub(super) fn cost_section(
         for s in settings {
             let mut names = std::collections::BTreeSet::new();
             let mut h = (0.0, 0usize);
-            for task in cells.tasks.clone() {
-                let key = RunKey { model: model.into(), family: s.family(&task), demos: s.demos };
+            let keys: Vec<RunKey> = cells
+                .tasks
+                .iter()
+                .flat_map(|task| {
+                    let family = s.family(task);
+                    let seeds = cells.results.seeds(cells.scale, &family);
+                    let model = model.to_string();
+                    seeds.into_iter().map(move |seed| RunKey {
+                        model: model.clone(),
+                        family: family.clone(),
+                        demos: s.demos,
+                        seed,
+                    })
+                })
+                .collect();
+            for key in keys {
                 // A multi-task run holds every task: count it once.
-                if !names.insert(key.name(cells.scale)) {
+                let name = cells.results.run_name(cells.scale, &key);
+                if !names.insert(name.clone()) {
                     continue;
                 }
                 if let Some(c) = cells.results.cost_at(cells.scale, &key)? {
@@ -41,7 +56,7 @@ pub(super) fn cost_section(
                     sum.2 += 1;
                     steal = (steal.0 + c.steal_recorded_seconds, steal.1 + c.stolen_seconds);
                     cpus.extend(c.cpus.iter().cloned());
-                    runs.push((key.name(cells.scale), c));
+                    runs.push((name, c));
                 }
             }
             cols.push(if h.1 == 0 { "-".to_string() } else { format!("{:.2} ({})", h.0, h.1) });
@@ -109,11 +124,12 @@ pub(super) fn ablation_cost(
                 model: model.into(),
                 family: Family::SingleTask { task: task.clone() },
                 demos,
+                seed: 0,
             };
             if let Some(c) = ablation.results.cost_at(scale, &key)? {
                 sum =
                     (sum.0 + c.train_seconds / 3600.0, sum.1 + c.eval_seconds / 3600.0, sum.2 + 1);
-                runs.push((format!("ablation: {}", key.name(scale)), c));
+                runs.push((format!("ablation: {}", ablation.results.run_name(scale, &key)), c));
             }
         }
         if sum.2 > 0 {

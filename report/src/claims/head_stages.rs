@@ -40,8 +40,12 @@ fn stages_of(
 ) -> Result<Option<i64>> {
     let mut seen = std::collections::BTreeSet::new();
     for task in tasks {
-        let key =
-            RunKey { model: model.to_string(), family: setting.family(task), demos: setting.demos };
+        let key = RunKey {
+            model: model.to_string(),
+            family: setting.family(task),
+            demos: setting.demos,
+            seed: 0,
+        };
         if let Some(cfg) = results.config_at(scale, &key)? {
             seen.extend(head_stages(&cfg));
         }

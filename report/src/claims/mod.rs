@@ -1,5 +1,5 @@
-//! The thesis's five claims checked against one scale's exported runs
-//! (`paper/<scale>-scale.md`, written by `tptf paper`; thesis §4.2–4.4, Tables 4.1–4.4):
+//! The thesis's five claims checked against one grid's exported runs
+//! (`paper/<grid>-scale.md`, written by `tptf paper`; thesis §4.2–4.4, Tables 4.1–4.4):
 //!
 //! 1. TpTf matches or beats the Transporter single-task (Table 4.1);
 //! 2. TpTf beats the Transporter multi-task, by more than single-task (Tables 4.2, 4.4);
@@ -17,8 +17,10 @@
 //! is `d ± 1.96 · se`. Pairing removes what the seeds share (a scene hard for every model);
 //! counting seeds rather than episodes keeps a seed's four checkpoints from passing for four
 //! independent draws. The sides' own means and intervals are the tables' ([`crate::paper`]).
-//! One training run per cell: the intervals measure test-episode noise, not training-seed
-//! noise.
+//! A cell the grid trains with several seeds ([`tptf_runner::grid::ScaleSpec::seeds`]) pools
+//! them (a test seed's mean is over every training seed's L4 checkpoints), and the summary
+//! gives each training seed's mean beside the interval; the intervals measure test-episode
+//! noise, not training-seed noise.
 //!
 //! A claim is decided only when every run it needs has been exported; until then it is
 //! pending. The rules:
@@ -120,7 +122,7 @@ pub fn document(
         claim_5(&mut cells, &every, &mut panels)?,
     ];
 
-    let label = scale.label();
+    let label = ctx.scale.grid_name();
     let mut out = front(ctx, label, &claims, &summary);
     let _ = write!(
         out,
@@ -181,6 +183,25 @@ fn summary_table(
                     lo.max(0.0),
                     hi.min(100.0)
                 ));
+                // A cell of several training seeds: each seed's cross-task mean beside it.
+                let family = s.family(&tasks[0]);
+                let key = tptf_runner::grid::RunKey {
+                    model: model.to_string(),
+                    family,
+                    demos: s.demos,
+                    seed: 0,
+                };
+                if let Some(o) = cells.results.cell(&key, None, over)? {
+                    if !o.seed_means.is_empty() {
+                        let seeds: Vec<String> = o
+                            .seed_means
+                            .iter()
+                            .map(|(seed, m)| format!("{m:.1} (seed {seed})"))
+                            .collect();
+                        let last = text.len() - 1;
+                        text[last].push_str(&format!("; {}", seeds.join(", ")));
+                    }
+                }
             }
             let thesis = |over| {
                 ctx.thesis
@@ -207,6 +228,31 @@ fn summary_table(
     Ok(Some(summary))
 }
 
+/// How the document's intervals treat training seeds, in words.
+fn seeds_sentence(scale: &tptf_runner::grid::ScaleSpec) -> String {
+    let several: Vec<String> = scale
+        .seeds
+        .iter()
+        .filter(|(_, seeds)| seeds.len() > 1)
+        .map(|(key, seeds)| {
+            let seeds: Vec<String> = seeds.iter().map(u64::to_string).collect();
+            format!("{key} (seeds {})", seeds.join(", "))
+        })
+        .collect();
+    if several.is_empty() {
+        return "Each cell is one training run, so the intervals hold the test episodes' noise, \
+                not a second training seed's."
+            .to_string();
+    }
+    format!(
+        "The cells of {} pool one run per training seed: a side's per-test-seed mean is over \
+         every seed's L4 checkpoints, so the intervals still hold only the test episodes' \
+         noise; the summary table gives each seed's own mean beside them (the between-seed \
+         spread). Every other cell is one training run.",
+        several.join(", ")
+    )
+}
+
 /// The document up to the head-stages section at scale `label`: the title, how the claims are
 /// read, each claim's verdict, the figure, the summary table (`summary`), and each claim's
 /// section.
@@ -223,9 +269,7 @@ fn front(ctx: &Context<'_>, label: &str, claims: &[Claim], summary: &str) -> Str
          sides have, with a 95% interval paired by test seed: every checkpoint replays the same \
          test seeds and every model plays the same ones, so per task each seed's L4 mean on \
          one side is set against the same seed's on the other, and the seeds (not the \
-         episodes) are the sample. The sides' own intervals are the tables'. Each cell is one \
-         training run, so the intervals hold the test episodes' noise, not a second training \
-         seed's. Rules: a \"beats\" claim holds \
+         episodes) are the sample. The sides' own intervals are the tables'. {seeds} Rules: a \"beats\" claim holds \
          when the interval lies above 0 and does not hold when it lies at or below 0; a \
          \"matches\" or \"loses little\" claim holds when the interval lies above −{MATCH_MARGIN} \
          points and does not hold when it lies below it (\"competitive\": −{COMPETITIVE_MARGIN}); \
@@ -233,7 +277,8 @@ fn front(ctx: &Context<'_>, label: &str, claims: &[Claim], summary: &str) -> Str
          claim over several settings holds only when it holds in every one.\n\n\
          | claim | verdict at the {label} scale |\n|---|---|\n",
         ctx.scale.description.trim().replace('\n', " "),
-        ctx.scale.last
+        ctx.scale.last,
+        seeds = seeds_sentence(ctx.scale),
     );
     for (id, title, v, _) in claims {
         let _ = writeln!(out, "| {id}. {title} | **{}** |", v.label());

@@ -30,7 +30,7 @@ mod table;
 mod thesis;
 
 pub use complexity::{complexity_figure, model_sizes, render_complexity, ModelSize};
-pub use curves::learning_curves;
+pub use curves::{curve_study, learning_curves, plateau, Plateau, PLATEAU_RISE, PLATEAU_WINDOW};
 pub use figures::{size_figure_panels, table_figure_panels, table_figures};
 pub use results::{Ours, Results, RunCost};
 pub use table::{render, table_rows, Row};

@@ -7,8 +7,11 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use tptf_runner::error::{Context, Result};
 use tptf_runner::experiment::{ExperimentConfig, Scale};
-use tptf_runner::grid::{Family, Over, RunKey};
+use tptf_runner::grid::{Family, Over, RunKey, ScaleSpec};
 use tptf_runner::scores::{Aggregate, CheckpointEval, CrossTask};
+
+/// One training seed's run of a cell: the seed and its checkpoint evaluations.
+pub type SeedEvals = (u64, Vec<CheckpointEval>);
 
 /// Our number for a cell.
 #[derive(Debug, Clone, PartialEq)]
@@ -25,6 +28,12 @@ pub struct Ours {
     pub tasks: usize,
     /// The scale of the run.
     pub scale: Scale,
+    /// The grid of the run (`results/grid/<grid>/`; the scale's label for the scale's own).
+    pub grid: String,
+    /// The mean of each training seed's run alone, where the cell pools more than one seed
+    /// (empty otherwise): the between-seed spread beside the interval, which counts only the
+    /// test episodes' noise.
+    pub seed_means: Vec<(u64, f64)>,
 }
 
 impl Ours {
@@ -38,6 +47,8 @@ impl Ours {
             episodes: a.episodes,
             tasks: 1,
             scale,
+            grid: scale.label().to_string(),
+            seed_means: Vec::new(),
         }
     }
 
@@ -54,6 +65,8 @@ impl Ours {
             episodes: per_task.iter().map(|a| a.episodes).sum(),
             tasks: per_task.len(),
             scale,
+            grid: scale.label().to_string(),
+            seed_means: Vec::new(),
         }
     }
 }
@@ -133,24 +146,64 @@ impl RunCost {
     }
 }
 
-/// The exported runs found under `results/grid/<scale>/`, read once.
+/// The exported runs found under `results/grid/<grid>/`, read once: at each scale, one grid's
+/// (by default the grid named as the scale, one training seed per cell; [`Results::with_grid`]
+/// names another, and the training seeds of its cells).
 pub struct Results {
     root: PathBuf,
-    cache: BTreeMap<(Scale, String), Option<(ExperimentConfig, PathBuf)>>,
+    grids: BTreeMap<Scale, ScaleSpec>,
+    fallbacks: BTreeMap<Scale, Vec<ScaleSpec>>,
+    /// By grid and run name.
+    cache: BTreeMap<(String, String), Option<(ExperimentConfig, PathBuf)>>,
 }
 
 impl Results {
     /// Runs under `root` (`results/grid`).
     pub fn new(root: &Path) -> Self {
-        Self { root: root.to_path_buf(), cache: BTreeMap::new() }
+        Self {
+            root: root.to_path_buf(),
+            grids: BTreeMap::new(),
+            fallbacks: BTreeMap::new(),
+            cache: BTreeMap::new(),
+        }
+    }
+
+    /// Reads the runs of `spec`'s scale from grid `spec` (`results/grid/<its name>/`), pooling
+    /// the runs of every training seed [`ScaleSpec::seeds_of`] gives a cell.
+    pub fn with_grid(mut self, spec: ScaleSpec) -> Self {
+        self.grids.insert(spec.scale, spec);
+        self
+    }
+
+    /// Where the grid of `spec`'s scale has no run of a table's cell, [`Results::cell`] reads
+    /// it from grid `spec` (tried in the order added): a grid superseded by a longer protocol
+    /// keeps filling the cells the new one has not run yet, each labelled with its grid.
+    pub fn with_fallback(mut self, spec: ScaleSpec) -> Self {
+        self.fallbacks.entry(spec.scale).or_default().push(spec);
+        self
+    }
+
+    /// The name of the grid read at `scale`.
+    pub fn grid_name(&self, scale: Scale) -> &str {
+        self.grids.get(&scale).map_or(scale.label(), ScaleSpec::grid_name)
+    }
+
+    /// The training seeds of a cell of `family` at `scale`: the grid's, or seed 0 alone.
+    pub fn seeds(&self, scale: Scale, family: &Family) -> Vec<u64> {
+        self.grids.get(&scale).map_or_else(|| vec![0], |g| g.seeds_of(family))
+    }
+
+    /// The run name of `run` (with its own seed) at `scale`.
+    pub fn run_name(&self, scale: Scale, run: &RunKey) -> String {
+        run.name(self.grid_name(scale))
     }
 
     fn run(&mut self, scale: Scale, name: &str) -> Result<Option<(ExperimentConfig, PathBuf)>> {
-        let key = (scale, name.to_string());
+        let key = (self.grid_name(scale).to_string(), name.to_string());
         if let Some(hit) = self.cache.get(&key) {
             return Ok(hit.clone());
         }
-        let dir = self.root.join(scale.label()).join(name);
+        let dir = self.root.join(self.grid_name(scale)).join(name);
         let found = if dir.join("config.yaml").exists() {
             Some((ExperimentConfig::from_yaml_file(&dir.join("config.yaml"))?, dir))
         } else {
@@ -160,15 +213,16 @@ impl Results {
         Ok(found)
     }
 
-    /// The resolved config of `run` at `scale`, if that run is exported.
+    /// The resolved config of `run` (its own seed) at `scale`, if that run is exported.
     pub fn config_at(&mut self, scale: Scale, run: &RunKey) -> Result<Option<ExperimentConfig>> {
-        Ok(self.run(scale, &run.name(scale))?.map(|(cfg, _)| cfg))
+        let name = self.run_name(scale, run);
+        Ok(self.run(scale, &name)?.map(|(cfg, _)| cfg))
     }
 
     /// Whether any exported run at any scale trained `model`.
     pub fn has_model(&mut self, model: &str) -> Result<bool> {
         for scale in SCALES {
-            let Ok(listing) = std::fs::read_dir(self.root.join(scale.label())) else {
+            let Ok(listing) = std::fs::read_dir(self.root.join(self.grid_name(scale))) else {
                 continue;
             };
             for entry in listing {
@@ -183,16 +237,17 @@ impl Results {
         Ok(false)
     }
 
-    /// The checkpoint evaluations of `task` in `run` at `scale` that `over` pools (the last
-    /// `eval.last` of them, or all), oldest first; None if that run exported no scores.
-    pub fn evals_at(
+    /// The checkpoint evaluations of `task` that `over` pools (the last `eval.last`, or all),
+    /// oldest first, of the one run `run` names (its own seed); None if it exported no scores.
+    fn run_evals_at(
         &mut self,
         scale: Scale,
         run: &RunKey,
         task: &str,
         over: Over,
     ) -> Result<Option<Vec<CheckpointEval>>> {
-        let Some((cfg, dir)) = self.run(scale, &run.name(scale))? else { return Ok(None) };
+        let name = self.run_name(scale, run);
+        let Some((cfg, dir)) = self.run(scale, &name)? else { return Ok(None) };
         if !cfg.tasks().iter().any(|t| t == task) {
             return Ok(None);
         }
@@ -206,7 +261,43 @@ impl Results {
         Ok(Some(evals))
     }
 
-    /// The aggregate of `task` in `run` at `scale`, if that run exported its scores.
+    /// The cell of `run` (whatever its seed): per training seed of the cell, that seed's run's
+    /// checkpoint evaluations of `task` that `over` pools; None unless every seed's run
+    /// exported scores (a cell is read whole or not at all).
+    pub fn seed_evals_at(
+        &mut self,
+        scale: Scale,
+        run: &RunKey,
+        task: &str,
+        over: Over,
+    ) -> Result<Option<Vec<SeedEvals>>> {
+        let mut out = Vec::new();
+        for seed in self.seeds(scale, &run.family) {
+            let key = RunKey { seed, ..run.clone() };
+            match self.run_evals_at(scale, &key, task, over)? {
+                Some(evals) => out.push((seed, evals)),
+                None => return Ok(None),
+            }
+        }
+        Ok(Some(out))
+    }
+
+    /// The checkpoint evaluations of `task` in the cell of `run` at `scale` that `over` pools,
+    /// every training seed's in turn; None unless every seed's run exported scores.
+    pub fn evals_at(
+        &mut self,
+        scale: Scale,
+        run: &RunKey,
+        task: &str,
+        over: Over,
+    ) -> Result<Option<Vec<CheckpointEval>>> {
+        Ok(self
+            .seed_evals_at(scale, run, task, over)?
+            .map(|seeds| seeds.into_iter().flat_map(|(_, e)| e).collect()))
+    }
+
+    /// The aggregate of `task` in the cell of `run` at `scale` (every training seed's episodes
+    /// pooled), if every seed's run exported its scores.
     pub fn aggregate_at(
         &mut self,
         scale: Scale,
@@ -220,7 +311,8 @@ impl Results {
     /// What `run` at `scale` cost, from its own files (None if it is not exported): see
     /// [`RunCost`].
     pub fn cost_at(&mut self, scale: Scale, run: &RunKey) -> Result<Option<RunCost>> {
-        let Some((cfg, dir)) = self.run(scale, &run.name(scale))? else { return Ok(None) };
+        let name = self.run_name(scale, run);
+        let Some((cfg, dir)) = self.run(scale, &name)? else { return Ok(None) };
         let mut cost = RunCost::default();
         let path = dir.join("loss.csv");
         let text = std::fs::read_to_string(&path)
@@ -284,34 +376,98 @@ impl Results {
     /// Our number for a cell, at the largest scale that has it.
     pub fn cell(&mut self, run: &RunKey, task: Option<&str>, over: Over) -> Result<Option<Ours>> {
         for scale in SCALES {
-            match task {
-                Some(t) => {
-                    if let Some(a) = self.aggregate_at(scale, run, t, over)? {
-                        return Ok(Some(Ours::task(&a, scale)));
-                    }
-                }
-                None => {
-                    // Across tasks: single-task runs of every task the scale ran, or the
-                    // multi-task run's tasks.
-                    let mut per_task = Vec::new();
-                    for t in tptf_episode::tasks::TASKS {
-                        let key = match &run.family {
-                            Family::SingleTask { .. } => RunKey {
-                                family: Family::SingleTask { task: t.to_string() },
-                                ..run.clone()
-                            },
-                            Family::MultiTask { .. } => run.clone(),
-                        };
-                        if let Some(a) = self.aggregate_at(scale, &key, t, over)? {
-                            per_task.push(a);
-                        }
-                    }
-                    if !per_task.is_empty() {
-                        return Ok(Some(Ours::across(&per_task, scale)));
-                    }
+            let fallbacks = self.fallbacks.get(&scale).cloned().unwrap_or_default();
+            if let Some(ours) = self.cell_at(scale, run, task, over)? {
+                return Ok(Some(ours));
+            }
+            let primary = self.grids.get(&scale).cloned();
+            for grid in fallbacks {
+                self.grids.insert(scale, grid);
+                let found = self.cell_at(scale, run, task, over);
+                match &primary {
+                    Some(p) => self.grids.insert(scale, p.clone()),
+                    None => self.grids.remove(&scale),
+                };
+                if let Some(ours) = found? {
+                    return Ok(Some(ours));
                 }
             }
         }
         Ok(None)
     }
+
+    /// [`Results::cell`] in the grid read at `scale`.
+    fn cell_at(
+        &mut self,
+        scale: Scale,
+        run: &RunKey,
+        task: Option<&str>,
+        over: Over,
+    ) -> Result<Option<Ours>> {
+        match task {
+            Some(t) => {
+                if let Some(seeds) = self.seed_evals_at(scale, run, t, over)? {
+                    let pooled: Vec<CheckpointEval> =
+                        seeds.iter().flat_map(|(_, e)| e.iter().cloned()).collect();
+                    let mut ours = Ours::task(&Aggregate::of(&pooled), scale);
+                    ours.grid = self.grid_name(scale).to_string();
+                    if seeds.len() > 1 {
+                        ours.seed_means = seeds
+                            .iter()
+                            .map(|(seed, e)| (*seed, Aggregate::of(e).mean_percent))
+                            .collect();
+                    }
+                    return Ok(Some(ours));
+                }
+            }
+            None => {
+                // Across tasks: single-task runs of every task the scale ran, or the
+                // multi-task run's tasks.
+                let mut per_task = Vec::new();
+                for t in tptf_episode::tasks::TASKS {
+                    let key = match &run.family {
+                        Family::SingleTask { .. } => RunKey {
+                            family: Family::SingleTask { task: t.to_string() },
+                            ..run.clone()
+                        },
+                        Family::MultiTask { .. } => run.clone(),
+                    };
+                    if let Some(seeds) = self.seed_evals_at(scale, &key, t, over)? {
+                        per_task.push(seeds);
+                    }
+                }
+                if !per_task.is_empty() {
+                    let pooled: Vec<Aggregate> = per_task
+                        .iter()
+                        .map(|seeds| {
+                            let all: Vec<CheckpointEval> =
+                                seeds.iter().flat_map(|(_, e)| e.iter().cloned()).collect();
+                            Aggregate::of(&all)
+                        })
+                        .collect();
+                    let mut ours = Ours::across(&pooled, scale);
+                    ours.grid = self.grid_name(scale).to_string();
+                    ours.seed_means = across_seed_means(&per_task);
+                    return Ok(Some(ours));
+                }
+            }
+        }
+        Ok(None)
+    }
+}
+
+/// Per training seed, the mean over tasks of that seed's task means, where every task has the
+/// same seeds and more than one (empty otherwise: a spread over unlike sets means nothing).
+fn across_seed_means(per_task: &[Vec<SeedEvals>]) -> Vec<(u64, f64)> {
+    let seeds: Vec<u64> = per_task[0].iter().map(|(s, _)| *s).collect();
+    let same = per_task.iter().all(|t| t.iter().map(|(s, _)| *s).eq(seeds.iter().copied()));
+    if seeds.len() < 2 || !same {
+        return Vec::new();
+    }
+    (0..seeds.len())
+        .map(|i| {
+            let sum: f64 = per_task.iter().map(|t| Aggregate::of(&t[i].1).mean_percent).sum();
+            (seeds[i], sum / per_task.len() as f64)
+        })
+        .collect()
 }

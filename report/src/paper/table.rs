@@ -63,7 +63,7 @@ pub fn table_rows(spec: &TableSpec, tables_dir: &Path, results: &mut Results) ->
                             }
                             (f, _) => f.clone(),
                         };
-                        let key = RunKey { model: model.clone(), family, demos };
+                        let key = RunKey { model: model.clone(), family, demos, seed: 0 };
                         let ours = results.cell(&key, *task, over)?;
                         let task_name = task.unwrap_or("all").to_string();
                         let thesis = thesis
@@ -93,13 +93,19 @@ fn ours_text(o: &Option<Ours>) -> (String, String, String, String) {
     match o {
         Some(o) => (
             format!("{:.1} ({:.1})", o.mean, o.sd_thesis),
-            format!("[{:.1}, {:.1}]", o.interval.0, o.interval.1),
+            if o.seed_means.is_empty() {
+                format!("[{:.1}, {:.1}]", o.interval.0, o.interval.1)
+            } else {
+                let seeds: Vec<String> =
+                    o.seed_means.iter().map(|(s, m)| format!("{m:.1} (seed {s})")).collect();
+                format!("[{:.1}, {:.1}]; {}", o.interval.0, o.interval.1, seeds.join(", "))
+            },
             if o.tasks > 1 {
                 format!("{} ({} tasks)", o.episodes, o.tasks)
             } else {
                 o.episodes.to_string()
             },
-            o.scale.label().to_string(),
+            o.grid.clone(),
         ),
         None => ("missing".into(), "-".into(), "-".into(), "-".into()),
     }
@@ -176,7 +182,7 @@ pub fn render(spec: &TableSpec, rows: &[Row]) -> (String, String, String) {
             num(r.ours.as_ref().map(|o| o.interval.1)),
             r.ours.as_ref().map_or(String::new(), |o| o.episodes.to_string()),
             r.ours.as_ref().map_or(String::new(), |o| o.tasks.to_string()),
-            r.ours.as_ref().map_or(String::new(), |o| o.scale.label().to_string()),
+            r.ours.as_ref().map_or(String::new(), |o| o.grid.clone()),
             num(r.thesis.map(|t| t.mean)),
             num(r.thesis.and_then(|t| t.sd)),
         ));

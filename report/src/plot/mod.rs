@@ -298,7 +298,16 @@ pub type ScoreSeries = (String, Vec<(u64, f64, f64, f64)>);
 
 /// Writes a figure (`path` as SVG, and beside it as PNG) of test score against training
 /// iteration, one line per series with its interval as error bars, and an 80% reference line.
+/// A series named after a model has the model's colour; where two series would share one
+/// (two seeds or machines of one model), every series takes the colour of its position.
 pub fn score_curves(path: &Path, title: &str, series: &[ScoreSeries]) -> Result<()> {
+    let mut colours: Vec<usize> = series.iter().map(|(label, _)| model_colour(label)).collect();
+    let mut distinct = colours.clone();
+    distinct.sort_unstable();
+    distinct.dedup();
+    if distinct.len() < colours.len() {
+        colours = (0..series.len()).collect();
+    }
     let panel = Panel {
         title: String::new(),
         x_desc: "training iteration".into(),
@@ -308,9 +317,10 @@ pub fn score_curves(path: &Path, title: &str, series: &[ScoreSeries]) -> Result<
         notes: Vec::new(),
         series: series
             .iter()
-            .map(|(label, points)| Series {
+            .zip(colours)
+            .map(|((label, points), colour)| Series {
                 label: label.clone(),
-                colour: model_colour(label),
+                colour,
                 reference: false,
                 points: points
                     .iter()

@@ -124,14 +124,26 @@ impl TableSpec {
     }
 }
 
-/// Per-run settings of a scale (`configs/grid/<scale>.yaml`).
+/// Per-run settings of a grid at one scale (`configs/grid/<grid>.yaml`).
+///
+/// A scale may have several grids (the cpu scale's 2 000-iteration protocol and a longer
+/// one): the file's stem names the grid, its runs (`<grid>-<model>-...`) and its results
+/// directory (`results/grid/<grid>/`), so the results of one protocol never overwrite
+/// another's.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ScaleSpec {
+    /// The grid's name: the stem of its file (set when read; the scale label otherwise).
+    #[serde(skip)]
+    pub grid: String,
     /// The scale label every run and result carries.
     pub scale: Scale,
     /// What this scale is for and where it leaves the thesis's protocol.
     pub description: String,
+    /// Another grid of the same scale whose cells this one's replace in the tables
+    /// (`paper/table-*`): its results stay, and its claims keep their own document.
+    #[serde(default)]
+    pub supersedes: Option<String>,
     /// Tasks kept from the tables (default: the tables' own).
     #[serde(default)]
     pub tasks: Option<Vec<String>>,
@@ -148,10 +160,15 @@ pub struct ScaleSpec {
     /// Overrides merged into each model's `configs/models/<name>.yaml` at this scale.
     #[serde(default)]
     pub models: BTreeMap<String, serde_yaml::Value>,
-    /// Training iterations per run.
+    /// Training iterations per run (where `schedules` names no other).
     pub iterations: u64,
-    /// A checkpoint every `interval` iterations.
+    /// A checkpoint every `interval` iterations (where `schedules` names no other).
     pub interval: u64,
+    /// Schedules that differ from `iterations` and `interval`, by the task of a single-task
+    /// run or `multi-task` for the multi-task runs: a task that learns late gets a longer
+    /// schedule without lengthening every other task's.
+    #[serde(default)]
+    pub schedules: BTreeMap<String, Schedule>,
     /// Test episodes per checkpoint and task.
     pub eval_episodes: usize,
     /// Checkpoints in the L4 aggregate.
@@ -162,12 +179,29 @@ pub struct ScaleSpec {
     pub learning_rate: f64,
     /// Run seed (the same for every run: same demo subsets and augmentation draws).
     pub seed: u64,
+    /// Training seeds, by task or `multi-task`, of the cells that train more than one run
+    /// (one run per seed; the first is usually `seed`); a cell not named trains `seed` alone.
+    #[serde(default)]
+    pub seeds: BTreeMap<String, Vec<u64>>,
     /// Simulator workers per run.
     pub workers: usize,
     /// Where the plan's cost estimate comes from.
     #[serde(default)]
     pub cost: Option<CostSource>,
 }
+
+/// A training schedule: its length and checkpoint interval.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Schedule {
+    /// Training iterations.
+    pub iterations: u64,
+    /// A checkpoint every `interval` iterations.
+    pub interval: u64,
+}
+
+/// The key of [`ScaleSpec::schedules`] and [`ScaleSpec::seeds`] for the multi-task runs.
+pub const MULTI_TASK: &str = "multi-task";
 
 /// Measured times the plan's cost estimate is built from.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -202,18 +236,81 @@ pub struct CostSource {
 }
 
 impl ScaleSpec {
-    /// Reads and checks a scale file; errors name the file and field.
+    /// Reads and checks a grid file; errors name the file and field. The grid is named by
+    /// the file's stem.
     pub fn from_yaml_file(path: &Path) -> Result<Self> {
-        crate::config::read_yaml(path, Self::validate)
+        let mut spec: Self = crate::config::read_yaml(path, Self::validate)?;
+        spec.grid = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        Ok(spec)
+    }
+
+    /// The grid's name: [`ScaleSpec::grid`], or the scale label for a spec not read from a file.
+    pub fn grid_name(&self) -> &str {
+        if self.grid.is_empty() {
+            self.scale.label()
+        } else {
+            &self.grid
+        }
+    }
+
+    /// The key of `family` in [`ScaleSpec::schedules`] and [`ScaleSpec::seeds`].
+    fn family_key(family: &Family) -> &str {
+        match family {
+            Family::SingleTask { task } => task,
+            Family::MultiTask { .. } => MULTI_TASK,
+        }
+    }
+
+    /// The schedule of a run of `family`: its entry of `schedules`, else the default.
+    pub fn schedule_of(&self, family: &Family) -> Schedule {
+        self.schedules
+            .get(Self::family_key(family))
+            .copied()
+            .unwrap_or(Schedule { iterations: self.iterations, interval: self.interval })
+    }
+
+    /// The training seeds of a cell of `family`: its entry of `seeds`, else `[seed]`.
+    pub fn seeds_of(&self, family: &Family) -> Vec<u64> {
+        self.seeds.get(Self::family_key(family)).cloned().unwrap_or_else(|| vec![self.seed])
     }
 
     /// Checks every field.
     pub fn validate(&self) -> Result<()> {
-        if self.iterations == 0
-            || self.interval == 0
-            || !self.iterations.is_multiple_of(self.interval)
-        {
-            bail!("invalid field `interval`: must divide iterations ({})", self.iterations);
+        let check_schedule = |field: &str, s: Schedule| -> Result<()> {
+            if s.iterations == 0 || s.interval == 0 || !s.iterations.is_multiple_of(s.interval) {
+                bail!("invalid field `{field}interval`: must divide iterations ({})", s.iterations);
+            }
+            if ((s.iterations / s.interval) as usize) < self.last {
+                bail!(
+                    "invalid field `{field}iterations`: {} iterations at interval {} make fewer \
+                     checkpoints than `last` = {}",
+                    s.iterations,
+                    s.interval,
+                    self.last
+                );
+            }
+            Ok(())
+        };
+        check_schedule("", Schedule { iterations: self.iterations, interval: self.interval })?;
+        let known_key = |k: &str| k == MULTI_TASK || is_task(k);
+        for (key, s) in &self.schedules {
+            if !known_key(key) {
+                bail!("invalid field `schedules.{key}`: neither a task nor `{MULTI_TASK}`");
+            }
+            check_schedule(&format!("schedules.{key}."), *s)?;
+        }
+        for (key, seeds) in &self.seeds {
+            if !known_key(key) {
+                bail!("invalid field `seeds.{key}`: neither a task nor `{MULTI_TASK}`");
+            }
+            let mut distinct = seeds.clone();
+            distinct.sort_unstable();
+            distinct.dedup();
+            if seeds.is_empty() || distinct.len() != seeds.len() {
+                bail!(
+                    "invalid field `seeds.{key}`: give one or more distinct seeds, got {seeds:?}"
+                );
+            }
         }
         if self.eval_episodes == 0 || self.last == 0 || self.workers == 0 {
             bail!("invalid field `eval_episodes`/`last`/`workers`: must be >= 1");
@@ -274,19 +371,26 @@ pub struct RunKey {
     pub family: Family,
     /// Demonstrations per task.
     pub demos: usize,
+    /// Training seed.
+    pub seed: u64,
 }
 
 impl RunKey {
-    /// The run's name (its run and results directory): `<scale>-<model>-<task>-<demos>` or
-    /// `<scale>-<model>-multi-k<κ>-<demos>`.
-    pub fn name(&self, scale: Scale) -> String {
-        let scale = scale.label();
-        match &self.family {
-            Family::SingleTask { task } => format!("{scale}-{}-{task}-{}", self.model, self.demos),
+    /// The run's name (its run and results directory) in grid `grid`:
+    /// `<grid>-<model>-<task>-<demos>` or `<grid>-<model>-multi-k<κ>-<demos>`, with `-seed<n>`
+    /// after it for a training seed other than 0 (so a grid's seed-0 runs keep the names they
+    /// had before it trained other seeds).
+    pub fn name(&self, grid: &str) -> String {
+        let mut name = match &self.family {
+            Family::SingleTask { task } => format!("{grid}-{}-{task}-{}", self.model, self.demos),
             Family::MultiTask { kappa } => {
-                format!("{scale}-{}-multi-k{kappa}-{}", self.model, self.demos)
+                format!("{grid}-{}-multi-k{kappa}-{}", self.model, self.demos)
             }
+        };
+        if self.seed != 0 {
+            name.push_str(&format!("-seed{}", self.seed));
         }
+        name
     }
 }
 
@@ -332,23 +436,26 @@ impl ScaledTable {
         Self { spec, tasks, demos, kappa }
     }
 
-    /// The runs this table reads at this scale.
-    pub fn runs(&self) -> Vec<RunKey> {
+    /// The runs this table reads at `scale`: one per cell and training seed.
+    pub fn runs(&self, scale: &ScaleSpec) -> Vec<RunKey> {
         let mut runs = Vec::new();
         if self.spec.complexity {
             return runs;
         }
+        let mut push = |model: &String, family: Family, demos: usize| {
+            for seed in scale.seeds_of(&family) {
+                runs.push(RunKey { model: model.clone(), family: family.clone(), demos, seed });
+            }
+        };
         for model in &self.spec.models {
             for &demos in &self.demos {
                 if self.spec.single_task {
                     for task in &self.tasks {
-                        let family = Family::SingleTask { task: task.clone() };
-                        runs.push(RunKey { model: model.clone(), family, demos });
+                        push(model, Family::SingleTask { task: task.clone() }, demos);
                     }
                 }
                 for &kappa in &self.kappa {
-                    let family = Family::MultiTask { kappa };
-                    runs.push(RunKey { model: model.clone(), family, demos });
+                    push(model, Family::MultiTask { kappa }, demos);
                 }
             }
         }
@@ -384,13 +491,65 @@ pub fn load_tables(dir: &Path, which: &str) -> Result<Vec<TableSpec>> {
         .collect()
 }
 
-/// The distinct runs of `tables` at `scale`, in the order the executors start them: by demo
-/// count, then single-task runs task by task and multi-task runs κ by κ, then model, so that
-/// every model of one setting finishes before the next setting starts and a grid stopped
-/// half-way holds whole comparisons.
-pub fn plan(tables: &[ScaledTable]) -> Vec<RunKey> {
-    let mut runs: Vec<RunKey> = tables.iter().flat_map(ScaledTable::runs).collect();
-    runs.sort_by(|a, b| (a.demos, &a.family, &a.model).cmp(&(b.demos, &b.family, &b.model)));
+/// Every grid file of `dir` (`configs/grid/`), by name.
+pub fn load_grids(dir: &Path) -> Result<Vec<ScaleSpec>> {
+    let listing = std::fs::read_dir(dir).with_context(|| format!("listing {}", dir.display()))?;
+    let mut files: Vec<PathBuf> = listing
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "yaml"))
+        .collect();
+    files.sort();
+    let grids: Vec<ScaleSpec> =
+        files.iter().map(|f| ScaleSpec::from_yaml_file(f)).collect::<Result<_>>()?;
+    for g in &grids {
+        if let Some(old) = &g.supersedes {
+            let Some(o) = grids.iter().find(|o| o.grid == *old) else {
+                bail!(
+                    "{}: invalid field `supersedes`: no grid {old:?} in {}",
+                    dir.join(format!("{}.yaml", g.grid)).display(),
+                    dir.display()
+                );
+            };
+            if o.scale != g.scale || o.grid == g.grid {
+                bail!(
+                    "{}: invalid field `supersedes`: {old:?} is not another grid of scale {}",
+                    dir.join(format!("{}.yaml", g.grid)).display(),
+                    g.scale.label()
+                );
+            }
+        }
+    }
+    Ok(grids)
+}
+
+/// The grids of `grids` in the order the tables read a scale's cells: per scale, the grid no
+/// other supersedes first, then the grid it supersedes, and so on down the chain.
+pub fn table_order(grids: &[ScaleSpec]) -> Vec<&ScaleSpec> {
+    let mut out = Vec::new();
+    for head in
+        grids.iter().filter(|g| !grids.iter().any(|o| o.supersedes.as_ref() == Some(&g.grid)))
+    {
+        let mut at = Some(head);
+        while let Some(g) = at {
+            if out.iter().any(|o: &&ScaleSpec| o.grid == g.grid) {
+                break;
+            }
+            out.push(g);
+            at = g.supersedes.as_ref().and_then(|old| grids.iter().find(|o| o.grid == *old));
+        }
+    }
+    out
+}
+
+/// The distinct runs of `tables` at `scale`, in the order the executors start them: by
+/// training seed, then demo count, then single-task runs task by task and multi-task runs κ by
+/// κ, then model, so that every model of one setting finishes before the next setting starts,
+/// a grid stopped half-way holds whole comparisons, and second seeds come after every first.
+pub fn plan(tables: &[ScaledTable], scale: &ScaleSpec) -> Vec<RunKey> {
+    let mut runs: Vec<RunKey> = tables.iter().flat_map(|t| t.runs(scale)).collect();
+    runs.sort_by(|a, b| {
+        (a.seed, a.demos, &a.family, &a.model).cmp(&(b.seed, b.demos, &b.family, &b.model))
+    });
     runs.dedup();
     runs
 }
@@ -404,8 +563,6 @@ pub fn multi_task_tasks(tables: &[ScaledTable], scale: &ScaleSpec) -> Vec<String
     all_tasks().into_iter().filter(|t| tables.iter().any(|x| x.tasks.contains(t))).collect()
 }
 
-/// The experiment config of `run` at `scale`: runs under `runs_dir`, data under `data_root`,
-/// models resolved from `configs/models/` (with the scale's overrides).
 /// The model `model` as the grid trains it at `scale`: the paper preset of
 /// `configs/models/<model>.yaml` with the scale's overrides (any run's; they share it).
 pub fn model_at_scale(
@@ -421,12 +578,15 @@ pub fn model_at_scale(
         model: model.to_string(),
         family: Family::SingleTask { task: "block-insertion".into() },
         demos,
+        seed: scale.seed,
     };
     let runs = (Path::new("runs"), Path::new("data"));
     Ok(experiment(&key, scale, &[], configs, runs.0, runs.1)?.model)
 }
 
-/// The experiment config of one run of the grid.
+/// The experiment config of one run of the grid: runs under `runs_dir`, data under
+/// `data_root`, models resolved from `configs/models/` (with the scale's overrides), the
+/// schedule of the run's family and the run's seed.
 pub fn experiment(
     run: &RunKey,
     scale: &ScaleSpec,
@@ -443,7 +603,7 @@ pub fn experiment(
         }
     }
     let mut cfg = serde_yaml::Mapping::new();
-    cfg.insert("name".into(), run.name(scale.scale).into());
+    cfg.insert("name".into(), run.name(scale.grid_name()).into());
     match &run.family {
         Family::SingleTask { task } => {
             cfg.insert("task".into(), task.clone().into());
@@ -457,6 +617,7 @@ pub fn experiment(
             cfg.insert("multi_task".into(), m.into());
         }
     }
+    let schedule = scale.schedule_of(&run.family);
     let text = format!(
         "scale: {scale}\nruns_dir: {runs}\nworkers: {workers}\n\
          data: {{root: {data}, train_episodes: {train}, test_episodes: {test}}}\n\
@@ -470,10 +631,10 @@ pub fn experiment(
         train = scale.train_episodes.max(run.demos),
         test = scale.eval_episodes,
         demos = run.demos,
-        its = scale.iterations,
-        interval = scale.interval,
+        its = schedule.iterations,
+        interval = schedule.interval,
         lr = scale.learning_rate,
-        seed = scale.seed,
+        seed = run.seed,
         last = scale.last,
     );
     let serde_yaml::Value::Mapping(rest) = serde_yaml::from_str(&text)? else {
@@ -481,6 +642,6 @@ pub fn experiment(
     };
     cfg.extend(rest);
     cfg.insert("model".into(), model.into());
-    let origin = format!("grid run {}", run.name(scale.scale));
+    let origin = format!("grid run {}", run.name(scale.grid_name()));
     ExperimentConfig::from_value(cfg.into(), configs, &origin)
 }

@@ -53,7 +53,7 @@ impl Grid {
             specs.into_iter().map(|t| ScaledTable::new(t, &scale)).collect();
         let multi = super::multi_task_tasks(&tables, &scale);
         let mut runs = Vec::new();
-        for key in super::plan(&tables) {
+        for key in super::plan(&tables, &scale) {
             let cfg = super::experiment(&key, &scale, &multi, configs, &runs_dir, data)?;
             runs.push((key, cfg));
         }
