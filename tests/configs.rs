@@ -63,7 +63,10 @@ fn every_yaml_in_configs_parses_and_validates() {
             Some("grid") => {
                 let s = ScaleSpec::from_yaml_file(&f).unwrap_or_else(|e| panic!("{e:#}"));
                 let stem = f.file_stem().and_then(|s| s.to_str()).unwrap();
-                assert_eq!(serde_yaml::to_value(s.scale).unwrap(), stem, "{}", f.display());
+                assert_eq!(s.grid_name(), stem, "{}", f.display());
+                let label = s.scale.label();
+                assert_eq!(serde_yaml::to_value(s.scale).unwrap(), label, "the label is serde's");
+                assert!(stem == label || stem.starts_with(&format!("{label}-")), "{}", f.display());
             }
             other => panic!("{}: no schema known for configs/{other:?}", f.display()),
         }
@@ -417,7 +420,10 @@ fn bad_schedules_and_seeds_are_refused_naming_the_field() {
 fn a_superseding_grid_is_read_before_the_one_it_supersedes_and_must_name_one_of_its_scale() {
     let grids = grid::load_grids(&repo().join("configs/grid")).unwrap();
     let order: Vec<&str> = grid::table_order(&grids).iter().map(|g| g.grid_name()).collect();
-    assert_eq!(order.len(), grids.len(), "every grid once: {order:?}");
+    for scale in ["smoke", "cpu", "paper"] {
+        assert_eq!(order.iter().filter(|n| **n == scale).count(), 1, "{order:?}");
+    }
+    assert!(!order.contains(&"cpu-quarter"), "a width ablation fills no table cell: {order:?}");
     for g in &grids {
         if let Some(old) = &g.supersedes {
             let (new_at, old_at) = (
@@ -434,13 +440,18 @@ fn a_superseding_grid_is_read_before_the_one_it_supersedes_and_must_name_one_of_
         std::fs::copy(from, dir.join(format!("{name}.yaml"))).unwrap();
     }
     let cpu = std::fs::read_to_string(dir.join("cpu.yaml")).unwrap();
+    std::fs::write(dir.join("paper-side.yaml"), &cpu).unwrap();
+    let err = format!("{:#}", grid::load_grids(&dir).unwrap_err());
+    assert!(err.contains("paper-side.yaml") && err.contains("`scale`"), "{err}");
+    std::fs::remove_file(dir.join("paper-side.yaml")).unwrap();
+    std::fs::write(dir.join("cpu-side.yaml"), &cpu).unwrap();
     std::fs::write(dir.join("cpu-long.yaml"), format!("{cpu}\nsupersedes: smoke\n")).unwrap();
     let err = format!("{:#}", grid::load_grids(&dir).unwrap_err());
     assert!(err.contains("cpu-long.yaml") && err.contains("supersedes"), "{err}");
     std::fs::write(dir.join("cpu-long.yaml"), format!("{cpu}\nsupersedes: cpu\n")).unwrap();
     let grids = grid::load_grids(&dir).unwrap();
     let order: Vec<&str> = grid::table_order(&grids).iter().map(|g| g.grid_name()).collect();
-    assert_eq!(order, ["cpu-long", "cpu", "smoke"]);
+    assert_eq!(order, ["cpu-long", "cpu", "smoke"], "cpu-side supersedes nothing: no cells");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

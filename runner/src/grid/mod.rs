@@ -237,10 +237,19 @@ pub struct CostSource {
 
 impl ScaleSpec {
     /// Reads and checks a grid file; errors name the file and field. The grid is named by
-    /// the file's stem.
+    /// the file's stem, which is its scale's label or begins with it (`cpu`, `cpu-quarter`).
     pub fn from_yaml_file(path: &Path) -> Result<Self> {
         let mut spec: Self = crate::config::read_yaml(path, Self::validate)?;
         spec.grid = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        let label = spec.scale.label();
+        if spec.grid != label && !spec.grid.starts_with(&format!("{label}-")) {
+            bail!(
+                "{}: invalid field `scale`: a grid of scale {label} is named `{label}` or \
+                 `{label}-<what>`, not {:?}",
+                path.display(),
+                spec.grid
+            );
+        }
         Ok(spec)
     }
 
@@ -522,21 +531,21 @@ pub fn load_grids(dir: &Path) -> Result<Vec<ScaleSpec>> {
     Ok(grids)
 }
 
-/// The grids of `grids` in the order the tables read a scale's cells: per scale, the grid no
-/// other supersedes first, then the grid it supersedes, and so on down the chain.
+/// The grids of `grids` the tables read, in the order they read a scale's cells: per scale,
+/// the grids superseding the scale's own grid (the one named as the scale), newest first,
+/// then the scale's own. A grid outside such a chain (an ablation at another width) has its
+/// claims document but no cells in the tables.
 pub fn table_order(grids: &[ScaleSpec]) -> Vec<&ScaleSpec> {
     let mut out = Vec::new();
-    for head in
-        grids.iter().filter(|g| !grids.iter().any(|o| o.supersedes.as_ref() == Some(&g.grid)))
-    {
-        let mut at = Some(head);
-        while let Some(g) = at {
-            if out.iter().any(|o: &&ScaleSpec| o.grid == g.grid) {
-                break;
-            }
-            out.push(g);
-            at = g.supersedes.as_ref().and_then(|old| grids.iter().find(|o| o.grid == *old));
+    for root in grids.iter().filter(|g| g.grid_name() == g.scale.label()) {
+        let mut chain = vec![root];
+        while let Some(newer) = grids.iter().find(|g| {
+            g.supersedes.as_deref() == Some(chain[chain.len() - 1].grid_name())
+                && !chain.iter().any(|c| c.grid_name() == g.grid_name())
+        }) {
+            chain.push(newer);
         }
+        out.extend(chain.into_iter().rev());
     }
     out
 }
