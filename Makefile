@@ -15,7 +15,7 @@ export PYTHONDONTWRITEBYTECODE := 1
 MACHINE ?= $(shell $(TPTF) machine --key)
 
 .PHONY: ablation-head-stages hotpath snapshot setup build test check fmt-check clippy doc cargo-test pytest pytest-all ruff quickstart quickstart-bf16 smoke \
-	throughput complexity bench bench-parts egl-probe gpu-check clean-venv test-slow reproduce grid-reproduce paper reproduce-smoke
+	throughput complexity bench bench-parts egl-probe gpu-check gpu-bundle clean-venv test-slow reproduce grid-reproduce paper reproduce-smoke
 
 ## Create .venv with the pinned torch/numpy/pybullet and install ravens_sim (idempotent, fast).
 setup:
@@ -138,6 +138,16 @@ egl-probe: setup
 ## 4.3's column (results/complexity/gpu-<host>.json). A few minutes.
 gpu-check:
 	scripts/gpu_check.sh
+
+## For a GPU machine without cargo, pip or network (a Python with torch 2.11 is all it needs):
+## a self-contained folder under 60 MiB, the stripped binary, configs and the block-insertion
+## demonstrations of $(BUNDLE_DATA) (10 train episodes; `tptf demos` makes them), whose one
+## entry point is `$(BUNDLE)/gpu-check.sh --out DIR` (bundle/gpu-check.sh says what comes back).
+BUNDLE ?= target/gpu-bundle
+BUNDLE_DATA ?= data
+gpu-bundle: build
+	rm -rf $(BUNDLE)
+	scripts/gpu_bundle.sh $(BUNDLE) $(BUNDLE_DATA)
 
 ## The thesis's tables at a scale: `make reproduce SCALE=smoke|cpu|paper [TABLES=4.1,4.2,...]
 ## [JOBS=n]`. Plans the runs the tables need (configs/tables/, configs/grid/$(SCALE).yaml), runs
