@@ -1,5 +1,6 @@
 //! Training steps of every model at the smoke grid's sizes: a batch of one is the single-sample
-//! step, a batch follows its mean loss, and bf16 stays close to fp32 over fp32 master weights.
+//! step bit for bit, a batch (one batched pass) follows the mean loss of its samples, and bf16
+//! stays close to fp32 over fp32 master weights.
 
 use crate::configs::repo;
 use tch::{Kind, Tensor};
@@ -121,8 +122,13 @@ fn a_batch_step_follows_the_mean_loss_of_its_samples() {
         let expect_place = (losses[0].1 + losses[1].1) / 2.0;
         assert!((mean.pick - expect_pick).abs() < 1e-5, "{name}: mean pick loss");
         assert!((mean.place - expect_place).abs() < 1e-5, "{name}: mean place loss");
-        let d = max_abs_difference(&weights(batched.as_ref()), &weights(reference.as_ref()));
-        assert!(d < 1e-6, "{name}: the batch step is {d} from the mean-gradient step");
+        // One batched pass against per-sample passes: the same gradient up to rounding, and
+        // the same step wherever the gradient is above rounding level (testing::step_difference).
+        let d = tptf_core::testing::step_difference(batched.as_ref(), reference.as_ref());
+        assert!(
+            d.gradient < 1e-5 && d.weight < 1e-5,
+            "{name}: the batch step is {d:?} from the mean-gradient step"
+        );
         // And it is not the step of either sample alone.
         let (single, mut opt) = trainable(&build);
         train::train_step(single.as_ref(), &mut opt, &o1, &l1).unwrap();

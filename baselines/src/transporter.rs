@@ -7,10 +7,10 @@ use crate::resnet::{ResNet43, ResNet43Config};
 use serde::{Deserialize, Serialize};
 use tch::nn::{self, ModuleT};
 use tch::{Device, Tensor};
-use tptf_core::decode::argmax;
+use tptf_core::decode::{argmax, argmax_each};
 use tptf_core::geometry::Padding;
 use tptf_core::heads::{Attention, Transport, TransportConfig};
-use tptf_core::model::{Logits, PickPlaceModel};
+use tptf_core::model::{check_batch, BatchLogits, Logits, PickPlaceModel};
 use tptf_core::{preprocess, CoreError};
 use tptf_episode::Pixel;
 
@@ -115,17 +115,21 @@ impl Transporter {
     }
 
     /// ResNet43-8s halves the size three times: every padded input must divide by 8.
-    fn check_input(&self, obs: &Tensor) -> Result<(i64, i64), CoreError> {
+    /// `obs` `[6, H, W]`, or `[B, 6, H, W]` where `batched`.
+    fn check_input(&self, obs: &Tensor, batched: bool) -> Result<(i64, i64), CoreError> {
         let size = obs.size();
         let bad = || CoreError::Shape {
             what: "Transporter observation",
             expected: format!(
-                "[6, H, W] with max(H, W) and H + {p}, W + {p} divisible by 8",
+                "[{}6, H, W] with max(H, W) and H + {p}, W + {p} divisible by 8",
+                if batched { "B, " } else { "" },
                 p = self.cfg.transport.crop_size
             ),
             got: size.clone(),
         };
-        let &[6, h, w] = &size[..] else { return Err(bad()) };
+        let ((&[6, h, w], false) | (&[_, 6, h, w], true)) = (&size[..], batched) else {
+            return Err(bad());
+        };
         let c = self.cfg.transport.crop_size;
         if h.max(w) % 8 != 0 || (h + c) % 8 != 0 || (w + c) % 8 != 0 {
             return Err(bad());
@@ -157,11 +161,28 @@ impl PickPlaceModel for Transporter {
         pick: Option<Pixel>,
         train: bool,
     ) -> Result<Logits, CoreError> {
-        self.check_input(obs)?;
+        self.check_input(obs, false)?;
         let pick_logits = self.attention.forward_t(obs, train);
         let pick_pixel = pick.unwrap_or_else(|| argmax(&pick_logits).pixel);
         let place = self.transport.forward_t(obs, pick_pixel, train)?;
         Ok(Logits { pick: pick_logits, place, pick_pixel })
+    }
+
+    fn forward_batch_t(
+        &self,
+        obs: &Tensor,
+        picks: Option<&[Pixel]>,
+        train: bool,
+    ) -> Result<BatchLogits, CoreError> {
+        check_batch(obs, picks)?;
+        self.check_input(obs, true)?;
+        let pick = self.attention.forward_batch_t(obs, train);
+        let pick_pixels = match picks {
+            Some(p) => p.to_vec(),
+            None => argmax_each(&pick)?.into_iter().map(|m| m.pixel).collect(),
+        };
+        let place = self.transport.forward_batch_t(obs, &pick_pixels, train)?;
+        Ok(BatchLogits { pick, place, pick_pixels })
     }
 }
 

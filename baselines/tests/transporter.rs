@@ -84,3 +84,51 @@ fn one_sample_is_overfit_to_the_expert_pick_and_place() {
 fn safetensors_checkpoint_round_trip_is_bit_identical() {
     testing::assert_checkpoint_round_trip("transporter", tiny, 32, 16);
 }
+
+/// The tiny Transporter with the direct correlation, full-image crops and bilinear sampling.
+fn tiny_conv_full_image(seed: i64) -> Transporter {
+    let mut cfg = TransporterConfig::tiny();
+    cfg.transport.correlation = tptf_core::correlate::CorrelationMethod::Conv;
+    cfg.transport.crop_strategy = CropStrategy::FullImage;
+    cfg.transport.interp = tptf_core::geometry::Interp::Bilinear;
+    testing::seeded(seed, || Transporter::new(&cfg, tch::Device::Cpu).unwrap())
+}
+
+#[test]
+fn a_batch_of_one_through_the_batched_forward_is_bit_identical_to_the_single_sample_path() {
+    let obs = testing::observation(32, 16, 1);
+    let labels = Labels { pick: Pixel::new(10, 5), place: Pixel::new(20, 12), rotation: 3 };
+    testing::assert_batch_of_one_is_bit_identical("transporter", tiny, &obs, &labels);
+    testing::assert_batch_of_one_is_bit_identical(
+        "transporter (conv, full image, bilinear)",
+        tiny_conv_full_image,
+        &obs,
+        &labels,
+    );
+}
+
+#[test]
+fn a_batched_step_on_border_picks_is_within_1e_5_of_the_accumulated_per_sample_step() {
+    let batch = testing::border_batch(32, 16, 4);
+    testing::assert_batched_step_matches_accumulated("transporter", tiny, &batch, 1e-5);
+    testing::assert_batched_step_matches_accumulated(
+        "transporter (conv, full image, bilinear)",
+        tiny_conv_full_image,
+        &batch,
+        1e-5,
+    );
+}
+
+#[test]
+fn a_batched_forward_rejects_unbatched_observations_and_miscounted_picks() {
+    let m = tiny(0);
+    let opts = (Kind::Float, tch::Device::Cpu);
+    let one = testing::observation(32, 16, 1);
+    assert!(m.forward_batch_t(&one, None, false).is_err(), "[6, H, W] is not a batch");
+    let two = Tensor::stack(&[one.shallow_clone(), one.shallow_clone()], 0);
+    let picks = [Pixel::new(1, 1)];
+    assert!(m.forward_batch_t(&two, Some(&picks), false).is_err(), "two samples, one pick");
+    assert!(m.forward_batch_t(&Tensor::zeros([0, 6, 32, 16], opts), None, false).is_err());
+    assert!(m.forward_batch_t(&Tensor::zeros([2, 6, 30, 16], opts), None, false).is_err());
+    assert_eq!(m.forward_batch_t(&two, None, false).unwrap().place.size(), [2, 4, 32, 16]);
+}

@@ -26,6 +26,25 @@ pub fn argmax(logits: &Tensor) -> MapIndex {
     MapIndex { rotation: flat / (h * w), pixel: Pixel::new(flat % (h * w) / w, flat % w) }
 }
 
+/// The argmax of each sample's map of a batch of `[B, R, H, W]` logit maps, as [`argmax`] of
+/// each (the first maximum on ties), read back from the device once.
+pub fn argmax_each(logits: &Tensor) -> Result<Vec<MapIndex>, crate::CoreError> {
+    let size = logits.size();
+    if size.len() != 4 {
+        return Err(crate::CoreError::Shape {
+            what: "argmax_each(logits)",
+            expected: "[B, R, H, W]".into(),
+            got: size,
+        });
+    }
+    let (h, w) = (size[2], size[3]);
+    let flat = Vec::<i64>::try_from(&logits.flatten(1, -1).argmax(1, false))?;
+    Ok(flat
+        .into_iter()
+        .map(|f| MapIndex { rotation: f / (h * w), pixel: Pixel::new(f % (h * w) / w, f % w) })
+        .collect())
+}
+
 /// Rotation bin of a relative angle: `round(Δ / (2π/n)) mod n`.
 pub fn rotation_index(delta: f64, n: i64) -> i64 {
     ((delta / (2.0 * PI / n as f64)).round() as i64).rem_euclid(n)

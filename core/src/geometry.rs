@@ -135,6 +135,26 @@ pub fn rotated_windows(
     };
     let n = angles.len() as i64;
     let mut grid = Vec::with_capacity((n * window.height * window.width * 2) as usize);
+    push_grid(&mut grid, pivot, angles, window, (h, w));
+    // [N*Hw*Ww*2] -> [N, Hw, Ww, 2]
+    let grid = Tensor::from_slice(&grid)
+        .view([n, window.height, window.width, 2])
+        .to_device(image.device())
+        .to_kind(image.kind());
+    // [C, H, W] -> [N, C, H, W] (a broadcast view, no copy)
+    let input = image.unsqueeze(0).expand([n, c, h, w], false);
+    Ok(input.grid_sampler_2d(&grid, interp.code(), 0, true))
+}
+
+/// Appends the `grid_sampler_2d` coordinates of `window` rotated by each of `angles` about
+/// `pivot` in an `h × w` image (`[angles.len(), window.height, window.width, 2]`, row-major).
+fn push_grid(
+    grid: &mut Vec<f32>,
+    pivot: (f64, f64),
+    angles: &[f64],
+    window: Window,
+    (h, w): (i64, i64),
+) {
     for &theta in angles {
         let (s, co) = theta.sin_cos();
         for i in 0..window.height {
@@ -149,14 +169,6 @@ pub fn rotated_windows(
             }
         }
     }
-    // [N*Hw*Ww*2] -> [N, Hw, Ww, 2]
-    let grid = Tensor::from_slice(&grid)
-        .view([n, window.height, window.width, 2])
-        .to_device(image.device())
-        .to_kind(image.kind());
-    // [C, H, W] -> [N, C, H, W] (a broadcast view, no copy)
-    let input = image.unsqueeze(0).expand([n, c, h, w], false);
-    Ok(input.grid_sampler_2d(&grid, interp.code(), 0, true))
 }
 
 /// Rotates whole images about `pivot`: [`rotated_windows`] over the full image.
@@ -198,6 +210,19 @@ pub fn rotated_crops(
         return Err(CoreError::Shape { what: "image", expected: "[C, H, W]".into(), got: dims });
     }
     let (h, w) = (dims[1], dims[2]);
+    let win = crop_window(center, size, h, w)?;
+    let pivot = (center.col as f64, center.row as f64);
+    match strategy {
+        CropStrategy::Window => rotated_windows(image, pivot, angles, win, interp),
+        CropStrategy::FullImage => Ok(rotate(image, pivot, angles, interp)?
+            .narrow(2, win.row0, size)
+            .narrow(3, win.col0, size)),
+    }
+}
+
+/// The window of side `size` centred on `center`, or [`CoreError::PixelOutOfRange`] where it
+/// does not fit in an `h × w` image.
+fn crop_window(center: Pixel, size: i64, h: i64, w: i64) -> Result<Window, CoreError> {
     let win = Window::centered(center, size);
     if win.row0 < 0 || win.col0 < 0 || win.row0 + size > h || win.col0 + size > w {
         return Err(CoreError::PixelOutOfRange {
@@ -207,13 +232,76 @@ pub fn rotated_crops(
             width: w,
         });
     }
-    let pivot = (center.col as f64, center.row as f64);
-    match strategy {
-        CropStrategy::Window => rotated_windows(image, pivot, angles, win, interp),
-        CropStrategy::FullImage => Ok(rotate(image, pivot, angles, interp)?
-            .narrow(2, win.row0, size)
-            .narrow(3, win.col0, size)),
+    Ok(win)
+}
+
+/// [`rotated_crops`] of a batch: sample `b`'s crops centred on `centers[b]`, in one tensor.
+///
+/// The sampling grids of every sample are built at once and sent to the device in one
+/// transfer; each sample's image is sampled through a broadcast view (no copy of the image
+/// per rotation), then the crops are concatenated. A batch of one computes exactly what
+/// [`rotated_crops`] does.
+///
+/// # Shapes
+/// `images`: `[B, C, H, W]` with `centers.len() = B`; returns `[B·R, C, size, size]`,
+/// sample-major (sample `b`'s `R = angles.len()` crops at rows `b·R .. (b + 1)·R`).
+pub fn rotated_crops_batch(
+    images: &Tensor,
+    centers: &[Pixel],
+    angles: &[f64],
+    size: i64,
+    interp: Interp,
+    strategy: CropStrategy,
+) -> Result<Tensor, CoreError> {
+    let dims = images.size();
+    let &[b, c, h, w] = &dims[..] else {
+        return Err(CoreError::Shape {
+            what: "images",
+            expected: "[B, C, H, W]".into(),
+            got: dims,
+        });
+    };
+    if b < 1 || centers.len() as i64 != b {
+        return Err(CoreError::Shape {
+            what: "rotated_crops_batch(images, centers)",
+            expected: format!("B >= 1 images and one centre each ({} centres)", centers.len()),
+            got: dims,
+        });
     }
+    let mut crops = match strategy {
+        // The original's way, kept as the reference: each sample's full image rotated in turn.
+        CropStrategy::FullImage => centers
+            .iter()
+            .enumerate()
+            .map(|(i, &center)| {
+                rotated_crops(&images.get(i as i64), center, angles, size, interp, strategy)
+            })
+            .collect::<Result<Vec<_>, _>>()?,
+        CropStrategy::Window => {
+            let images = crate::precision::full(images);
+            let n = angles.len() as i64;
+            let mut grid = Vec::with_capacity((b * n * size * size * 2) as usize);
+            for &center in centers {
+                let win = crop_window(center, size, h, w)?;
+                let pivot = (center.col as f64, center.row as f64);
+                push_grid(&mut grid, pivot, angles, win, (h, w));
+            }
+            // [B*N*size*size*2] -> [B*N, size, size, 2]
+            let grid = Tensor::from_slice(&grid)
+                .view([b * n, size, size, 2])
+                .to_device(images.device())
+                .to_kind(images.kind());
+            (0..b)
+                .map(|i| {
+                    // [C, H, W] -> [N, C, H, W] (a broadcast view, no copy)
+                    let input = images.get(i).unsqueeze(0).expand([n, c, h, w], false);
+                    input.grid_sampler_2d(&grid.narrow(0, i * n, n), interp.code(), 0, true)
+                })
+                .collect()
+        }
+    };
+    // A batch of one is its sample's crops as they are (no copy).
+    Ok(if crops.len() == 1 { crops.swap_remove(0) } else { Tensor::cat(&crops, 0) })
 }
 
 /// How [`rotated_crops`] computes its crops.

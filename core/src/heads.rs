@@ -12,8 +12,10 @@
 //! [`place_from_maps`] applies the same geometry and correlation to those maps.
 
 use crate::complexity::Complexity;
-use crate::correlate::{correlate, CorrelationMethod};
-use crate::geometry::{rotated_crops, rotation_angles, CropStrategy, Interp, Padding};
+use crate::correlate::{correlate, correlate_batch, CorrelationMethod};
+use crate::geometry::{
+    rotated_crops, rotated_crops_batch, rotation_angles, CropStrategy, Interp, Padding,
+};
 use crate::{preprocess, CoreError};
 use tch::nn::ModuleT;
 use tch::Tensor;
@@ -49,6 +51,18 @@ impl<B: Backbone> Attention<B> {
         let y = self.net.forward_t(&x, train);
         // [1, 1, S, S] -> [1, H, W]
         pad.remove(&y).squeeze_dim(0)
+    }
+
+    /// Pick logits of a batch ([`Attention::forward_t`] of each sample, in one pass).
+    ///
+    /// # Shapes
+    /// `obs`: raw `[B, 6, H, W]`; returns `[B, 1, H, W]`.
+    pub fn forward_batch_t(&self, obs: &Tensor, train: bool) -> Tensor {
+        let (h, w) = hw(obs);
+        let pad = Padding::to_square(h, w);
+        // [B, 6, S, S] -> [B, 1, S, S] -> [B, 1, H, W]
+        let y = self.net.forward_t(&preprocess::normalize(&pad.apply(obs)), train);
+        pad.remove(&y)
     }
 }
 
@@ -182,6 +196,42 @@ impl<K: Backbone, Q: Backbone> Transport<K, Q> {
         let logits = correlate(&key, &kernels, self.cfg.correlation)?.squeeze_dim(0);
         Ok(self.cfg.logit_scale.apply(logits, kernels.size()[1], c))
     }
+
+    /// Place logits of a batch, sample `b`'s for a pick at `picks[b]` ([`Transport::forward_t`]
+    /// of each sample, in one pass: one key pass over the batch, one query pass over every
+    /// sample's rotated crops, one grouped correlation).
+    ///
+    /// # Shapes
+    /// `obs`: raw `[B, 6, H, W]` with `picks.len() = B`; returns `[B, R, H, W]`.
+    pub fn forward_batch_t(
+        &self,
+        obs: &Tensor,
+        picks: &[Pixel],
+        train: bool,
+    ) -> Result<Tensor, CoreError> {
+        let p = self.cfg.pad();
+        let c = self.cfg.crop_size;
+        // [B, 6, H + 2p, W + 2p]
+        let img = preprocess::normalize(&Padding::uniform(p).apply(obs));
+        // [B, C_f, H + 2p, W + 2p]
+        let key = self.key.forward_t(&img, train);
+        let centers: Vec<Pixel> = picks.iter().map(|q| Pixel::new(q.row + p, q.col + p)).collect();
+        let angles = rotation_angles(self.cfg.n_rotations);
+        // [B·R, 6, c, c]
+        let crops = rotated_crops_batch(
+            &img,
+            &centers,
+            &angles,
+            c,
+            self.cfg.interp,
+            self.cfg.crop_strategy,
+        )?;
+        // [B·R, C_f, c, c] -> [B·R, C_f, c + 1, c + 1]: one zero row below, one zero column right
+        let kernels = self.query.forward_t(&crops, train).constant_pad_nd([0, 1, 0, 1]);
+        // [B, R, H, W]
+        let logits = correlate_batch(&key, &kernels, self.cfg.correlation)?;
+        Ok(self.cfg.logit_scale.apply(logits, kernels.size()[1], c))
+    }
 }
 
 /// Place logits from key and query feature maps of the scene padded by `cfg.pad()`, with the
@@ -225,6 +275,44 @@ pub fn place_from_maps(
     let kernels = crops.constant_pad_nd([0, 1, 0, 1]);
     // [1, R, H, W] -> [R, H, W]
     let logits = correlate(&key.contiguous(), &kernels, cfg.correlation)?.squeeze_dim(0);
+    Ok(cfg.logit_scale.apply(logits, kernels.size()[1], cfg.crop_size))
+}
+
+/// [`place_from_maps`] of a batch: sample `b`'s place logits for a pick at `picks[b]`, the
+/// crops of every sample taken in one call and correlated in one operation.
+///
+/// # Shapes
+/// `key`, `query`: `[B, C, H + 2p, W + 2p]` with `picks.len() = B`; returns `[B, R, H, W]`.
+pub fn place_from_maps_batch(
+    key: &Tensor,
+    query: &Tensor,
+    picks: &[Pixel],
+    cfg: &TransportConfig,
+) -> Result<Tensor, CoreError> {
+    let (ks, qs) = (key.size(), query.size());
+    if ks.len() != 4 || ks[0] != picks.len() as i64 || ks != qs {
+        return Err(CoreError::Shape {
+            what: "place_from_maps_batch(key, query)",
+            expected: format!("key and query both [{}, C, H + 2p, W + 2p]", picks.len()),
+            got: [ks, qs].concat(),
+        });
+    }
+    let p = cfg.pad();
+    let centers: Vec<Pixel> = picks.iter().map(|q| Pixel::new(q.row + p, q.col + p)).collect();
+    let angles = rotation_angles(cfg.n_rotations);
+    // [B, C, Hp, Wp] -> [B·R, C, c, c]
+    let crops = rotated_crops_batch(
+        query,
+        &centers,
+        &angles,
+        cfg.crop_size,
+        cfg.interp,
+        cfg.crop_strategy,
+    )?;
+    // [B·R, C, c, c] -> [B·R, C, c + 1, c + 1]: one zero row below, one zero column right
+    let kernels = crops.constant_pad_nd([0, 1, 0, 1]);
+    // [B, R, H, W]
+    let logits = correlate_batch(&key.contiguous(), &kernels, cfg.correlation)?;
     Ok(cfg.logit_scale.apply(logits, kernels.size()[1], cfg.crop_size))
 }
 

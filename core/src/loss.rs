@@ -18,3 +18,16 @@ pub fn cross_entropy(logits: &Tensor, index: i64) -> Tensor {
     let flat = logits.flatten(0, -1);
     -flat.log_softmax(0, Kind::Float).get(index)
 }
+
+/// [`cross_entropy`] of each sample of a batch: sample `b`'s softmax over every element of
+/// `logits[b]` against a one-hot at flat `indices[b]`.
+///
+/// # Shapes
+/// `logits`: `[B, ..]` with `indices.len() = B`; returns `[B]`.
+pub fn cross_entropy_batch(logits: &Tensor, indices: &[i64]) -> Tensor {
+    // [B, ..] -> [B, N]
+    let flat = logits.flatten(1, -1);
+    let index = Tensor::from_slice(indices).to_device(logits.device()).unsqueeze(1);
+    // [B, N] -> [B, 1] -> [B]
+    -flat.log_softmax(1, Kind::Float).gather(1, &index, false).squeeze_dim(1)
+}

@@ -18,6 +18,39 @@ pub struct Logits {
     pub pick_pixel: Pixel,
 }
 
+/// Pick and place logits of a batch of observations: [`Logits`] of each sample along a leading
+/// batch dimension.
+#[derive(Debug)]
+pub struct BatchLogits {
+    /// `[B, 1, H, W]` pick logits.
+    pub pick: Tensor,
+    /// `[B, R, H, W]` place logits, sample `b`'s conditioned on `pick_pixels[b]`.
+    pub place: Tensor,
+    /// The pick pixel each sample's place logits are conditioned on.
+    pub pick_pixels: Vec<Pixel>,
+}
+
+impl BatchLogits {
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.pick_pixels.len()
+    }
+
+    /// True for a batch of no samples (never returned by a model).
+    pub fn is_empty(&self) -> bool {
+        self.pick_pixels.is_empty()
+    }
+
+    /// The logits of sample `b` (views, no copy).
+    pub fn sample(&self, b: usize) -> Logits {
+        Logits {
+            pick: self.pick.get(b as i64),
+            place: self.place.get(b as i64),
+            pick_pixel: self.pick_pixels[b],
+        }
+    }
+}
+
 /// The forward cost of a model (thesis Table 4.3), implemented in each model crate's `count`
 /// module so that the model files read as models.
 pub trait ForwardCounts {
@@ -51,4 +84,70 @@ pub trait PickPlaceModel: ForwardCounts + std::fmt::Debug + Send {
         pick: Option<Pixel>,
         train: bool,
     ) -> Result<Logits, CoreError>;
+
+    /// [`PickPlaceModel::forward_t`] on a batch in one pass: pick logits and place logits of
+    /// each sample conditioned on `picks[b]` (the expert picks while training), or, when
+    /// `None`, on the argmax of the sample's pick logits (acting). The per-sample steps (the
+    /// crops around each pick, their rotations, the correlations) run as batched tensor
+    /// operations; a batch of one computes exactly what [`PickPlaceModel::forward_t`] does,
+    /// bit for bit.
+    ///
+    /// # Shapes
+    /// `obs`: raw `[B, 6, H, W]`, `B >= 1`, and `picks` (if given) `B` long; returns
+    /// `[B, 1, H, W]` and `[B, R, H, W]`. Anything else is [`CoreError::Shape`].
+    fn forward_batch_t(
+        &self,
+        obs: &Tensor,
+        picks: Option<&[Pixel]>,
+        train: bool,
+    ) -> Result<BatchLogits, CoreError>;
+}
+
+/// Checks a batched forward pass's inputs: `obs` `[B, C, H, W]` with `B >= 1` and, if given,
+/// one pick per sample. Returns `B`.
+pub fn check_batch(obs: &Tensor, picks: Option<&[Pixel]>) -> Result<usize, CoreError> {
+    let size = obs.size();
+    let b = match size[..] {
+        [b, _, _, _] if b >= 1 => b as usize,
+        _ => {
+            return Err(CoreError::Shape {
+                what: "batched observation",
+                expected: "[B, 6, H, W] with B >= 1".into(),
+                got: size,
+            })
+        }
+    };
+    match picks {
+        Some(p) if p.len() != b => Err(CoreError::Shape {
+            what: "batched picks",
+            expected: format!("one pick per sample ({b})"),
+            got: vec![p.len() as i64],
+        }),
+        _ => Ok(b),
+    }
+}
+
+/// The fallback batched forward pass: [`PickPlaceModel::forward_t`] on each sample in turn,
+/// the logits stacked. For models without a batched implementation (the test doubles of the
+/// crates' tests) and as the reference the batched implementations are tested against; none
+/// of the real models uses it, as it gains nothing from the batch.
+///
+/// # Shapes
+/// As [`PickPlaceModel::forward_batch_t`].
+pub fn forward_each(
+    model: &(impl PickPlaceModel + ?Sized),
+    obs: &Tensor,
+    picks: Option<&[Pixel]>,
+    train: bool,
+) -> Result<BatchLogits, CoreError> {
+    let b = check_batch(obs, picks)?;
+    let mut out = Vec::with_capacity(b);
+    for i in 0..b {
+        out.push(model.forward_t(&obs.get(i as i64), picks.map(|p| p[i]), train)?);
+    }
+    Ok(BatchLogits {
+        pick: Tensor::stack(&out.iter().map(|l| l.pick.shallow_clone()).collect::<Vec<_>>(), 0),
+        place: Tensor::stack(&out.iter().map(|l| l.place.shallow_clone()).collect::<Vec<_>>(), 0),
+        pick_pixels: out.iter().map(|l| l.pick_pixel).collect(),
+    })
 }

@@ -77,6 +77,14 @@ impl tptf_core::model::PickPlaceModel for Peaks {
             pick_pixel: pick.unwrap_or(self.pick),
         })
     }
+    fn forward_batch_t(
+        &self,
+        obs: &tch::Tensor,
+        picks: Option<&[tptf_episode::Pixel]>,
+        train: bool,
+    ) -> Result<tptf_core::model::BatchLogits, tptf_core::CoreError> {
+        tptf_core::model::forward_each(self, obs, picks, train)
+    }
 }
 
 #[test]
@@ -180,6 +188,14 @@ impl tptf_core::model::PickPlaceModel for TwoScalars {
             pick_pixel: pick.unwrap_or(tptf_episode::Pixel::new(0, 0)),
         })
     }
+    fn forward_batch_t(
+        &self,
+        obs: &tch::Tensor,
+        picks: Option<&[tptf_episode::Pixel]>,
+        train: bool,
+    ) -> Result<tptf_core::model::BatchLogits, tptf_core::CoreError> {
+        tptf_core::model::forward_each(self, obs, picks, train)
+    }
 }
 
 #[test]
@@ -263,6 +279,14 @@ impl tptf_core::model::PickPlaceModel for Scaled {
             pick: map,
             pick_pixel: pick.unwrap_or(tptf_episode::Pixel::new(0, 0)),
         })
+    }
+    fn forward_batch_t(
+        &self,
+        obs: &tch::Tensor,
+        picks: Option<&[tptf_episode::Pixel]>,
+        train: bool,
+    ) -> Result<tptf_core::model::BatchLogits, tptf_core::CoreError> {
+        tptf_core::model::forward_each(self, obs, picks, train)
     }
 }
 

@@ -49,3 +49,52 @@ fn mismatched_channels_are_rejected() {
     let ker = Tensor::zeros([2, 4, 3, 3], (Kind::Float, tch::Device::Cpu));
     assert!(correlate(&key, &ker, CorrelationMethod::Fft).is_err());
 }
+
+#[test]
+fn batched_correlation_of_one_sample_is_bit_identical_in_values_and_gradients() {
+    let opts = (Kind::Float, tch::Device::Cpu);
+    let (key, ker) = tptf_core::testing::seeded(5, || {
+        (Tensor::randn([1, 3, 24, 16], opts), Tensor::randn([4, 3, 9, 9], opts))
+    });
+    let weights = tptf_core::testing::seeded(6, || Tensor::randn([1, 4, 16, 8], opts));
+    for method in [CorrelationMethod::Conv, CorrelationMethod::Fft] {
+        let run = |batched: bool| {
+            let (k, w) = (key.copy().set_requires_grad(true), ker.copy().set_requires_grad(true));
+            let out = if batched {
+                tptf_core::correlate::correlate_batch(&k, &w, method).unwrap()
+            } else {
+                correlate(&k, &w, method).unwrap()
+            };
+            let g = Tensor::run_backward(
+                &[(&out * &weights).sum(Kind::Float)],
+                &[&k, &w],
+                false,
+                false,
+            );
+            (out, g[0].shallow_clone(), g[1].shallow_clone())
+        };
+        let (a, b) = (run(false), run(true));
+        assert!(a.0.equal(&b.0), "{method:?}: values");
+        assert!(a.1.equal(&b.1) && a.2.equal(&b.2), "{method:?}: gradients");
+    }
+}
+
+#[test]
+fn batched_correlation_correlates_each_key_with_its_own_kernels_only() {
+    let opts = (Kind::Float, tch::Device::Cpu);
+    let (key, ker) = tptf_core::testing::seeded(7, || {
+        (Tensor::randn([3, 2, 20, 12], opts), Tensor::randn([3 * 4, 2, 7, 7], opts))
+    });
+    for method in [CorrelationMethod::Conv, CorrelationMethod::Fft] {
+        let out = tptf_core::correlate::correlate_batch(&key, &ker, method).unwrap();
+        assert_eq!(out.size(), [3, 4, 14, 6]);
+        for b in 0..3 {
+            let want = correlate(&key.narrow(0, b, 1), &ker.narrow(0, 4 * b, 4), method).unwrap();
+            let d = max_abs(&out.narrow(0, b, 1), &want);
+            assert!(d < 1e-4, "{method:?}: sample {b} differs by {d}");
+        }
+    }
+    // kernels that do not split into B groups are a shape error, not a libtorch panic
+    let bad = Tensor::zeros([5, 2, 7, 7], opts);
+    assert!(tptf_core::correlate::correlate_batch(&key, &bad, CorrelationMethod::Conv).is_err());
+}

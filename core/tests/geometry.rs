@@ -118,3 +118,48 @@ fn padding_to_square_and_back_round_trips() {
     assert_eq!(p.double_value(&[0, 0, 0]), 0.0);
     assert!(pad.remove(&p).equal(&img));
 }
+
+#[test]
+fn batched_crops_are_each_samples_own_crops_around_its_own_centre() {
+    // Three different images, three centres (two touching the image's corners), every
+    // strategy and interpolation: sample b's rows b·R .. (b + 1)·R are its own crops, exactly.
+    let images =
+        Tensor::stack(&[ramp(2, 24, 20), ramp(2, 24, 20) * -1.0, ramp(2, 24, 20).sqrt()], 0);
+    let centers = [Pixel::new(4, 4), Pixel::new(19, 15), Pixel::new(11, 9)];
+    let angles: Vec<f64> = (0..4).map(|i| 1.5708 * i as f64 + 0.2).collect();
+    for interp in [Interp::Nearest, Interp::Bilinear] {
+        for strategy in [CropStrategy::Window, CropStrategy::FullImage] {
+            let crops = tptf_core::geometry::rotated_crops_batch(
+                &images, &centers, &angles, 8, interp, strategy,
+            )
+            .unwrap();
+            assert_eq!(crops.size(), [12, 2, 8, 8]);
+            for (b, &center) in centers.iter().enumerate() {
+                let want =
+                    rotated_crops(&images.get(b as i64), center, &angles, 8, interp, strategy)
+                        .unwrap();
+                let got = crops.narrow(0, 4 * b as i64, 4);
+                assert!(got.equal(&want), "{interp:?} {strategy:?}: sample {b}");
+            }
+        }
+    }
+    // a centre whose crop leaves the image, or a centre missing, is an error
+    let err = tptf_core::geometry::rotated_crops_batch(
+        &images,
+        &[centers[0], Pixel::new(1, 5), centers[2]],
+        &angles,
+        8,
+        Interp::Nearest,
+        CropStrategy::Window,
+    );
+    assert!(err.is_err());
+    let err = tptf_core::geometry::rotated_crops_batch(
+        &images,
+        &centers[..2],
+        &angles,
+        8,
+        Interp::Nearest,
+        CropStrategy::Window,
+    );
+    assert!(err.is_err());
+}

@@ -56,3 +56,16 @@ fn paper_sptptf_is_within_3_percent_of_table_4_3() {
     let m = testing::seeded(0, || SptptfConfig::paper().build(tch::Device::Cpu).unwrap());
     testing::assert_table_4_3_row(&m, 0.03);
 }
+
+#[test]
+fn a_batch_of_one_through_the_batched_forward_is_bit_identical_to_the_single_sample_path() {
+    let obs = testing::observation(32, 16, 1);
+    let labels = Labels { pick: Pixel::new(10, 5), place: Pixel::new(20, 12), rotation: 3 };
+    testing::assert_batch_of_one_is_bit_identical("sptptf", tiny, &obs, &labels);
+}
+
+#[test]
+fn a_batched_step_on_border_picks_is_within_1e_5_of_the_accumulated_per_sample_step() {
+    let batch = testing::border_batch(32, 16, 4);
+    testing::assert_batched_step_matches_accumulated("sptptf", tiny, &batch, 1e-5);
+}

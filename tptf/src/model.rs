@@ -5,13 +5,15 @@ use crate::blocks::{Attention, Encoder, Head, TokenMixer};
 use crate::config::{AttentionConfig, BackboneConfig, TptfConfig, TptfXsConfig};
 use tch::nn::{self, Module};
 use tch::{Device, Tensor};
-use tptf_core::decode::argmax;
-use tptf_core::heads::{place_from_maps, TransportConfig};
-use tptf_core::model::{Logits, PickPlaceModel};
+use tptf_core::decode::{argmax, argmax_each};
+use tptf_core::heads::{place_from_maps, place_from_maps_batch, TransportConfig};
+use tptf_core::model::{check_batch, BatchLogits, Logits, PickPlaceModel};
 use tptf_core::{preprocess, CoreError};
 use tptf_episode::Pixel;
 
-/// The maps of one forward pass, before the rotate-crop-correlate step.
+/// The maps of one forward pass, before the rotate-crop-correlate step: of one observation
+/// ([`TransportingTransformer::maps`]), or with a leading batch dimension `B` of a batch
+/// ([`TransportingTransformer::maps_batch`]: pick `[B, 1, H, W]`, key and query `[B, C_f, ..]`).
 #[derive(Debug)]
 pub struct Maps {
     /// `[1, H, W]` pick logits.
@@ -118,13 +120,18 @@ impl<M: TokenMixer> TransportingTransformer<M> {
         &self.encoder
     }
 
-    fn check_input(&self, obs: &Tensor) -> Result<(), CoreError> {
+    /// `obs` `[6, H, W]` at the config's size, or `[B, 6, H, W]` where `batched`.
+    fn check_input(&self, obs: &Tensor, batched: bool) -> Result<(), CoreError> {
         let size = obs.size();
         let (h, w) = (self.backbone.height, self.backbone.width);
-        if size != [preprocess::IN_CHANNELS, h, w] {
+        let sample = if batched { size.get(1..).unwrap_or_default() } else { &size[..] };
+        if sample != [preprocess::IN_CHANNELS, h, w] || (batched && size.len() != 4) {
             return Err(CoreError::Shape {
                 what: "Transporting Transformer observation",
-                expected: format!("[6, {h}, {w}] (the size in the config)"),
+                expected: format!(
+                    "[{}6, {h}, {w}] (the size in the config)",
+                    if batched { "B, " } else { "" }
+                ),
                 got: size,
             });
         }
@@ -138,17 +145,36 @@ impl<M: TokenMixer> TransportingTransformer<M> {
     /// # Shapes
     /// `obs`: raw `[6, H, W]`; see [`Maps`].
     pub fn maps(&self, obs: &Tensor) -> Result<Maps, CoreError> {
-        self.check_input(obs)?;
-        // [6, H, W] -> [1, 6, H, W] -> [1, r, c, C]
-        let tokens = self.encoder.forward(&preprocess::normalize(obs).unsqueeze(0));
+        self.check_input(obs, false)?;
+        // [6, H, W] -> [1, 6, H, W]
+        let maps = self.encode(&preprocess::normalize(obs).unsqueeze(0));
         // [1, 1, H, W] -> [1, H, W]
-        let pick = self.pick.forward(&tokens).squeeze_dim(0);
-        // zero tokens around the grid: [1, r, c, C] -> [1, r + 2q, c + 2q, C]
+        Ok(Maps { pick: maps.pick.squeeze_dim(0), ..maps })
+    }
+
+    /// [`TransportingTransformer::maps`] of a batch, in one pass.
+    ///
+    /// # Shapes
+    /// `obs`: raw `[B, 6, H, W]`; returns pick `[B, 1, H, W]`, key and query
+    /// `[B, C_f, H + 2p, W + 2p]`.
+    pub fn maps_batch(&self, obs: &Tensor) -> Result<Maps, CoreError> {
+        self.check_input(obs, true)?;
+        Ok(self.encode(&preprocess::normalize(obs)))
+    }
+
+    /// The encoder and the three heads on normalised `[B, 6, H, W]` observations; the pick
+    /// map `[B, 1, H, W]`.
+    fn encode(&self, x: &Tensor) -> Maps {
+        // [B, 6, H, W] -> [B, r, c, C]
+        let tokens = self.encoder.forward(x);
+        // [B, 1, H, W]
+        let pick = self.pick.forward(&tokens);
+        // zero tokens around the grid: [B, r, c, C] -> [B, r + 2q, c + 2q, C]
         let q = self.transport.pad() / self.backbone.patch_size;
         let padded = tokens.constant_pad_nd([0, 0, q, q, q, q]);
         let key = self.key.forward(&padded);
         let query = self.query.forward(&padded);
-        Ok(Maps { pick, key, query })
+        Maps { pick, key, query }
     }
 }
 
@@ -179,5 +205,21 @@ impl<M: TokenMixer> PickPlaceModel for TransportingTransformer<M> {
         let pick_pixel = pick.unwrap_or_else(|| argmax(&maps.pick).pixel);
         let place = place_from_maps(&maps.key, &maps.query, pick_pixel, &self.transport)?;
         Ok(Logits { pick: maps.pick, place, pick_pixel })
+    }
+
+    fn forward_batch_t(
+        &self,
+        obs: &Tensor,
+        picks: Option<&[Pixel]>,
+        _train: bool,
+    ) -> Result<BatchLogits, CoreError> {
+        check_batch(obs, picks)?;
+        let maps = self.maps_batch(obs)?;
+        let pick_pixels = match picks {
+            Some(p) => p.to_vec(),
+            None => argmax_each(&maps.pick)?.into_iter().map(|m| m.pixel).collect(),
+        };
+        let place = place_from_maps_batch(&maps.key, &maps.query, &pick_pixels, &self.transport)?;
+        Ok(BatchLogits { pick: maps.pick, place, pick_pixels })
     }
 }

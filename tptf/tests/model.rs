@@ -131,3 +131,49 @@ fn head_block_stages_leaves_the_later_stages_an_expansion_alone_and_names_bad_va
     cfg.backbone.head_block_stages = Some(3);
     assert!(cfg.validate().unwrap_err().to_string().contains("backbone.head_block_stages"));
 }
+
+/// The tiny TpTf with the direct correlation and full-image crops of the query map.
+fn tiny_conv_full_image(seed: i64) -> Tptf {
+    let mut cfg = TptfConfig::tiny();
+    cfg.transport.correlation = CorrelationMethod::Conv;
+    cfg.transport.crop_strategy = CropStrategy::FullImage;
+    tch::set_num_threads(1);
+    testing::seeded(seed, || cfg.build(tch::Device::Cpu).unwrap())
+}
+
+#[test]
+fn a_batch_of_one_through_the_batched_forward_is_bit_identical_to_the_single_sample_path() {
+    let obs = testing::observation(32, 16, 1);
+    let labels = Labels { pick: Pixel::new(10, 5), place: Pixel::new(20, 12), rotation: 3 };
+    testing::assert_batch_of_one_is_bit_identical("tptf", tiny, &obs, &labels);
+    testing::assert_batch_of_one_is_bit_identical(
+        "tptf (conv, full image)",
+        tiny_conv_full_image,
+        &obs,
+        &labels,
+    );
+}
+
+#[test]
+fn a_batched_step_on_border_picks_is_within_1e_5_of_the_accumulated_per_sample_step() {
+    let batch = testing::border_batch(32, 16, 4);
+    testing::assert_batched_step_matches_accumulated("tptf", tiny, &batch, 1e-5);
+    testing::assert_batched_step_matches_accumulated(
+        "tptf (conv, full image)",
+        tiny_conv_full_image,
+        &batch,
+        1e-5,
+    );
+}
+
+#[test]
+fn a_batched_forward_rejects_observations_off_the_config_size_and_miscounted_picks() {
+    let m = tiny(0);
+    let opts = (Kind::Float, tch::Device::Cpu);
+    let one = testing::observation(32, 16, 1);
+    assert!(m.forward_batch_t(&one, None, false).is_err(), "[6, H, W] is not a batch");
+    let two = Tensor::stack(&[one.shallow_clone(), one.shallow_clone()], 0);
+    assert!(m.forward_batch_t(&two, Some(&[Pixel::new(1, 1)]), false).is_err());
+    assert!(m.forward_batch_t(&Tensor::zeros([2, 6, 32, 20], opts), None, false).is_err());
+    assert_eq!(m.forward_batch_t(&two, None, false).unwrap().place.size(), [2, 4, 32, 16]);
+}
