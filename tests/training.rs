@@ -120,8 +120,10 @@ fn a_batch_step_follows_the_mean_loss_of_its_samples() {
         ref_opt.update();
         let expect_pick = (losses[0].0 + losses[1].0) / 2.0;
         let expect_place = (losses[0].1 + losses[1].1) / 2.0;
-        assert!((mean.pick - expect_pick).abs() < 1e-5, "{name}: mean pick loss");
-        assert!((mean.place - expect_place).abs() < 1e-5, "{name}: mean place loss");
+        // Relative: the Transporter's fp32 place loss is large enough to round by several 1e-6.
+        let close = |x: f64, y: f64| (x - y).abs() < 1e-5 * (1.0 + y.abs());
+        assert!(close(mean.pick, expect_pick), "{name}: mean pick loss {mean:?}");
+        assert!(close(mean.place, expect_place), "{name}: mean place loss {mean:?} {expect_place}");
         // One batched pass against per-sample passes: the same gradient up to rounding, and
         // the same step wherever the gradient is above rounding level (testing::step_difference).
         let d = tptf_core::testing::step_difference(batched.as_ref(), reference.as_ref());
