@@ -1,6 +1,8 @@
 //! The report of `tptf bench` (`results/bench/<machine>/iterations-<scale>.json`, and
 //! `results/bench/gpu/iterations.json` from `make gpu-check`): the wall time of one training
-//! iteration per model, precision and batch size, measured by [`measure`] (`tptf bench`);
+//! iteration per model, precision and batch size (one batched forward and backward pass per
+//! iteration), measured by [`measure`] (`tptf bench`), and the samples per second of each
+//! batch size against batch 1 ([`Report::samples_per_s_vs_batch_1`]);
 //! `tptf grid plan` reads a scale's step cost from it, and `tptf paper` renders every report
 //! into `paper/speed.md` (`tptf_report::speed`), bf16 against fp32 side by side.
 
@@ -97,18 +99,27 @@ impl Report {
         self.rows.iter().find(|r| r.model == model && r.precision == precision && r.batch == batch)
     }
 
-    /// Prints the rows as a table.
+    /// The training samples per second of `row` against its model's in the same precision at
+    /// batch 1 (what the batched forward pass buys), if batch 1 was measured.
+    pub fn samples_per_s_vs_batch_1(&self, row: &Row) -> Option<f64> {
+        let one = self.row(&row.model, &row.precision, 1)?;
+        Some(row.samples_per_s / one.samples_per_s)
+    }
+
+    /// Prints the rows as a table, with each row's samples per second against batch 1's.
     pub fn print(&self) {
         println!(
-            "{:<12} {:>5} {:>6} {:>12} {:>10} {:>7}",
-            "model", "prec", "batch", "s/iteration", "samples/s", "stolen"
+            "{:<12} {:>5} {:>6} {:>12} {:>10} {:>8} {:>7}",
+            "model", "prec", "batch", "s/iteration", "samples/s", "vs B=1", "stolen"
         );
         for r in &self.rows {
             let stolen =
                 r.steal_fraction.map(|f| format!("{:.0}%", 100.0 * f)).unwrap_or("-".into());
+            let ratio =
+                self.samples_per_s_vs_batch_1(r).map(|x| format!("{x:.2}x")).unwrap_or("-".into());
             println!(
-                "{:<12} {:>5} {:>6} {:>12.3} {:>10.2} {:>7}",
-                r.model, r.precision, r.batch, r.median_s, r.samples_per_s, stolen
+                "{:<12} {:>5} {:>6} {:>12.3} {:>10.2} {:>8} {:>7}",
+                r.model, r.precision, r.batch, r.median_s, r.samples_per_s, ratio, stolen
             );
         }
     }
@@ -217,11 +228,10 @@ pub fn measure(args: &Request) -> Result<Report> {
             let precision = Precision::from(p);
             for &b in &args.batch {
                 if emulated_bf16 && precision == Precision::Bf16 && b > 1 {
-                    // The samples of a batch run one after another: B times batch 1's time.
+                    // Emulated bf16 is compute-bound: a batch costs about B times batch 1.
                     report.skipped.push(format!(
                         "{} bf16 batch {b}: bf16 is emulated on this CPU (no AVX512-BF16 or \
-                         AMX) and a batch runs its samples in turn, so it costs {b} times \
-                         bf16 batch 1",
+                         AMX), where a batch's one pass costs about {b} times bf16 batch 1",
                         cfg.name()
                     ));
                     bar.inc(1);
@@ -300,6 +310,39 @@ mod tests {
         let err = format!("{:#}", find_reports(&dir).unwrap_err());
         assert!(err.contains("iterations-cpu.json") && err.contains("scale"), "{err}");
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn samples_per_second_are_compared_with_batch_1_of_the_same_model_and_precision() {
+        let row = |model: &str, precision: &str, batch: usize, median_s: f64| Row {
+            model: model.into(),
+            precision: precision.into(),
+            batch,
+            seconds: vec![median_s],
+            median_s,
+            samples_per_s: batch as f64 / median_s,
+            steal_fraction: None,
+        };
+        let report = Report {
+            what: String::new(),
+            scale: "smoke".into(),
+            height: 64,
+            width: 32,
+            cpu_bf16: false,
+            rows: vec![
+                row("tptf", "fp32", 1, 0.5),
+                row("tptf", "fp32", 8, 1.0),
+                row("tptf", "bf16", 8, 1.0),
+                row("transporter", "fp32", 1, 0.25),
+            ],
+            skipped: Vec::new(),
+            provenance: Provenance::collect(tch::Device::Cpu),
+        };
+        // 8 samples in 1 s against 1 in 0.5 s: four times the samples per second
+        assert_eq!(report.samples_per_s_vs_batch_1(&report.rows[1]), Some(4.0));
+        assert_eq!(report.samples_per_s_vs_batch_1(&report.rows[0]), Some(1.0));
+        // bf16 has no batch-1 row of its own; fp32's is not its baseline
+        assert_eq!(report.samples_per_s_vs_batch_1(&report.rows[2]), None);
     }
 
     #[test]

@@ -231,7 +231,8 @@ pub struct TrainConfig {
     pub seed: u64,
     /// SE(2) augmentation of every sample (docs/benchmark.md §12.2).
     pub augment: bool,
-    /// Samples per iteration (default 1, the original's); the step follows their mean loss.
+    /// Samples per iteration (default 1, the original's); the step follows their mean loss,
+    /// computed in one batched forward and backward pass.
     /// `iterations` and `interval` count steps, so a run of batch B sees B times the samples.
     #[serde(default = "one", skip_serializing_if = "is_one")]
     pub batch_size: usize,

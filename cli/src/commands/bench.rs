@@ -1,8 +1,10 @@
 //! `tptf bench`: the wall time of one training iteration of every model, for each precision
 //! and batch size, on synthetic observations at the input size, as the grid trains them at a
 //! scale (`configs/grid/<scale>.yaml`; paper: the thesis's sizes). One warm-up iteration, then
-//! the median of the timed ones. On a CPU without bf16 units, bf16 is timed at batch 1 only
-//! (emulated, and a batch runs its samples in turn; the report says so). The report (with the CPU's flags, the device and the torch
+//! the median of the timed ones. A batch is one batched forward and backward pass; the table
+//! prints each batch's samples per second against batch 1's (`--batch 1,8`: what B = 8 buys).
+//! On a CPU without bf16 units, bf16 is timed at batch 1 only (emulated, and a batch costs
+//! about B times batch 1; the report says so). The report (with the CPU's flags, the device and the torch
 //! threads in its provenance) is rewritten after every row, so an interrupted bench keeps what
 //! it measured; `tptf grid plan` reads a GPU report as the paper scale's step time. The
 //! report's format is [`tptf_runner::bench`].
