@@ -126,7 +126,7 @@ fn batched_crops_are_each_samples_own_crops_around_its_own_centre() {
     let images =
         Tensor::stack(&[ramp(2, 24, 20), ramp(2, 24, 20) * -1.0, ramp(2, 24, 20).sqrt()], 0);
     let centers = [Pixel::new(4, 4), Pixel::new(19, 15), Pixel::new(11, 9)];
-    let angles: Vec<f64> = (0..4).map(|i| 1.5708 * i as f64 + 0.2).collect();
+    let angles: Vec<f64> = (0..4).map(|i| std::f64::consts::FRAC_PI_2 * i as f64 + 0.2).collect();
     for interp in [Interp::Nearest, Interp::Bilinear] {
         for strategy in [CropStrategy::Window, CropStrategy::FullImage] {
             let crops = tptf_core::geometry::rotated_crops_batch(
