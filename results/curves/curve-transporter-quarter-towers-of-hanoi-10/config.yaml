@@ -1,0 +1,31 @@
+name: curve-transporter-quarter-towers-of-hanoi-10
+task: towers-of-hanoi
+scale: cpu
+runs_dir: /work/grid/curves
+workers: 2
+data:
+  root: /work/grid/data
+  train_episodes: 10
+  test_episodes: 20
+  raw_images: false
+model:
+  kind: transporter
+  base_width: 16
+  feature_channels: 3
+  transport:
+    crop_size: 64
+    n_rotations: 36
+    interp: nearest
+    crop_strategy: window
+    correlation: fft
+    logit_scale: none
+train:
+  n_demos: 10
+  iterations: 10000
+  interval: 1000
+  learning_rate: 0.0001
+  seed: 0
+  augment: true
+eval:
+  episodes: 20
+  last: 4
