@@ -146,25 +146,24 @@ struct StudyCurve {
 }
 
 /// The runs of `dir` (directories holding a `config.yaml`), and those one level down in
-/// folders that hold none (a machine's curves kept apart, such as `amd-epyc-2c/`).
-fn study_runs(dir: &Path) -> Result<Vec<PathBuf>> {
+/// folders that hold none (a machine's curves kept apart, such as `amd-epyc-2c/`), by path.
+fn study_runs(dir: &Path) -> Vec<PathBuf> {
+    let subdirs = |dir: &Path| -> Vec<PathBuf> {
+        let Ok(listing) = std::fs::read_dir(dir) else { return Vec::new() };
+        let mut dirs: Vec<PathBuf> =
+            listing.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.is_dir()).collect();
+        dirs.sort();
+        dirs
+    };
     let mut runs = Vec::new();
-    let Ok(listing) = std::fs::read_dir(dir) else { return Ok(runs) };
-    let mut entries: Vec<PathBuf> =
-        listing.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.is_dir()).collect();
-    entries.sort();
-    for entry in entries {
+    for entry in subdirs(dir) {
         if entry.join("config.yaml").exists() {
             runs.push(entry);
         } else {
-            for inner in study_runs(&entry)? {
-                if inner.parent() == Some(entry.as_path()) {
-                    runs.push(inner);
-                }
-            }
+            runs.extend(subdirs(&entry).into_iter().filter(|d| d.join("config.yaml").exists()));
         }
     }
-    Ok(runs)
+    runs
 }
 
 /// `paper/curves.md` and its figures (`figures/curves-study-<task>.svg`): every single-task
@@ -173,7 +172,7 @@ fn study_runs(dir: &Path) -> Result<Vec<PathBuf>> {
 /// when there are no curves. Returns the document and the figures written.
 pub fn curve_study(curves_dir: &Path, out: &Path) -> Result<Option<(String, Vec<PathBuf>)>> {
     let mut curves = Vec::new();
-    for run in study_runs(curves_dir)? {
+    for run in study_runs(curves_dir) {
         let cfg = ExperimentConfig::from_yaml_file(&run.join("config.yaml"))?;
         let Some(task) = cfg.task.clone() else { continue };
         let evals = task_evals(&run, &cfg, &task)?;

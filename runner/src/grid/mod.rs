@@ -472,17 +472,22 @@ impl ScaledTable {
     }
 }
 
-/// The tables of `configs/tables/` named by `which` ("all" or a comma-separated list of ids
-/// such as `4.1,A.5`), in the order given (all: file order).
-pub fn load_tables(dir: &Path, which: &str) -> Result<Vec<TableSpec>> {
-    let mut all = Vec::new();
+/// The `*.yaml` files directly in `dir`, by name.
+fn yaml_files(dir: &Path) -> Result<Vec<PathBuf>> {
     let listing = std::fs::read_dir(dir).with_context(|| format!("listing {}", dir.display()))?;
     let mut files: Vec<PathBuf> = listing
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|e| e == "yaml"))
         .collect();
     files.sort();
-    for f in files {
+    Ok(files)
+}
+
+/// The tables of `configs/tables/` named by `which` ("all" or a comma-separated list of ids
+/// such as `4.1,A.5`), in the order given (all: file order).
+pub fn load_tables(dir: &Path, which: &str) -> Result<Vec<TableSpec>> {
+    let mut all = Vec::new();
+    for f in yaml_files(dir)? {
         all.push(TableSpec::from_yaml_file(&f)?);
     }
     if which == "all" {
@@ -502,14 +507,8 @@ pub fn load_tables(dir: &Path, which: &str) -> Result<Vec<TableSpec>> {
 
 /// Every grid file of `dir` (`configs/grid/`), by name.
 pub fn load_grids(dir: &Path) -> Result<Vec<ScaleSpec>> {
-    let listing = std::fs::read_dir(dir).with_context(|| format!("listing {}", dir.display()))?;
-    let mut files: Vec<PathBuf> = listing
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|e| e == "yaml"))
-        .collect();
-    files.sort();
     let grids: Vec<ScaleSpec> =
-        files.iter().map(|f| ScaleSpec::from_yaml_file(f)).collect::<Result<_>>()?;
+        yaml_files(dir)?.iter().map(|f| ScaleSpec::from_yaml_file(f)).collect::<Result<_>>()?;
     for g in &grids {
         if let Some(old) = &g.supersedes {
             let Some(o) = grids.iter().find(|o| o.grid == *old) else {
