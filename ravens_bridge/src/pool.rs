@@ -1,6 +1,9 @@
 //! A pool of simulator workers (separate processes) that runs jobs on every core.
 //!
-//! Jobs are taken from an iterator in order, one per idle worker. A job whose worker dies (crash,
+//! Jobs are taken from an iterator in order, one per idle worker. The workers a call started
+//! stay with the pool for its next call (an evaluation's next checkpoint), so a process and
+//! its loaded assets are paid once per pool rather than once per call; they exit when the
+//! pool is dropped. A job whose worker dies (crash,
 //! kill, out of memory) gets a fresh worker and is run again from the start, up to
 //! [`Pool::max_attempts`] times (a worker killed while it starts counts as a death of the job
 //! it was started for); it is never dropped silently. Python exceptions are not
@@ -26,7 +29,7 @@ pub enum Flow {
 pub const DEFAULT_ATTEMPTS: usize = 3;
 
 /// W simulator workers.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct Pool {
     /// How the workers are started.
     pub config: WorkerConfig,
@@ -34,6 +37,22 @@ pub struct Pool {
     pub workers: usize,
     /// Attempts per job when its worker dies (including the first).
     pub max_attempts: usize,
+    /// Workers started by an earlier [`Pool::run`], waiting for the next one. Every job
+    /// resets its scene, so a worker's earlier episodes do not change its next one (as
+    /// within one call, where a worker runs several jobs in turn).
+    idle: Mutex<Vec<Worker>>,
+}
+
+impl Clone for Pool {
+    /// The same configuration, without the workers: a clone starts its own.
+    fn clone(&self) -> Self {
+        Self {
+            config: self.config.clone(),
+            workers: self.workers,
+            max_attempts: self.max_attempts,
+            idle: Mutex::default(),
+        }
+    }
 }
 
 /// Something a pool job can say about itself in an error.
@@ -45,7 +64,21 @@ pub trait Job {
 impl Pool {
     /// A pool of `workers` processes started by `config`, [`DEFAULT_ATTEMPTS`] attempts per job.
     pub fn new(config: WorkerConfig, workers: usize) -> Self {
-        Self { config, workers: workers.max(1), max_attempts: DEFAULT_ATTEMPTS }
+        Self {
+            config,
+            workers: workers.max(1),
+            max_attempts: DEFAULT_ATTEMPTS,
+            idle: Mutex::default(),
+        }
+    }
+
+    /// How many started workers wait for the next [`Pool::run`].
+    pub fn idle_workers(&self) -> usize {
+        self.lock_idle().len()
+    }
+
+    fn lock_idle(&self) -> std::sync::MutexGuard<'_, Vec<Worker>> {
+        self.idle.lock().unwrap_or_else(|p| p.into_inner())
     }
 
     /// A pool of `workers` processes started by [`WorkerConfig::from_env`], with
@@ -57,13 +90,16 @@ impl Pool {
             .and_then(|a| a.parse::<usize>().ok())
             .filter(|a| *a > 0)
             .unwrap_or(DEFAULT_ATTEMPTS);
-        Self { max_attempts: attempts, ..Self::new(WorkerConfig::from_env(), workers) }
+        let mut pool = Self::new(WorkerConfig::from_env(), workers);
+        pool.max_attempts = attempts;
+        pool
     }
 
     /// Runs `run(worker, job)` for the jobs of `jobs` on the workers, calling `sink(job, result)`
     /// on the calling thread as each finishes (in completion order). Stops taking jobs when
     /// `jobs` ends or `sink` returns [`Flow::Stop`], and returns once every started job has been
-    /// reported.
+    /// reported. Each of its threads takes a worker the pool kept from an earlier call, else
+    /// starts one when its first job comes, and gives it back to the pool at the end.
     ///
     /// A job whose worker dies is rerun on a restarted worker; after `max_attempts` deaths its
     /// result is [`BridgeError::RestartsExhausted`]. A worker that cannot be (re)started
@@ -96,13 +132,16 @@ impl Pool {
                                 None => break,
                             }
                         };
+                        if worker.is_none() {
+                            worker = self.lock_idle().pop();
+                        }
                         let result = self.attempt(&mut worker, &job, run);
                         if tx.send((job, result)).is_err() {
                             break;
                         }
                     }
                     if let Some(w) = worker {
-                        let _ = w.close();
+                        self.lock_idle().push(w);
                     }
                 });
             }
@@ -142,6 +181,14 @@ impl Pool {
                     }
                     last = Some(e);
                 }
+                // A worker that broke the protocol may be out of step with its stream: not
+                // given another job.
+                Err(e @ BridgeError::Protocol { .. }) => {
+                    if let Some(mut broken) = worker.take() {
+                        broken.kill();
+                    }
+                    return Err(e);
+                }
                 other => return other,
             }
         }
@@ -150,5 +197,14 @@ impl Pool {
             attempts: self.max_attempts.max(1),
             last: Box::new(last.unwrap_or_else(|| BridgeError::Job("no attempt made".into()))),
         })
+    }
+}
+
+impl Drop for Pool {
+    /// Asks the kept workers to exit and waits for them.
+    fn drop(&mut self) {
+        for w in self.lock_idle().drain(..) {
+            let _ = w.close();
+        }
     }
 }

@@ -120,6 +120,37 @@ fn a_killed_worker_is_restarted_and_its_episode_rerun() {
 }
 
 #[test]
+fn a_pool_keeps_its_workers_for_the_next_run_and_their_episodes_do_not_change() {
+    let episodes = |pool: &Pool| {
+        let mut seen = Vec::new();
+        pool.run(
+            [1u64, 3].into_iter().map(|s| job("block-insertion", s)),
+            |worker, job| Ok((worker.pid(), worker.reset(&job.task, job.seed)?.obs)),
+            |job, r| {
+                seen.push((job.seed, r.unwrap()));
+                Flow::Continue
+            },
+        );
+        seen
+    };
+    let pool = Pool::new(config(), 1);
+    assert_eq!(pool.idle_workers(), 0, "no worker before the first job");
+    let first = episodes(&pool);
+    assert_eq!(pool.idle_workers(), 1, "the worker waits for the next run");
+    let second = episodes(&pool);
+    assert_eq!(first.len(), 2);
+    let pids = |e: &[(u64, (u32, _))]| e.iter().map(|(_, (pid, _))| *pid).collect::<Vec<_>>();
+    assert_eq!(pids(&second), pids(&first), "the second run reused the first one's worker");
+    let scenes = |e: &[(u64, (u32, Option<_>))]| {
+        e.iter().map(|(s, (_, o))| (*s, o.clone())).collect::<Vec<_>>()
+    };
+    assert_eq!(scenes(&second), scenes(&first), "a kept worker's scenes are a fresh one's");
+    let fresh = Pool::new(config(), 1);
+    assert_eq!(scenes(&episodes(&fresh)), scenes(&first));
+    assert!(pool.clone().idle_workers() == 0, "a clone starts its own workers");
+}
+
+#[test]
 fn a_worker_that_stops_answering_is_killed_at_the_timeout_and_its_episode_rerun() {
     // Several times a quiet reset (about 0.5 s): at 1.5 s a loaded machine (a training run
     // beside the tests) timed out a healthy worker's reset too.
