@@ -2,6 +2,7 @@
 """Our oracle and the original Ravens' oracle on the same test seeds, one after the other.
 
     scripts/side_by_side.py --original ORIG --original-python PY --out DIR [--tasks T,...] [--n N]
+                            [--rounds R]
 
 ORIG is an extracted copy of the original Ravens repository (the directory holding its
 `ravens/` package; `../shared/reference/ravens-original/README.md` says how to unpack it and
@@ -9,10 +10,13 @@ which venv it needs, PY). The original is run, never copied: its own episode loo
 `run_oracle.py` beside the archive (`--runner`), which this script calls as a subprocess.
 
 For each task, ours (`python -m ravens_sim oracle`, agent cameras rendered as in data
-collection) then the original run alone on the machine, each as one process on the test
-seeds 1, 3, 5, ... (`--n` of them). Writes `DIR/ours-TASK.json`, `DIR/original-TASK.json`
-(each tool's own episode records) and `DIR/side-by-side.json` + `.md`: per task both success
-rates, seconds per episode and per step, our time over the original's, both times by stage
+collection) and the original run alone on the machine, each as one process on the test
+seeds 1, 3, 5, ... (`--n` of them), in `--rounds` rounds that alternate which goes first
+(ours then the original, then the original then ours, ...), so that a drift of the host
+within the hour falls on both tools. Writes `DIR/ours-TASK-rR.json`, `DIR/original-TASK-rR.json`
+(each tool's own episode records per round) and `DIR/side-by-side.json` + `.md`: per task both
+success rates, seconds per episode and per step, our time over the original's (the median of
+the rounds' ratios, each round's beside it), both times by stage
 (the original's timed by wrapping three pybullet calls, see BOOTSTRAP), and
 the machine, commit and load average of the hour it ran in. Nothing else may run meanwhile:
 the original's `movej` has a wall-clock timeout, and any timing shares the cores. The script
@@ -24,6 +28,7 @@ import argparse
 import json
 import os
 import platform
+import statistics
 import subprocess
 import sys
 import time
@@ -166,13 +171,64 @@ def original(task, n, out, orig_root, python, runner):
                    episodes_with_timeout=sum(e["timeouts"] > 0 for e in episodes))
 
 
+def pooled(rounds):
+    """One tool's rounds of a task as one measurement: episodes and seconds summed over them."""
+    episodes = sum(r["episodes"] for r in rounds)
+    seconds = sum(r["seconds_per_episode"] * r["episodes"] for r in rounds)
+    steps = sum(r["mean_steps"] * r["episodes"] for r in rounds)
+    stages = {s: sum(r["seconds_per_episode_by_stage"][s] * r["episodes"] for r in rounds) / episodes
+              for s in rounds[0]["seconds_per_episode_by_stage"]}
+    return {"episodes": episodes, "successes": sum(r["successes"] for r in rounds),
+            "seconds_per_episode": seconds / episodes, "seconds_per_step": seconds / steps,
+            "seconds_per_episode_by_stage": stages}
+
+
+def side_by_side(task, n, rounds, args):
+    """`rounds` rounds of both tools on `task`, alternating which runs first: the rounds' own
+    measurements, both tools pooled over them, and the ratios (per round and their median)."""
+    per_round = []
+    for r in range(rounds):
+        def mine(r=r):
+            return ours(task, n, args.out / f"ours-{task}-r{r}.json")
+
+        def theirs(r=r):
+            return original(task, n, args.out / f"original-{task}-r{r}.json",
+                            args.original.resolve(), args.original_python, args.runner.resolve())
+
+        if r % 2 == 0:
+            first, m = "ours", mine()
+            g = theirs()
+        else:
+            first, g = "original", theirs()
+            m = mine()
+        per_round.append({"round": r, "first": first, "ours": m, "original": g,
+                          "ratio_per_step": m["seconds_per_step"] / g["seconds_per_step"],
+                          "ratio_per_episode": m["seconds_per_episode"] / g["seconds_per_episode"]})
+        print(f"{task} round {r} ({first} first): ours {m['seconds_per_step']:.2f} s/step "
+              f"({m['successes']}/{m['episodes']}), original {g['seconds_per_step']:.2f} s/step "
+              f"({g['successes']}/{g['episodes']}), ratio {per_round[-1]['ratio_per_step']:.2f}",
+              flush=True)
+    mine, theirs = pooled([r["ours"] for r in per_round]), pooled([r["original"] for r in per_round])
+    return {
+        "task": task,
+        "ours": mine,
+        "original": theirs,
+        "ratio_per_step": statistics.median(r["ratio_per_step"] for r in per_round),
+        "ratio_per_episode": statistics.median(r["ratio_per_episode"] for r in per_round),
+        "rounds": per_round,
+    }
+
+
 def markdown(report):
     lines = [
         "# Our oracle against the original Ravens', same host, same hour",
         "",
         f"Made by `{report['command']}` on {report['machine']['cpu']} ({report['machine']['cores']} cores), "
         f"{report['utc_start']} to {report['utc_end']}, commit {report['commit']}. Test seeds 1, 3, 5, ...; "
-        "each tool alone on the machine, one process, ours first. Seconds are wall seconds per episode "
+        f"each tool alone on the machine, one process, in {report['rounds']} round(s) per task that "
+        "alternate which tool goes first (ours in the first); the ratio is the median of the rounds' "
+        "ratios, each round's in the last column, and the other columns pool the rounds. "
+        "Seconds are wall seconds per episode "
         "(reset included) and per step; a seed of ours is not the original's scene, so the success rates "
         "are two samples, not pairs. Our breakdown: physics / IK / agent cameras / oracle renders / "
         "everything else (reset's own time inside them); the original's: physics / IK / agent cameras / "
@@ -181,8 +237,8 @@ def markdown(report):
         "",
         "| task | episodes | success ours | success original | s/episode ours | s/episode original "
         "| s/step ours | s/step original | ours / original (per step) | ours by stage "
-        "| original by stage |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| original by stage | per round |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for t in report["tasks"]:
         o, g = t["ours"], t["original"]
@@ -203,6 +259,7 @@ def markdown(report):
             f"{t['ratio_per_step']:.2f}",
             stages,
             original_stages,
+            " / ".join(f"{r['ratio_per_step']:.2f}" for r in t.get("rounds", [])) or "-",
         ]
         lines.append("| " + " | ".join(map(str, cells)) + " |")
     return "\n".join(lines) + "\n"
@@ -217,6 +274,8 @@ def main():
     ap.add_argument("--runner", type=Path, default=DEFAULT_RUNNER, help="the original's episode loop")
     ap.add_argument("--tasks", default=DEFAULT_TASKS)
     ap.add_argument("--n", type=int, default=10, help="test episodes per task and tool")
+    ap.add_argument("--rounds", type=int, default=1,
+                    help="rounds per task, alternating which tool goes first")
     ap.add_argument("--out", required=True, type=Path)
     ap.add_argument("--max-load", type=float, default=0.5, help="refuse to start above this load average")
     args = ap.parse_args()
@@ -228,6 +287,8 @@ def main():
         sys.exit(f"side_by_side: --runner {args.runner}: no such file")
     if args.n < 1:
         sys.exit("side_by_side: --n must be >= 1")
+    if args.rounds < 1:
+        sys.exit("side_by_side: --rounds must be >= 1")
     if load1() > args.max_load:
         sys.exit(
             f"side_by_side: load average {load1():.2f} > --max-load {args.max_load}: "
@@ -235,37 +296,14 @@ def main():
         )
     args.out.mkdir(parents=True, exist_ok=True)
     began = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
-    tasks = []
-    for task in args.tasks.split(","):
-        mine = ours(task, args.n, args.out / f"ours-{task}.json")
-        theirs = original(
-            task,
-            args.n,
-            args.out / f"original-{task}.json",
-            args.original.resolve(),
-            args.original_python,
-            args.runner.resolve(),
-        )
-        tasks.append(
-            {
-                "task": task,
-                "ours": mine,
-                "original": theirs,
-                "ratio_per_episode": mine["seconds_per_episode"] / theirs["seconds_per_episode"],
-                "ratio_per_step": mine["seconds_per_step"] / theirs["seconds_per_step"],
-            }
-        )
-        print(
-            f"{task}: ours {mine['seconds_per_step']:.2f} s/step ({mine['successes']}/{mine['episodes']}), "
-            f"original {theirs['seconds_per_step']:.2f} s/step ({theirs['successes']}/{theirs['episodes']})",
-            flush=True,
-        )
+    tasks = [side_by_side(task, args.n, args.rounds, args) for task in args.tasks.split(",")]
     report = {
         "command": "scripts/side_by_side.py " + " ".join(sys.argv[1:]),
         "commit": commit(),
         "machine": {"cpu": cpu_model(), "cores": os.cpu_count(), "hostname": platform.node()},
         "utc_start": began,
         "utc_end": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "rounds": args.rounds,
         "tasks": tasks,
     }
     (args.out / "side-by-side.json").write_text(json.dumps(report, indent=1) + "\n")
