@@ -8,7 +8,7 @@ use ravens_bridge::EpisodeResult;
 use std::path::{Path, PathBuf};
 use tptf_episode::write_atomic;
 use tptf_report::paper::{
-    read_thesis_csv, table_figure_panels, table_figures, table_rows, Results,
+    learning_curves, read_thesis_csv, table_figure_panels, table_figures, table_rows, Results,
 };
 use tptf_report::plot::Point;
 use tptf_runner::grid::{self, Family, Over, RunKey, ScaleSpec, TableSpec};
@@ -63,9 +63,19 @@ fn fake_grid_run(
     checkpoints: &[(u64, Vec<f64>)],
     edit: impl Fn(&mut tptf_runner::experiment::ExperimentConfig),
 ) {
-    let mut cfg =
-        grid::experiment(key, scale, &[], &configs(), Path::new("runs"), Path::new("data"))
-            .unwrap();
+    let multi_tasks = match key.family {
+        Family::MultiTask { .. } => scale.tasks.clone().unwrap_or_default(),
+        Family::SingleTask { .. } => Vec::new(),
+    };
+    let mut cfg = grid::experiment(
+        key,
+        scale,
+        &multi_tasks,
+        &configs(),
+        Path::new("runs"),
+        Path::new("data"),
+    )
+    .unwrap();
     edit(&mut cfg);
     let dir = root.join("grid").join(scale.grid_name()).join(&cfg.name);
     write_atomic(&dir.join("config.yaml"), serde_yaml::to_string(&cfg).unwrap().as_bytes())
@@ -80,7 +90,14 @@ fn fake_grid_run(
         loss.push_str(&format!("{it},1.0,1.0,900.0\n"));
     }
     write_atomic(&dir.join("loss.csv"), loss.as_bytes()).unwrap();
-    for (it, rewards) in checkpoints {
+    // A multi-task run scores each task in its own folder.
+    let eval_dirs: Vec<PathBuf> = match &cfg.multi_task {
+        Some(_) => cfg.tasks().iter().map(|t| dir.join("eval").join(t)).collect(),
+        None => vec![dir.join("eval")],
+    };
+    for ((it, rewards), eval_dir) in
+        checkpoints.iter().flat_map(|c| eval_dirs.iter().map(move |d| (c, d)))
+    {
         let episodes: Vec<EpisodeResult> =
             rewards.iter().enumerate().map(|(i, &r)| episode(2 * i as u64 + 1, r)).collect();
         let eval = CheckpointEval {
@@ -92,7 +109,7 @@ fn fake_grid_run(
             provenance: None,
             weights: None,
         };
-        let path = dir.join(format!("eval/iter-{it:06}.json"));
+        let path = eval_dir.join(format!("iter-{it:06}.json"));
         write_atomic(&path, serde_json::to_string(&eval).unwrap().as_bytes()).unwrap();
     }
 }
@@ -235,6 +252,31 @@ fn a_per_task_cell_pools_its_checkpoints_and_averages_their_sds() {
     // Table 4.1 has only L4 cells; its thesis value is the thesis's.
     assert_eq!(cell(Over::L4).thesis.unwrap().mean, 99.5);
     std::fs::remove_dir_all(&root).unwrap();
+}
+
+#[test]
+fn a_multi_task_runs_curves_show_the_mean_over_tasks_and_each_task_in_a_figure_of_its_own() {
+    let root = common::scratch("paper-multi-task-curves");
+    let scale = ScaleSpec::from_yaml_file(&configs().join("grid/cpu.yaml")).unwrap();
+    let key = RunKey {
+        model: "sptptf".into(),
+        family: Family::MultiTask { kappa: 1 },
+        demos: 10,
+        seed: 0,
+    };
+    fake_grid_run(&root, &scale, &key, &[(1000, vec![0.0; 4]), (2000, vec![100.0; 4])], |_| {});
+    let out = root.join("paper");
+    let written = learning_curves(&root.join("grid"), &["cpu"], &out).unwrap();
+    let names: Vec<String> =
+        written.iter().map(|p| p.file_name().unwrap().to_string_lossy().into_owned()).collect();
+    let mut expected = vec!["curves-cpu-multi-task-k1-10.svg".to_string()];
+    let tasks = scale.tasks.clone().expect("the cpu grid names its tasks");
+    expected.extend(tasks.iter().map(|t| format!("curves-cpu-multi-task-k1-{t}-10.svg")));
+    expected.sort();
+    let mut got = names.clone();
+    got.sort();
+    assert_eq!(got, expected, "the mean over tasks and one figure per task");
+    assert!(written.iter().all(|p| p.exists()));
 }
 
 #[test]

@@ -11,7 +11,9 @@ use tptf_runner::scores::{Aggregate, CheckpointEval};
 /// The learning-curve figures of every exported run group of the grids `grids`
 /// (`results_root/<grid>/`): per grid, task and demo count, the test score of each checkpoint
 /// of every model's single-task run; per grid, κ and demo count, the mean over tasks of each
-/// model's multi-task run; a second training seed's run is a series of its own. Points carry
+/// model's multi-task run, and each task of those runs in a figure of its own
+/// (`curves-<grid>-multi-task-k<κ>-<task>-<demos>`); a second training seed's run is a series
+/// of its own. Points carry
 /// the 95% interval of [`Ours::task`] (per task) and [`Ours::across`] (across tasks). Returns
 /// the files written.
 pub fn learning_curves(results_root: &Path, grids: &[&str], out: &Path) -> Result<Vec<PathBuf>> {
@@ -54,6 +56,22 @@ pub fn learning_curves(results_root: &Path, grids: &[&str], out: &Path) -> Resul
                 0 => cfg.model.name().to_string(),
                 seed => format!("{} (seed {seed})", cfg.model.name()),
             };
+            if cfg.multi_task.is_some() {
+                // Each task of a multi-task run on its own, so that one sees whether every
+                // task had stopped rising by the run's last checkpoint.
+                for (task, evals) in tasks.iter().zip(&per_task) {
+                    let task_points = (0..n)
+                        .map(|i| {
+                            let o = Ours::task(&Aggregate::of(&evals[i..=i]), cfg.scale);
+                            (evals[i].iteration, o.mean, o.interval.0, o.interval.1)
+                        })
+                        .collect();
+                    groups
+                        .entry((grid.to_string(), format!("{what}-{task}"), cfg.train.n_demos))
+                        .or_default()
+                        .insert(series.clone(), task_points);
+                }
+            }
             groups
                 .entry((grid.to_string(), what, cfg.train.n_demos))
                 .or_default()
