@@ -8,7 +8,8 @@
 #   scripts/snapshot.sh --commit REV DIR      (`make snapshot SNAPSHOT=DIR COMMIT=REV`)
 #
 # writes DIR/<commit>/ holding the binary (`tptf-bin`), the commit's `ravens_bridge/python`
-# and `tptf`, a wrapper that puts that source first on PYTHONPATH and runs the binary; the last
+# and `tptf`, a wrapper that puts that source first on PYTHONPATH, sets TPTF_PYTHON to this
+# checkout's .venv (unless already set) and runs the binary; the last
 # line of output is the wrapper's path, for `make grid-reproduce TPTF=<it> ...`. BINARY
 # (default target/release/tptf) must have been built from HEAD with every tracked file
 # committed, which the script checks (`tptf machine --json`'s build_commit), so the snapshot is
@@ -102,11 +103,22 @@ tmp=$(mktemp -d "$dest.tmp.XXXXXX")
 trap 'rm -rf "$tmp"' EXIT
 cp "$binary" "$tmp/tptf-bin"
 git -C "$root" archive "$commit" ravens_bridge/python | tar -x -C "$tmp"
+# The simulator's interpreter: this checkout's .venv (its real path, so that a snapshot built
+# in a temporary worktree names the checkout's, not the worktree's link), unless the caller
+# sets TPTF_PYTHON. Without it a snapshot run outside the checkout finds no .venv above its
+# directory and falls back to the system python, which lacks the simulator's packages.
+python_line=
+if [ -x "$root/.venv/bin/python" ]; then
+  venv=$(cd "$root/.venv" && pwd -P)
+  python_line="TPTF_PYTHON=\"\${TPTF_PYTHON:-$venv/bin/python}\"
+export TPTF_PYTHON"
+fi
 cat >"$tmp/tptf" <<EOF
 #!/bin/sh
 # tptf at $commit with that commit's simulator source (scripts/snapshot.sh).
 PYTHONPATH="$dest/ravens_bridge/python\${PYTHONPATH:+:\$PYTHONPATH}"
 export PYTHONPATH
+$python_line
 exec "$dest/tptf-bin" "\$@"
 EOF
 chmod +x "$tmp/tptf"

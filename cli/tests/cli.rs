@@ -186,7 +186,7 @@ fn a_snapshot_runs_its_binary_with_its_own_commits_simulator_source_and_refuses_
     std::fs::write(
         &binary,
         format!(
-            "#!/bin/sh\nif [ \"$1 $2\" = \"machine --json\" ]; then\n  printf '{{\\n  \"build_commit\": \"{commit}\"\\n}}\\n'\n  exit 0\nfi\necho \"PYTHONPATH=$PYTHONPATH args=$*\"\n"
+            "#!/bin/sh\nif [ \"$1 $2\" = \"machine --json\" ]; then\n  printf '{{\\n  \"build_commit\": \"{commit}\"\\n}}\\n'\n  exit 0\nfi\necho \"PYTHONPATH=$PYTHONPATH TPTF_PYTHON=$TPTF_PYTHON args=$*\"\n"
         ),
     )
     .unwrap();
@@ -195,6 +195,11 @@ fn a_snapshot_runs_its_binary_with_its_own_commits_simulator_source_and_refuses_
     let snapshot =
         || Command::new(script).arg(&snapshots).arg(&binary).current_dir(&tree).output().unwrap();
 
+    // The checkout's interpreter (untracked, as `make setup` leaves it).
+    let python = tree.join(".venv/bin/python");
+    std::fs::create_dir_all(python.parent().unwrap()).unwrap();
+    std::fs::write(&python, "#!/bin/sh\n").unwrap();
+    std::fs::set_permissions(&python, std::fs::Permissions::from_mode(0o755)).unwrap();
     let out = snapshot();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let wrapper = snapshots.join(&commit).join("tptf");
@@ -204,9 +209,27 @@ fn a_snapshot_runs_its_binary_with_its_own_commits_simulator_source_and_refuses_
     std::fs::write(package.join("__init__.py"), "VERSION = 2\n").unwrap();
     let source = std::fs::read_to_string(frozen.join("ravens_sim/__init__.py")).unwrap();
     assert_eq!(source, "VERSION = 1\n");
-    let ran = Command::new(&wrapper).args(["grid", "run"]).env("PYTHONPATH", "/elsewhere").output();
-    let ran = String::from_utf8_lossy(&ran.unwrap().stdout).to_string();
-    assert_eq!(ran.trim(), format!("PYTHONPATH={}:/elsewhere args=grid run", frozen.display()));
+    // Run from anywhere, it starts the simulator with the checkout's interpreter, unless told
+    // another.
+    let run = |python: Option<&str>| {
+        let mut cmd = Command::new(&wrapper);
+        cmd.args(["grid", "run"]).env("PYTHONPATH", "/elsewhere").current_dir("/");
+        match python {
+            Some(p) => cmd.env("TPTF_PYTHON", p),
+            None => cmd.env_remove("TPTF_PYTHON"),
+        };
+        String::from_utf8_lossy(&cmd.output().unwrap().stdout).trim().to_string()
+    };
+    let venv = tree.join(".venv").canonicalize().unwrap();
+    assert_eq!(
+        run(None),
+        format!(
+            "PYTHONPATH={}:/elsewhere TPTF_PYTHON={}/bin/python args=grid run",
+            frozen.display(),
+            venv.display()
+        )
+    );
+    assert!(run(Some("/opt/py")).contains(" TPTF_PYTHON=/opt/py "));
 
     // Uncommitted edits: the snapshot would not be one commit.
     let out = snapshot();
