@@ -3,11 +3,15 @@
 
 * Demonstrations: `tptf demos` for N block-insertion train episodes into a fresh dataset root,
   with 1 and with 2 workers (episodes attempted per minute, as the command reports them).
-* Evaluation: `tptf eval` of the last checkpoint of each run given (`--run`, repeatable: a
-  cheap and a heavy policy, other tasks) on N test episodes, with 1 and with 2 workers
-  (episodes per minute from the evaluation summary), in three rounds of one worker then two;
-  a run's speed-up is the median of its rounds' ratios. Every evaluation of a run must score
-  the same episodes (seeds, rewards, steps) as its first, or the script fails.
+* Evaluation: `tptf eval` of the last two checkpoints of each run given (`--run`,
+  repeatable: a cheap and a heavy policy, other tasks) on N test episodes each, with 1 and
+  with 2 workers, in three rounds of one worker then two: the whole call's episodes per
+  minute (the evaluation summary's) and the steady rate, the second checkpoint's (the
+  simulator processes are started by the first checkpoint, once per evaluation, as in a
+  grid run's evaluation of all its checkpoints). A run's speed-up (`speedup`, steady;
+  `call_speedup`, whole calls) is the median of its rounds' ratios. Every evaluation of a
+  run must score the same episodes (seeds, rewards, steps) as its first, or the script
+  fails.
 * Heightmap fusion: the criterion median of `fusion/rust_fuse` (cargo bench -p ravens-bridge
   --bench fusion) and the numpy reference's median on the same recorded observation, in three
   alternating rounds; the speed-up is the median of the rounds' ratios.
@@ -54,33 +58,39 @@ def demos_rate(tmp, workers, n):
 
 
 def eval_rate(tmp, run, workers, n, tag):
-    """`tptf eval` of the last checkpoint of `run` (copied afresh under `tag`) on n test
-    episodes: its rate."""
-    checkpoints = sorted((run / "checkpoints").glob("iter-*.json"))
-    if not checkpoints:
-        sys.exit(f"{run} has no checkpoint")
-    last = checkpoints[-1].name[: -len(".json")]
+    """`tptf eval` of the last two checkpoints of `run` (copied afresh under `tag`) on n test
+    episodes each: the whole call's rate and the steady rate of the second checkpoint, whose
+    simulator workers the first one started (an evaluation starts them once, not once per
+    checkpoint)."""
+    states = sorted((run / "checkpoints").glob("iter-*.json"))
+    if len(states) < 2:
+        sys.exit(f"{run} has fewer than two checkpoints")
+    kept = [s.name[: -len(".json")] for s in states[-2:]]
     copy = Path(tmp) / f"eval-{tag}-w{workers}" / run.name
     (copy / "checkpoints").mkdir(parents=True)
     shutil.copy(run / "config.yaml", copy / "config.yaml")
     shutil.copy(run / "loss.csv", copy / "loss.csv")
-    for ext in (".json", ".safetensors", ".adam.safetensors"):
-        shutil.copy(run / "checkpoints" / f"{last}{ext}", copy / "checkpoints" / f"{last}{ext}")
+    for name in kept:
+        for ext in (".json", ".safetensors", ".adam.safetensors"):
+            shutil.copy(run / "checkpoints" / f"{name}{ext}", copy / "checkpoints" / f"{name}{ext}")
     sh(TPTF, "eval", "--quiet", "--run", copy, "--workers", workers, "--episodes", n)
     summary = json.loads((copy / "eval" / "summary.json").read_text())
-    (it, score), = summary["checkpoints"]
-    episodes = json.loads((copy / "eval" / f"{last}.json").read_text())["episodes"]
-    rate = {"workers": workers, "episodes": score["episodes"], "checkpoint": it,
-            "mean_percent": score["mean_percent"],
-            "episodes_per_minute": summary["episodes_per_minute"]}
-    return rate, {"model": summary["model"], "task": summary["task"]}, episodes
+    evals = [json.loads((copy / "eval" / f"{name}.json").read_text()) for name in kept]
+    second = evals[1]
+    rate = {"workers": workers, "episodes": sum(e["score"]["episodes"] for e in evals),
+            "checkpoints": [e["iteration"] for e in evals],
+            "mean_percent": [e["score"]["mean_percent"] for e in evals],
+            "episodes_per_minute": summary["episodes_per_minute"],
+            "steady_episodes_per_minute": second["score"]["episodes"] * 60.0 / second["seconds"]}
+    return rate, {"model": summary["model"], "task": summary["task"]}, [e["episodes"] for e in evals]
 
 
 def eval_rounds(tmp, run, n, rounds=3):
     """Evaluation of `run` with 1 then 2 workers, `rounds` times: each round's rates and their
-    ratio; the speed-up is the median of the rounds' ratios (as for fusion, so that the
-    machine's drift between two measurements does not decide it). Fails unless every
-    evaluation scored the same episodes."""
+    ratios; the speed-ups are the median of the rounds' ratios (as for fusion, so that the
+    machine's drift between two measurements does not decide it), of the whole calls and of
+    the steady state (`speedup`, the second checkpoint's). Fails unless every evaluation
+    scored the same episodes."""
     per_round, first, what = [], None, None
     for r in range(rounds):
         rates = []
@@ -93,10 +103,13 @@ def eval_rounds(tmp, run, n, rounds=3):
                          f"episodes than the first:\n{episodes}\n{first}")
             rates.append(rate)
         one, two = rates
-        per_round.append({"one_worker": one, "two_workers": two,
-                          "speedup": two["episodes_per_minute"] / one["episodes_per_minute"]})
+        per_round.append({
+            "one_worker": one, "two_workers": two,
+            "speedup": two["steady_episodes_per_minute"] / one["steady_episodes_per_minute"],
+            "call_speedup": two["episodes_per_minute"] / one["episodes_per_minute"]})
     return {"run": str(run), **what, "same_episodes": True, "rounds": per_round,
-            "speedup": statistics.median(r["speedup"] for r in per_round)}
+            "speedup": statistics.median(r["speedup"] for r in per_round),
+            "call_speedup": statistics.median(r["call_speedup"] for r in per_round)}
 
 
 def fusion_times(rounds=3):
