@@ -32,6 +32,7 @@ import statistics
 import subprocess
 import sys
 import time
+from functools import partial
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -183,28 +184,24 @@ def pooled(rounds):
             "seconds_per_episode_by_stage": stages}
 
 
-def side_by_side(task, n, rounds, args):
-    """`rounds` rounds of both tools on `task`, alternating which runs first: the rounds' own
-    measurements, both tools pooled over them, and the ratios (per round and their median)."""
+def side_by_side(task, args):
+    """`args.rounds` rounds of both tools on `task`, alternating which runs first: the rounds'
+    own measurements, both tools pooled over them, and the ratios (per round and their median)."""
     per_round = []
-    for r in range(rounds):
-        def mine(r=r):
-            return ours(task, n, args.out / f"ours-{task}-r{r}.json")
-
-        def theirs(r=r):
-            return original(task, n, args.out / f"original-{task}-r{r}.json",
-                            args.original.resolve(), args.original_python, args.runner.resolve())
-
-        if r % 2 == 0:
-            first, m = "ours", mine()
-            g = theirs()
-        else:
-            first, g = "original", theirs()
-            m = mine()
-        per_round.append({"round": r, "first": first, "ours": m, "original": g,
+    for r in range(args.rounds):
+        tools = {
+            "ours": partial(ours, task, args.n, args.out / f"ours-{task}-r{r}.json"),
+            "original": partial(original, task, args.n, args.out / f"original-{task}-r{r}.json",
+                                args.original.resolve(), args.original_python,
+                                args.runner.resolve()),
+        }
+        order = ("ours", "original") if r % 2 == 0 else ("original", "ours")
+        got = {tool: tools[tool]() for tool in order}
+        m, g = got["ours"], got["original"]
+        per_round.append({"round": r, "first": order[0], "ours": m, "original": g,
                           "ratio_per_step": m["seconds_per_step"] / g["seconds_per_step"],
                           "ratio_per_episode": m["seconds_per_episode"] / g["seconds_per_episode"]})
-        print(f"{task} round {r} ({first} first): ours {m['seconds_per_step']:.2f} s/step "
+        print(f"{task} round {r} ({order[0]} first): ours {m['seconds_per_step']:.2f} s/step "
               f"({m['successes']}/{m['episodes']}), original {g['seconds_per_step']:.2f} s/step "
               f"({g['successes']}/{g['episodes']}), ratio {per_round[-1]['ratio_per_step']:.2f}",
               flush=True)
@@ -259,7 +256,7 @@ def markdown(report):
             f"{t['ratio_per_step']:.2f}",
             stages,
             original_stages,
-            " / ".join(f"{r['ratio_per_step']:.2f}" for r in t.get("rounds", [])) or "-",
+            " / ".join(f"{r['ratio_per_step']:.2f}" for r in t["rounds"]),
         ]
         lines.append("| " + " | ".join(map(str, cells)) + " |")
     return "\n".join(lines) + "\n"
@@ -296,7 +293,7 @@ def main():
         )
     args.out.mkdir(parents=True, exist_ok=True)
     began = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
-    tasks = [side_by_side(task, args.n, args.rounds, args) for task in args.tasks.split(",")]
+    tasks = [side_by_side(task, args) for task in args.tasks.split(",")]
     report = {
         "command": "scripts/side_by_side.py " + " ".join(sys.argv[1:]),
         "commit": commit(),

@@ -3,10 +3,9 @@
 //! Jobs are taken from an iterator in order, one per idle worker. The workers a call started
 //! stay with the pool for its next call (an evaluation's next checkpoint), so a process and
 //! its loaded assets are paid once per pool rather than once per call; they exit when the
-//! pool is dropped. A job whose worker dies (crash,
-//! kill, out of memory) gets a fresh worker and is run again from the start, up to
-//! [`Pool::max_attempts`] times (a worker killed while it starts counts as a death of the job
-//! it was started for); it is never dropped silently. Python exceptions are not
+//! pool is dropped. A job whose worker dies (crash, kill, out of memory) gets a fresh worker
+//! and is run again from the start, up to [`Pool::max_attempts`] times (a worker killed while
+//! it starts counts as a death of the job it was started for); it is never dropped silently. Python exceptions are not
 //! retried: the simulator is deterministic, so they would recur; they are reported as the job's
 //! result.
 

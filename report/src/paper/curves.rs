@@ -36,16 +36,21 @@ pub fn learning_curves(results_root: &Path, grids: &[&str], out: &Path) -> Resul
             if n == 0 {
                 continue;
             }
-            let points: Vec<(u64, f64, f64, f64)> = (0..n)
+            // Per checkpoint, each task's score at it; the iteration is the first task's.
+            let aggs: Vec<(u64, Vec<Aggregate>)> = (0..n)
                 .map(|i| {
-                    let aggs: Vec<Aggregate> =
-                        per_task.iter().map(|e| Aggregate::of(&e[i..=i])).collect();
-                    let o = if aggs.len() == 1 {
-                        Ours::task(&aggs[0], cfg.scale)
-                    } else {
-                        Ours::across(&aggs, cfg.scale)
-                    };
-                    (per_task[0][i].iteration, o.mean, o.interval.0, o.interval.1)
+                    (
+                        per_task[0][i].iteration,
+                        per_task.iter().map(|e| Aggregate::of(&e[i..=i])).collect(),
+                    )
+                })
+                .collect();
+            let point = |it: u64, o: Ours| (it, o.mean, o.interval.0, o.interval.1);
+            let points: Vec<(u64, f64, f64, f64)> = aggs
+                .iter()
+                .map(|(it, a)| match a.as_slice() {
+                    [one] => point(*it, Ours::task(one, cfg.scale)),
+                    _ => point(*it, Ours::across(a, cfg.scale)),
                 })
                 .collect();
             let what = match &cfg.multi_task {
@@ -59,12 +64,10 @@ pub fn learning_curves(results_root: &Path, grids: &[&str], out: &Path) -> Resul
             if cfg.multi_task.is_some() {
                 // Each task of a multi-task run on its own, so that one sees whether every
                 // task had stopped rising by the run's last checkpoint.
-                for (task, evals) in tasks.iter().zip(&per_task) {
-                    let task_points = (0..n)
-                        .map(|i| {
-                            let o = Ours::task(&Aggregate::of(&evals[i..=i]), cfg.scale);
-                            (evals[i].iteration, o.mean, o.interval.0, o.interval.1)
-                        })
+                for (k, task) in tasks.iter().enumerate() {
+                    let task_points = aggs
+                        .iter()
+                        .map(|(it, a)| point(*it, Ours::task(&a[k], cfg.scale)))
                         .collect();
                     groups
                         .entry((grid.to_string(), format!("{what}-{task}"), cfg.train.n_demos))
