@@ -456,6 +456,40 @@ fn a_superseding_grid_is_read_before_the_one_it_supersedes_and_must_name_one_of_
 }
 
 #[test]
+fn a_paired_grid_must_name_another_grid_of_its_scale_and_tasks_both_grids_have() {
+    let dir = std::env::temp_dir().join(format!("tptf-grid-pairs-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for name in ["cpu", "smoke"] {
+        let from = repo().join(format!("configs/grid/{name}.yaml"));
+        std::fs::copy(from, dir.join(format!("{name}.yaml"))).unwrap();
+    }
+    let cpu = std::fs::read_to_string(dir.join("cpu.yaml")).unwrap();
+    let side = dir.join("cpu-side.yaml");
+    let with = |pairing: &str| std::fs::write(&side, format!("{cpu}\npairs_with: {pairing}\n"));
+    for (pairing, field) in [
+        ("{grid: cpu-wide, tasks: [block-insertion]}", "pairs_with.grid"),
+        ("{grid: smoke, tasks: [block-insertion]}", "pairs_with.grid"),
+        ("{grid: cpu-side, tasks: [block-insertion]}", "pairs_with.grid"),
+        ("{grid: cpu, tasks: [stack-block-pyramid]}", "pairs_with.tasks[0]"),
+        ("{grid: cpu, tasks: []}", "pairs_with.tasks"),
+        ("{grid: cpu, tasks: [block-insertion], tsks: []}", "tsks"),
+    ] {
+        with(pairing).unwrap();
+        let err = format!("{:#}", grid::load_grids(&dir).unwrap_err());
+        assert!(err.contains("cpu-side.yaml") && err.contains(field), "{pairing}: {err}");
+    }
+    with("{grid: cpu, tasks: [block-insertion]}").unwrap();
+    let grids = grid::load_grids(&dir).unwrap();
+    let side = grids.iter().find(|g| g.grid == "cpu-side").unwrap();
+    let p = side.pairs_with.as_ref().unwrap();
+    assert_eq!(
+        (p.grid.as_str(), p.tasks.as_slice()),
+        ("cpu", &["block-insertion".to_string()][..])
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn an_aggregates_label_is_its_serde_name() {
     for over in [grid::Over::L4, grid::Over::All] {
         assert_eq!(serde_yaml::to_value(over).unwrap(), over.label(), "{over:?}");

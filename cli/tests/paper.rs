@@ -216,6 +216,60 @@ fn a_cell_of_two_training_seeds_pools_both_runs_shows_each_seeds_mean_and_waits_
 }
 
 #[test]
+fn a_paired_grid_keeps_the_order_unless_a_pair_outside_both_intervals_flips() {
+    let root = common::scratch("paper-pairing");
+    let cpu = ScaleSpec::from_yaml_file(&configs().join("grid/cpu.yaml")).unwrap();
+    let quarter = ScaleSpec::from_yaml_file(&configs().join("grid/cpu-quarter.yaml")).unwrap();
+    let tables: Vec<TableSpec> = grid::load_tables(&configs().join("tables"), "all").unwrap();
+    let key = |model: &str| RunKey {
+        model: model.into(),
+        family: Family::SingleTask { task: "block-insertion".into() },
+        demos: 10,
+        seed: 0,
+    };
+    // The last four checkpoints, 20 episodes each of reward 0 or 100, `p` of them 100.
+    let cps = |p: usize| -> Vec<(u64, Vec<f64>)> {
+        let share: Vec<f64> = (0..20).map(|i| if i < p { 100.0 } else { 0.0 }).collect();
+        (5..=8).map(|k| (k * 250, share.clone())).collect()
+    };
+    let pair = || {
+        tptf_report::pairing::pair(&root.join("grid"), &tables, &quarter, &cpu).unwrap().unwrap()
+    };
+    use tptf_report::pairing::TaskVerdict;
+    for (model, p) in [("tptf", 18), ("sptptf", 17), ("tptf-xs", 4), ("transporter", 10)] {
+        fake_grid_run(&root, &cpu, &key(model), &cps(p), |_| {});
+    }
+    // TpTf and SpTpTf swap places, inside both intervals (90 [83.4, 96.6] and 85): a tie.
+    for (model, p) in [("tptf", 17), ("sptptf", 18), ("tptf-xs", 4)] {
+        fake_grid_run(&root, &quarter, &key(model), &cps(p), |_| {});
+    }
+    let tasks = pair();
+    assert_eq!(tasks.len(), 1);
+    assert_eq!(tasks[0].verdict, TaskVerdict::Pending(vec!["transporter".into()]));
+    let models: Vec<&str> = tasks[0].cells.iter().map(|(m, _, _)| m.as_str()).collect();
+    assert_eq!(models, ["sptptf", "tptf", "tptf-xs", "transporter"], "the grid plans all four");
+
+    fake_grid_run(&root, &quarter, &key("transporter"), &cps(10), |_| {});
+    assert_eq!(pair()[0].verdict, TaskVerdict::Unchanged);
+    let doc = tptf_report::pairing::document(&quarter, &cpu, &pair());
+    assert!(doc.contains("| block-insertion | **order unchanged** |"), "{doc}");
+    assert!(doc.contains("| sptptf / tptf | tie | tie | no |"), "{doc}");
+
+    // TpTf-xs from 20 to 80 at quarter width: above the Transporter (50) where it was below,
+    // a flip; against TpTf (85, interval [77.2, 92.8]; its own [71.2, 88.8]) a tie, and still
+    // below SpTpTf (90), outside its interval as before: no flip.
+    fake_grid_run(&root, &quarter, &key("tptf-xs"), &cps(16), |_| {});
+    let tasks = pair();
+    let flipped = vec![("tptf-xs".to_string(), "transporter".to_string())];
+    assert_eq!(tasks[0].verdict, TaskVerdict::Changed(flipped));
+    let doc = tptf_report::pairing::document(&quarter, &cpu, &tasks);
+    assert!(doc.contains("**order changed** (tptf-xs / transporter)"), "{doc}");
+    assert!(doc.contains("| tptf-xs / transporter | < | > | yes |"), "{doc}");
+    assert!(doc.contains("| tptf / tptf-xs | > | tie | no |"), "{doc}");
+    std::fs::remove_dir_all(&root).unwrap();
+}
+
+#[test]
 fn a_per_task_cell_pools_its_checkpoints_and_averages_their_sds() {
     let root = common::scratch("paper-l4");
     // Five checkpoints; L4 = the last four: (100, 100), (0, 100), (50, 50), (100, 100).

@@ -6,6 +6,9 @@
 # (`make bench BENCH_SCALE=cpu-quarter`); otherwise the cpu grid's protocol, 2 000 iterations.
 # Evaluation episodes are priced from the half-width runs until this grid has its own.
 scale: cpu
+# The pairing rule 1 of results/curves/README.md applies: the order of the models' L4 means on
+# block-insertion against the cpu grid's (paper/cpu-quarter-pairing.md).
+pairs_with: {grid: cpu, tasks: [block-insertion]}
 description: |
   cpu-quarter: the cpu grid (4 tasks, 10 demos, kappa 1 and 100, 2 000 iterations, checkpoint
   every 250, 20 test episodes) at quarter width: Transporter 16, TpTf 144, TpTf-xs and SpTpTf 96

@@ -5,6 +5,8 @@
 //! * [`paper`]: loading a grid's results and the thesis's tables, the table rows and their
 //!   Markdown, CSV and LaTeX, the complexity table, the learning-curve figures;
 //! * [`claims`]: the thesis's five claims decided from the results (`paper/claims.md`);
+//! * [`pairing`]: whether a paired grid (a smaller width) orders the models as the grid it
+//!   pairs with does (`paper/<grid>-pairing.md`);
 //! * [`stats`]: the z-value and interval estimators every report shares;
 //! * [`dataset`]: a demonstration dataset's statistics and sampled steps;
 //! * [`speed`]: the training-speed reports (`paper/speed.md`);
@@ -16,6 +18,7 @@
 
 pub mod claims;
 pub mod dataset;
+pub mod pairing;
 pub mod paper;
 pub mod plot;
 pub mod raster;

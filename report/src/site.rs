@@ -4,6 +4,7 @@
 //! for how each number is computed).
 
 use crate::claims;
+use crate::pairing;
 use crate::paper::{self, ModelSize, Results};
 use std::path::{Path, PathBuf};
 use tptf_episode::write_atomic;
@@ -115,9 +116,24 @@ impl Site {
         grids: &[grid::ScaleSpec],
     ) -> Result<()> {
         let thesis = paper::read_all_thesis_csvs(&configs.join("tables").join("thesis"))?;
-        let mut claim_docs = Vec::new();
+        let (mut claim_docs, mut pairing_docs) = (Vec::new(), Vec::new());
+        let tables = grid::load_tables(&configs.join("tables"), "all")?;
         for spec in grids.iter().filter(|g| g.scale != tptf_runner::experiment::Scale::Smoke) {
             let scale = spec.grid_name();
+            if let Some(p) = &spec.pairs_with {
+                // A paired run is read for its pairing, not for claims of its own.
+                let other = grids.iter().find(|g| g.grid == p.grid).with_context(|| {
+                    format!("grid {scale}: pairs with {:?}, which is not loaded", p.grid)
+                })?;
+                let root = results_dir.join("grid");
+                if let Some(tasks) = pairing::pair(&root, &tables, spec, other)? {
+                    let name = format!("{scale}-pairing.md");
+                    let doc = pairing::document(spec, other, &tasks);
+                    self.outputs.push((self.out.join(&name), doc.into_bytes()));
+                    pairing_docs.push(name);
+                }
+                continue;
+            }
             let mut results = Results::new(&results_dir.join("grid")).with_grid(spec.clone());
             let results = &mut results;
             let ctx = claims::Context { scale: spec, thesis: &thesis, sizes };
@@ -139,6 +155,15 @@ impl Site {
                  pending from the intervals of the runs at one scale: ",
             );
             let links: Vec<String> = claim_docs.iter().map(|n| format!("[{n}]({n})")).collect();
+            self.index.push_str(&links.join(", "));
+            self.index.push_str(".\n");
+        }
+        if !pairing_docs.is_empty() {
+            self.index.push_str(
+                "\nPaired runs, each asking whether one change (a smaller width) orders the \
+                 models as the grid it pairs with does: ",
+            );
+            let links: Vec<String> = pairing_docs.iter().map(|n| format!("[{n}]({n})")).collect();
             self.index.push_str(&links.join(", "));
             self.index.push_str(".\n");
         }

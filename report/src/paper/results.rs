@@ -396,8 +396,8 @@ impl Results {
         Ok(None)
     }
 
-    /// [`Results::cell`] in the grid read at `scale`.
-    fn cell_at(
+    /// [`Results::cell`] in the grid read at `scale` alone (no other scale, no fallback).
+    pub fn cell_at(
         &mut self,
         scale: Scale,
         run: &RunKey,

@@ -144,6 +144,12 @@ pub struct ScaleSpec {
     /// (`paper/table-*`): its results stay, and its claims keep their own document.
     #[serde(default)]
     pub supersedes: Option<String>,
+    /// Another grid of the same scale that this one is a paired run against: it changes one
+    /// thing (a smaller width) to show that the change leaves the order of the models on
+    /// `tasks` as it is, so `tptf paper` renders its pairing (`paper/<grid>-pairing.md`)
+    /// rather than a claims document of its own.
+    #[serde(default)]
+    pub pairs_with: Option<Pairing>,
     /// Tasks kept from the tables (default: the tables' own).
     #[serde(default)]
     pub tasks: Option<Vec<String>>,
@@ -198,6 +204,16 @@ pub struct Schedule {
     pub iterations: u64,
     /// A checkpoint every `interval` iterations.
     pub interval: u64,
+}
+
+/// The other side of a paired run ([`ScaleSpec::pairs_with`]).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Pairing {
+    /// The grid paired against (`configs/grid/<grid>.yaml`, the same scale).
+    pub grid: String,
+    /// The tasks whose single-task cells are compared; both grids must have them.
+    pub tasks: Vec<String>,
 }
 
 /// The key of [`ScaleSpec::schedules`] and [`ScaleSpec::seeds`] for the multi-task runs.
@@ -349,6 +365,19 @@ impl ScaleSpec {
         for (i, m) in self.extra_models.iter().enumerate() {
             if !crate::config::MODEL_NAMES.contains(&m.as_str()) {
                 bail!("invalid field `extra_models[{i}]`: unknown model {m:?}");
+            }
+        }
+        if let Some(p) = &self.pairs_with {
+            if p.tasks.is_empty() {
+                bail!("invalid field `pairs_with.tasks`: name the tasks the pairing compares");
+            }
+            for (i, t) in p.tasks.iter().enumerate() {
+                if !is_task(t) {
+                    bail!("invalid field `pairs_with.tasks[{i}]`: unknown task {t:?}");
+                }
+                if !self.tasks.as_ref().is_none_or(|own| own.contains(t)) {
+                    bail!("invalid field `pairs_with.tasks[{i}]`: {t:?} is not a task of `tasks`");
+                }
             }
         }
         Ok(())
@@ -524,6 +553,35 @@ pub fn load_grids(dir: &Path) -> Result<Vec<ScaleSpec>> {
                     dir.join(format!("{}.yaml", g.grid)).display(),
                     g.scale.label()
                 );
+            }
+        }
+        if let Some(p) = &g.pairs_with {
+            let file = dir.join(format!("{}.yaml", g.grid));
+            let Some(o) = grids.iter().find(|o| o.grid == p.grid && o.grid != g.grid) else {
+                bail!(
+                    "{}: invalid field `pairs_with.grid`: no other grid {:?} in {}",
+                    file.display(),
+                    p.grid,
+                    dir.display()
+                );
+            };
+            if o.scale != g.scale {
+                bail!(
+                    "{}: invalid field `pairs_with.grid`: {:?} is of scale {}, not {}",
+                    file.display(),
+                    p.grid,
+                    o.scale.label(),
+                    g.scale.label()
+                );
+            }
+            for (i, t) in p.tasks.iter().enumerate() {
+                if !o.tasks.as_ref().is_none_or(|own| own.contains(t)) {
+                    bail!(
+                        "{}: invalid field `pairs_with.tasks[{i}]`: grid {:?} has no task {t:?}",
+                        file.display(),
+                        p.grid
+                    );
+                }
             }
         }
     }
