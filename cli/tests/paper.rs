@@ -476,7 +476,13 @@ fn a_claim_is_pending_until_its_runs_exist_and_then_decided_by_its_interval() {
     let thesis =
         tptf_report::paper::read_all_thesis_csvs(&configs().join("tables/thesis")).unwrap();
     let sizes = std::collections::BTreeMap::new();
-    let ctx = tptf_report::claims::Context { scale: &scale, thesis: &thesis, sizes: &sizes };
+    let ctx = tptf_report::claims::Context {
+        scale: &scale,
+        thesis: &thesis,
+        sizes: &sizes,
+        previous: None,
+        superseded_by: None,
+    };
     let mut results = Results::new(&root.join("grid"));
     let planned = ["block-insertion", "align-box-corner"].map(|t| ("tptf".into(), t.into()));
     let mut ablation = tptf_report::claims::Ablation {
@@ -575,6 +581,76 @@ fn a_claim_is_pending_until_its_runs_exist_and_then_decided_by_its_interval() {
 }
 
 #[test]
+fn a_superseding_grid_says_per_claim_whether_its_verdict_changed_and_from_which_rows() {
+    let root = common::scratch("paper-changed");
+    let cpu = ScaleSpec::from_yaml_file(&configs().join("grid/cpu.yaml")).unwrap();
+    let mut long = cpu.clone();
+    long.grid = "cpu-long".into();
+    long.supersedes = Some("cpu".into());
+    let share =
+        |p: usize| -> Vec<f64> { (0..20).map(|i| if i < p { 100.0 } else { 0.0 }).collect() };
+    let checkpoints = |p: usize| -> Vec<(u64, Vec<f64>)> {
+        [1250, 1500, 1750, 2000].iter().map(|&it| (it, share(p))).collect()
+    };
+    // Single-task, every task: TpTf 90 against the Transporter's 85 in the old grid, 85
+    // against 90 in the new one.
+    for task in cpu.tasks.clone().unwrap() {
+        for (g, tptf, transporter) in [(&cpu, 18, 17), (&long, 17, 18)] {
+            let key = |model: &str| RunKey {
+                model: model.into(),
+                family: Family::SingleTask { task: task.clone() },
+                demos: 10,
+                seed: 0,
+            };
+            fake_grid_run(&root, g, &key("tptf"), &checkpoints(tptf), |_| {});
+            fake_grid_run(&root, g, &key("transporter"), &checkpoints(transporter), |_| {});
+        }
+    }
+    let thesis =
+        tptf_report::paper::read_all_thesis_csvs(&configs().join("tables/thesis")).unwrap();
+    let sizes = std::collections::BTreeMap::new();
+    let doc = |g: &ScaleSpec, previous, superseded_by| {
+        let ctx = tptf_report::claims::Context {
+            scale: g,
+            thesis: &thesis,
+            sizes: &sizes,
+            previous,
+            superseded_by,
+        };
+        let mut results = Results::new(&root.join("grid")).with_grid(g.clone());
+        let mut ablation = tptf_report::claims::Ablation {
+            results: Results::new(&root.join("ablation/grid")),
+            planned: Vec::new(),
+        };
+        tptf_report::claims::document(&mut results, &mut ablation, &ctx).unwrap().unwrap()
+    };
+    let old = doc(&cpu, None, Some("cpu-long"));
+    assert!(old.markdown.contains("This grid is superseded by cpu-long"), "{}", old.markdown);
+    assert_eq!(old.verdicts[0].verdict, tptf_report::claims::Verdict::Holds);
+    let previous = tptf_report::claims::Previous { grid: "cpu", verdicts: &old.verdicts };
+    let new = doc(&long, Some(previous), None).markdown;
+    // +5 [+0.1, +9.9] holds; -5 [-9.9, -0.1] contains the margin of -5: undecided.
+    assert!(
+        new.contains(
+            "| 1. TpTf matches or beats the Transporter single-task (Table 4.1) | holds | \
+             **undecided** | **changed** |"
+        ),
+        "{new}"
+    );
+    assert!(
+        new.contains(
+            "  - single-task, 10 demos, TpTf − Transporter: +5.0 [+0.1, +9.9] (holds) at cpu; \
+             -5.0 [-9.9, -0.1] (undecided) here."
+        ),
+        "{new}"
+    );
+    let claim_2 = new.lines().find(|l| l.starts_with("| 2. ")).unwrap();
+    assert!(claim_2.ends_with("| pending | **pending** | pending |"), "{claim_2}");
+    assert!(!new.contains("superseded by"), "{new}");
+    std::fs::remove_dir_all(&root).unwrap();
+}
+
+#[test]
 fn a_runs_cost_counts_the_stolen_share_its_loss_log_and_evaluations_record() {
     let root = std::env::temp_dir().join(format!("tptf-paper-steal-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&root);
@@ -657,7 +733,13 @@ fn a_runs_builds_are_those_of_the_training_calls_whose_iterations_it_kept() {
     let thesis =
         tptf_report::paper::read_all_thesis_csvs(&configs().join("tables/thesis")).unwrap();
     let sizes = std::collections::BTreeMap::new();
-    let ctx = tptf_report::claims::Context { scale: &scale, thesis: &thesis, sizes: &sizes };
+    let ctx = tptf_report::claims::Context {
+        scale: &scale,
+        thesis: &thesis,
+        sizes: &sizes,
+        previous: None,
+        superseded_by: None,
+    };
     let mut ablation = tptf_report::claims::Ablation {
         results: Results::new(&root.join("ablation/grid")),
         planned: Vec::new(),

@@ -118,7 +118,25 @@ impl Site {
         let thesis = paper::read_all_thesis_csvs(&configs.join("tables").join("thesis"))?;
         let (mut claim_docs, mut pairing_docs) = (Vec::new(), Vec::new());
         let tables = grid::load_tables(&configs.join("tables"), "all")?;
-        for spec in grids.iter().filter(|g| g.scale != tptf_runner::experiment::Scale::Smoke) {
+        // A superseded grid's verdicts are read before the document of the grid superseding it.
+        let mut order: Vec<&grid::ScaleSpec> = Vec::new();
+        while order.len() < grids.len() {
+            let before = order.len();
+            for g in grids {
+                let ready = g.supersedes.as_ref().is_none_or(|old| {
+                    order.iter().any(|o| o.grid == *old) || !grids.iter().any(|o| o.grid == *old)
+                });
+                if ready && !order.iter().any(|o| o.grid == g.grid) {
+                    order.push(g);
+                }
+            }
+            if order.len() == before {
+                bail!("{}: grids supersede each other in a cycle", configs.join("grid").display());
+            }
+        }
+        let mut verdicts: std::collections::BTreeMap<String, Vec<claims::ClaimVerdict>> =
+            Default::default();
+        for spec in order.into_iter().filter(|g| g.scale != tptf_runner::experiment::Scale::Smoke) {
             let scale = spec.grid_name();
             if let Some(p) = &spec.pairs_with {
                 // A paired run is read for its pairing, not for claims of its own.
@@ -136,7 +154,15 @@ impl Site {
             }
             let mut results = Results::new(&results_dir.join("grid")).with_grid(spec.clone());
             let results = &mut results;
-            let ctx = claims::Context { scale: spec, thesis: &thesis, sizes };
+            let previous = spec.supersedes.as_ref().and_then(|old| {
+                verdicts.get(old).map(|v| claims::Previous { grid: old, verdicts: v })
+            });
+            let superseded_by = grids
+                .iter()
+                .find(|g| g.supersedes.as_deref() == Some(spec.grid.as_str()))
+                .map(grid::ScaleSpec::grid_name);
+            let ctx =
+                claims::Context { scale: spec, thesis: &thesis, sizes, previous, superseded_by };
             let mut ablation = claims::Ablation {
                 results: Results::new(&results_dir.join("ablation").join("head-stages")),
                 planned: planned_ablation(&configs.join(scale).join("ablation/head-stages"))?,
@@ -147,8 +173,10 @@ impl Site {
                 let svg = self.out.join("figures").join(format!("{scale}-scale.svg"));
                 self.outputs.extend(doc.figure.into_files(&svg));
                 claim_docs.push(name);
+                verdicts.insert(spec.grid.clone(), doc.verdicts);
             }
         }
+        claim_docs.sort();
         if !claim_docs.is_empty() {
             self.index.push_str(
                 "\nThe thesis's five claims, each marked holds / does not hold / undecided / \

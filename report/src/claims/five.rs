@@ -2,15 +2,26 @@
 //! section body and panel of the figure.
 
 use super::{
-    in_words, line_row, pairwise, panel, Cells, Compared, Context, Line, Rule, Setting, Verdict,
-    COMPETITIVE_MARGIN, MATCH_MARGIN, MODELS,
+    in_words, line_row, pairwise, panel, Cells, ClaimRow, Compared, Context, Line, Rule, Setting,
+    Verdict, COMPETITIVE_MARGIN, MATCH_MARGIN, MODELS,
 };
 use crate::plot::Panel;
 use tptf_runner::error::Result;
 
-/// One claim of the document: its number, statement, verdict at the scale and section body
-/// (Markdown).
-pub(super) type Claim = (String, String, Verdict, String);
+/// One claim of the document: its number, statement, verdict at the scale, section body
+/// (Markdown) and the rows its verdict was read from.
+pub(super) struct Claim {
+    pub(super) id: String,
+    pub(super) title: String,
+    pub(super) verdict: Verdict,
+    pub(super) body: String,
+    pub(super) rows: Vec<ClaimRow>,
+}
+
+/// The rows of `lines`, each labelled by its setting (or `label` of it).
+fn rows_of<'a>(lines: impl IntoIterator<Item = &'a Line>) -> Vec<ClaimRow> {
+    lines.into_iter().map(Line::summary).collect()
+}
 
 /// The head of a claim's comparison table.
 const HEADER: &str =
@@ -37,12 +48,13 @@ pub(super) fn claim_1(
     lines.iter().for_each(|l| body.push_str(&line_row(l)));
     body.push_str(&in_words(&lines.iter().collect::<Vec<_>>()));
     panels.push(panel("1. single-task", ("TpTf", "tptf"), ("Transporter", "transporter"), &lines));
-    Ok((
-        "1".into(),
-        "TpTf matches or beats the Transporter single-task (Table 4.1)".into(),
-        v,
+    Ok(Claim {
+        id: "1".into(),
+        title: "TpTf matches or beats the Transporter single-task (Table 4.1)".into(),
+        verdict: v,
         body,
-    ))
+        rows: rows_of(&lines),
+    })
 }
 
 /// Claim 2, "TpTf beats the Transporter multi-task, by more than single-task": for every κ,
@@ -93,12 +105,14 @@ pub(super) fn claim_2(
     body.push_str(&in_words(&both));
     let verdicts: Vec<Verdict> = both.iter().map(|l| l.verdict).collect();
     panels.push(panel("2. multi-task", ("TpTf", "tptf"), ("Transporter", "transporter"), &shown));
-    Ok((
-        "2".into(),
-        "TpTf beats the Transporter multi-task, by more than single-task (Tables 4.2, 4.4)".into(),
-        Verdict::all(verdicts),
+    Ok(Claim {
+        id: "2".into(),
+        title: "TpTf beats the Transporter multi-task, by more than single-task (Tables 4.2, 4.4)"
+            .into(),
+        verdict: Verdict::all(verdicts),
         body,
-    ))
+        rows: rows_of(both),
+    })
 }
 
 /// Claim 3, "smaller κ is better than larger κ", for every model: the smallest of `kappas`
@@ -112,7 +126,7 @@ pub(super) fn claim_3(
 ) -> Result<Claim> {
     let mut body = String::new();
     let mut verdicts = Vec::new();
-    let mut shown = Vec::new();
+    let (mut shown, mut rows) = (Vec::new(), Vec::new());
     if let (Some(&small), Some(&large)) = (kappas.iter().min(), kappas.iter().max()) {
         body.push_str(&format!(
             "A = κ = {small}, B = κ = {large}, per model (the same model on both sides).\n\n\
@@ -137,6 +151,9 @@ pub(super) fn claim_3(
                     verdict: v,
                 };
                 body.push_str(&format!("| {model} {}", line_row(&line)));
+                rows.push(
+                    Line { setting: format!("{model}, {d} demos"), ..line.clone() }.summary(),
+                );
                 shown.push(Line { setting: model.to_string(), ..line });
             }
         }
@@ -146,12 +163,13 @@ pub(super) fn claim_3(
     } else {
         body.push_str("This scale trains no multi-task runs.\n");
     }
-    Ok((
-        "3".into(),
-        "Smaller κ is better than larger κ (Table 4.2)".into(),
-        Verdict::all(verdicts),
+    Ok(Claim {
+        id: "3".into(),
+        title: "Smaller κ is better than larger κ (Table 4.2)".into(),
+        verdict: Verdict::all(verdicts),
         body,
-    ))
+        rows,
+    })
 }
 
 /// Claim 4, "SpTpTf is competitive with the Transporter at a fraction of the FLOPs":
@@ -189,13 +207,15 @@ pub(super) fn claim_4(
             sp.thesis_forward_gflops / tr.thesis_forward_gflops
         ));
     }
-    Ok((
-        "4".into(),
-        "SpTpTf is competitive with the Transporter at a fraction of the FLOPs (Tables 4.3, 4.4)"
+    Ok(Claim {
+        id: "4".into(),
+        title: "SpTpTf is competitive with the Transporter at a fraction of the FLOPs (Tables \
+                4.3, 4.4)"
             .into(),
-        Verdict::all(lines.iter().map(|l| l.verdict)),
+        verdict: Verdict::all(lines.iter().map(|l| l.verdict)),
         body,
-    ))
+        rows: rows_of(&lines),
+    })
 }
 
 /// Claim 5, "TpTf-xs loses little against TpTf": non-inferiority in `every` setting; its
@@ -219,10 +239,11 @@ pub(super) fn claim_5(
     lines.iter().for_each(|l| body.push_str(&line_row(l)));
     body.push_str(&in_words(&lines.iter().collect::<Vec<_>>()));
     panels.push(panel("5. TpTf-xs", ("TpTf-xs", "tptf-xs"), ("TpTf", "tptf"), &lines));
-    Ok((
-        "5".into(),
-        "TpTf-xs loses little against TpTf (Table 4.4)".into(),
-        Verdict::all(lines.iter().map(|l| l.verdict)),
+    Ok(Claim {
+        id: "5".into(),
+        title: "TpTf-xs loses little against TpTf (Table 4.4)".into(),
+        verdict: Verdict::all(lines.iter().map(|l| l.verdict)),
         body,
-    ))
+        rows: rows_of(&lines),
+    })
 }

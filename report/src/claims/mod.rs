@@ -44,7 +44,7 @@ mod verdict;
 
 pub use head_stages::Ablation;
 pub use paired::{estimate, Estimate, Sample};
-pub use verdict::Verdict;
+pub use verdict::{ClaimRow, Verdict};
 
 use crate::paper::{ModelSize, Results, ThesisValue};
 use crate::plot::{Figure, Panel};
@@ -59,6 +59,29 @@ use tptf_runner::error::Result;
 use tptf_runner::grid::{Over, ScaleSpec};
 use verdict::{in_words, line_row, Line, Rule};
 
+/// A claim's verdict at one grid and the rows it was read from, for the document of a grid
+/// that supersedes it ([`Context::previous`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClaimVerdict {
+    /// The claim's number (`1` to `5`).
+    pub id: String,
+    /// The claim.
+    pub title: String,
+    /// Its verdict at the grid.
+    pub verdict: Verdict,
+    /// The rows the verdict was read from.
+    pub rows: Vec<ClaimRow>,
+}
+
+/// The grid a document's grid supersedes and the verdicts its own document gave.
+#[derive(Debug, Clone, Copy)]
+pub struct Previous<'a> {
+    /// The superseded grid's name.
+    pub grid: &'a str,
+    /// Its verdicts ([`Claims::verdicts`] of its document).
+    pub verdicts: &'a [ClaimVerdict],
+}
+
 /// Non-inferiority margin of "matches" and "loses little" (claims 1 and 5), percentage points.
 pub const MATCH_MARGIN: f64 = 5.0;
 /// Non-inferiority margin of "competitive" (claim 4), percentage points.
@@ -72,6 +95,11 @@ pub struct Context<'a> {
     pub thesis: &'a BTreeMap<crate::paper::CellKey, ThesisValue>,
     /// Paper-size model sizes (Table 4.3).
     pub sizes: &'a BTreeMap<String, ModelSize>,
+    /// The grid this one supersedes, if any: the document then says, claim by claim, whether
+    /// the verdict changed from that grid's and from which rows.
+    pub previous: Option<Previous<'a>>,
+    /// The grid that supersedes this one, if any (named at the top of the document).
+    pub superseded_by: Option<&'a str>,
 }
 
 /// The models the claims name, in the document's order.
@@ -84,6 +112,8 @@ pub struct Claims {
     pub markdown: String,
     /// One panel per claim: both sides across its settings.
     pub figure: Figure,
+    /// Each claim's verdict and rows, for a grid that supersedes this one.
+    pub verdicts: Vec<ClaimVerdict>,
 }
 
 /// The verdict of each claim at `ctx`'s scale (None: no run at this scale); `ablation` is the
@@ -145,7 +175,11 @@ pub fn document(
         &panels,
         3,
     )?;
-    Ok(Some(Claims { markdown: out, figure }))
+    let verdicts = claims
+        .into_iter()
+        .map(|c| ClaimVerdict { id: c.id, title: c.title, verdict: c.verdict, rows: c.rows })
+        .collect();
+    Ok(Some(Claims { markdown: out, figure, verdicts }))
 }
 
 /// The Table 4.4-style summary: every model and setting, L4 and all checkpoints, beside the
@@ -253,6 +287,68 @@ fn seeds_sentence(scale: &tptf_runner::grid::ScaleSpec) -> String {
     )
 }
 
+/// The verdict table of grid `label`, which supersedes `p.grid`: each claim's verdict in both
+/// grids and whether it changed, then per claim the rows it was read from in both grids (the
+/// reason it changed or not).
+fn changed_table(label: &str, claims: &[Claim], p: Previous<'_>) -> String {
+    let old = p.grid;
+    let mut out = format!(
+        "| claim | at the {old} grid | at the {label} scale | changed |\n|---|---|---|---|\n"
+    );
+    let mut why = format!(
+        "\nWhy each verdict changed or did not: the rows it is read from (A − B, 95% interval \
+         paired by seed, the row's verdict) at the {old} grid and here.\n\n"
+    );
+    for c in claims {
+        let before = p.verdicts.iter().find(|v| v.id == c.id);
+        let changed = match before {
+            None => "new",
+            Some(_) if c.verdict == Verdict::Pending => "pending",
+            Some(b) if b.verdict == c.verdict => "unchanged",
+            Some(_) => "**changed**",
+        };
+        let _ = writeln!(
+            out,
+            "| {}. {} | {} | **{}** | {changed} |",
+            c.id,
+            c.title,
+            before.map_or("-", |b| b.verdict.label()),
+            c.verdict.label()
+        );
+        let row = |r: Option<&ClaimRow>| {
+            r.map_or("no such row".to_string(), |r| {
+                format!(
+                    "{} ({})",
+                    r.diff.as_deref().unwrap_or("no difference yet"),
+                    r.verdict.label()
+                )
+            })
+        };
+        let _ = writeln!(
+            why,
+            "- **{}. {}**: {} (at the {old} grid), {} here, {}.",
+            c.id,
+            c.title,
+            before.map_or("-", |b| b.verdict.label()),
+            c.verdict.label(),
+            changed.trim_matches('*')
+        );
+        for r in &c.rows {
+            let then = before.and_then(|b| b.rows.iter().find(|o| o.setting == r.setting));
+            let _ = writeln!(
+                why,
+                "  - {}, {}: {} at {old}; {} here.",
+                r.setting,
+                r.compared,
+                row(then),
+                row(Some(r))
+            );
+        }
+    }
+    out.push_str(&why);
+    out
+}
+
 /// The document up to the head-stages section at scale `label`: the title, how the claims are
 /// read, each claim's verdict, the figure, the summary table (`summary`), and each claim's
 /// section.
@@ -275,13 +371,23 @@ fn front(ctx: &Context<'_>, label: &str, claims: &[Claim], summary: &str) -> Str
          points and does not hold when it lies below it (\"competitive\": −{COMPETITIVE_MARGIN}); \
          anything else is undecided, and a claim whose runs are not all exported is pending. A \
          claim over several settings holds only when it holds in every one.\n\n\
-         | claim | verdict at the {label} scale |\n|---|---|\n",
+         {superseded}",
         ctx.scale.description.trim().replace('\n', " "),
         ctx.scale.last,
+        superseded = ctx.superseded_by.map_or(String::new(), |new| format!(
+            "This grid is superseded by {new}, whose document (`{new}-scale.md`) decides the \
+             claims again under its protocol; these verdicts stay as the record of this one.\n\n"
+        )),
         seeds = seeds_sentence(ctx.scale),
     );
-    for (id, title, v, _) in claims {
-        let _ = writeln!(out, "| {id}. {title} | **{}** |", v.label());
+    match ctx.previous {
+        None => {
+            let _ = write!(out, "| claim | verdict at the {label} scale |\n|---|---|\n");
+            for c in claims {
+                let _ = writeln!(out, "| {}. {} | **{}** |", c.id, c.title, c.verdict.label());
+            }
+        }
+        Some(p) => out.push_str(&changed_table(label, claims, p)),
     }
     let _ = write!(
         out,
@@ -292,8 +398,8 @@ fn front(ctx: &Context<'_>, label: &str, claims: &[Claim], summary: &str) -> Str
         "\n## Across tasks (a Table 4.4-style summary)\n\nMean (SD: the thesis's convention, the \
          mean of the per-task SDs) and 95% interval of the cross-task mean, percent.\n\n{summary}"
     );
-    for (id, title, v, body) in claims {
-        let _ = write!(out, "\n## {id}. {title}: {}\n\n{body}", v.label());
+    for c in claims {
+        let _ = write!(out, "\n## {}. {}: {}\n\n{}", c.id, c.title, c.verdict.label(), c.body);
     }
     out
 }

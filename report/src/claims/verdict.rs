@@ -76,6 +76,7 @@ impl Rule {
 }
 
 /// One comparison row of a claim.
+#[derive(Clone)]
 pub(super) struct Line {
     pub(super) setting: String,
     /// What A and B are, for the sentence ([`Line::sentence`]).
@@ -87,7 +88,31 @@ pub(super) struct Line {
     pub(super) verdict: Verdict,
 }
 
+/// One row a claim's verdict was read from, as another grid's document compares it: the
+/// setting, the difference (`A − B`, with its interval) and the row's verdict.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClaimRow {
+    /// The setting (`single-task, 10 demos`, `multi-task κ = 1, 10 demos`, ...).
+    pub setting: String,
+    /// What is compared, `A − B`.
+    pub compared: String,
+    /// The difference as the document prints it (`+2.0 [−1.1, 5.1]`), if there is one.
+    pub diff: Option<String>,
+    /// The row's verdict.
+    pub verdict: Verdict,
+}
+
 impl Line {
+    /// The row as [`ClaimRow`].
+    pub(super) fn summary(&self) -> ClaimRow {
+        ClaimRow {
+            setting: self.setting.clone(),
+            compared: format!("{} − {}", self.names.0, self.names.1),
+            diff: self.diff.map(|d| d.text()),
+            verdict: self.verdict,
+        }
+    }
+
     /// The row in words, every number from the row.
     fn sentence(&self) -> String {
         let (a, b) = (&self.names.0, &self.names.1);
