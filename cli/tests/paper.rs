@@ -106,6 +106,7 @@ fn fake_grid_run(
             seconds: 1.0,
             steal_fraction: None,
             episodes,
+            episode_seconds: Vec::new(),
             provenance: None,
             weights: None,
         };

@@ -74,6 +74,16 @@ fn smoke_config_runs_demos_train_and_eval_end_to_end() {
         let stolen = eval["steal_fraction"].as_f64().expect("evaluation without steal");
         assert!((0.0..=1.0).contains(&stolen), "{stolen}");
         assert_eq!(eval["episodes"][0]["seed"], 1);
+        // And each episode's own wall seconds, within the checkpoint's.
+        let each: Vec<f64> = eval["episode_seconds"]
+            .as_array()
+            .expect("evaluation without per-episode seconds")
+            .iter()
+            .map(|s| s.as_f64().unwrap())
+            .collect();
+        let total = eval["seconds"].as_f64().unwrap();
+        assert_eq!(each.len(), eval["episodes"].as_array().unwrap().len());
+        assert!(each.iter().all(|&s| s > 0.0 && s <= total), "{each:?} of {total}");
         let score = eval["score"]["mean_percent"].as_f64().unwrap();
         assert!((0.0..=100.0).contains(&score), "{score}");
     }

@@ -44,6 +44,7 @@ fn checkpoint(iteration: u64, rewards: &[f64]) -> CheckpointEval {
         seconds: 0.0,
         steal_fraction: None,
         episodes,
+        episode_seconds: Vec::new(),
         provenance: None,
         weights: None,
     }

@@ -229,6 +229,7 @@ pub fn replay(
     {
         let eps = eval::policy_episodes(&pool, &fusion, &agents, &task, &seeds, |_, _| {})
             .with_context(|| format!("replaying checkpoint {iteration} on {task}"))?;
+        let eps: Vec<EpisodeResult> = eps.into_iter().map(|(e, _)| e).collect();
         let mean = 100.0 * eps.iter().map(|e| e.total_reward).sum::<f64>() / eps.len() as f64;
         let solved = eps.iter().filter(|e| e.total_reward > 0.99).count();
         println!(

@@ -419,6 +419,8 @@ impl Evaluator<'_> {
                 bar.set_message(format!("{task} iter {it} seed {seed} reward {reward:.2}"));
             })
             .with_context(|| format!("evaluating checkpoint {it} on {task}"))?;
+        let (episodes, episode_seconds): (Vec<EpisodeResult>, Vec<f64>) =
+            episodes.into_iter().unzip();
         let seconds = started.elapsed().as_secs_f64();
         self.ran.episodes += episodes.len();
         self.ran.seconds += seconds;
@@ -428,6 +430,7 @@ impl Evaluator<'_> {
             seconds,
             steal_fraction: steal.lap(),
             episodes,
+            episode_seconds,
             provenance: Some(eval_provenance(self.cfg)?),
             weights,
         };
@@ -498,8 +501,9 @@ impl Replicas {
 
 /// Runs the policy of `agents` on `task`'s `seeds` over the pool's workers
 /// ([`run_policy_episode`], one torch thread per pool thread, each action on a free replica);
-/// `done(seed, total_reward)` after each episode. Returns the episodes in seed order, or the
-/// first failure.
+/// `done(seed, total_reward)` after each episode. Returns the episodes in seed order, each
+/// with its wall seconds on its worker (the workers run episodes side by side), or the first
+/// failure.
 pub fn policy_episodes(
     pool: &Pool,
     fusion: &Fusion,
@@ -507,20 +511,22 @@ pub fn policy_episodes(
     task: &str,
     seeds: &[u64],
     mut done: impl FnMut(u64, f64),
-) -> Result<Vec<EpisodeResult>> {
+) -> Result<Vec<(EpisodeResult, f64)>> {
     let mut episodes = episodes_on_pool(
         pool,
         task,
         seeds,
         |worker, job| {
             tch::set_num_threads(POLICY_THREADS);
-            run_policy_episode(worker, fusion, job, |map| {
+            let started = Instant::now();
+            let episode = run_policy_episode(worker, fusion, job, |map| {
                 agents.act(map).map_err(|e| BridgeError::Job(e.to_string()))
-            })
+            })?;
+            Ok((episode, started.elapsed().as_secs_f64()))
         },
-        |job, r| done(job.seed, r.total_reward),
+        |job, (r, _)| done(job.seed, r.total_reward),
     )?;
-    episodes.sort_by_key(|e| e.seed);
+    episodes.sort_by_key(|(e, _)| e.seed);
     Ok(episodes)
 }
 

@@ -118,6 +118,11 @@ pub struct CheckpointEval {
     pub steal_fraction: Option<f64>,
     /// Every episode, by seed.
     pub episodes: Vec<EpisodeResult>,
+    /// Each episode's wall seconds on its simulator worker, in the order of `episodes` (the
+    /// workers run episodes side by side, so these add up to about `seconds` times the
+    /// workers; empty in files of older versions).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub episode_seconds: Vec<f64>,
     /// Where and how this checkpoint was evaluated (absent in files of older versions).
     #[serde(default)]
     pub provenance: Option<Provenance>,
