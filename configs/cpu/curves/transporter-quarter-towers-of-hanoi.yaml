@@ -5,7 +5,9 @@
 # stops rising: a checkpoint every 1 000 iterations, each scored on the same 20 test episodes.
 # Trained in evaluated chunks (scripts/curve.sh: `tptf run --until`), so that a partial curve
 # can be read and committed; the chunks write the checkpoints of one uninterrupted call.
-# 10 000 iterations (the issue's floor for this model); extended if the curve still rises.
+# 10 000 iterations (the issue's floor for this model); extended if the curve still rises:
+# at 8 000 the plateau rule still read it as rising (+33.8 points), so the run goes on to
+# 16 000 by rule 2 of results/curves/README.md (a run is extended, never shortened).
 name: curve-transporter-quarter-towers-of-hanoi-10
 task: towers-of-hanoi
 scale: cpu
@@ -20,7 +22,7 @@ model:
   base_width: 16          # a quarter of the original's 64, as configs/grid/cpu-quarter.yaml
 train:
   n_demos: 10
-  iterations: 10000
+  iterations: 16000
   interval: 1000
   learning_rate: 1.0e-4
   seed: 0
