@@ -526,6 +526,10 @@ fn a_claim_is_pending_until_its_runs_exist_and_then_decided_by_its_interval() {
          the interval lies above −5, so it holds."
     ));
     assert!(xs.contains("- multi-task κ = 1, 10 demos: no task has both runs yet (pending)."));
+    // Claim 2 says where the thesis qualifies it, and that the cpu grid's 10 demos are there.
+    let two = doc.split("## 2.").nth(1).unwrap().split("## 3.").next().unwrap();
+    assert!(two.contains("The thesis qualifies this claim itself"), "{two}");
+    assert!(two.contains("Every multi-task setting here has at most 10 demonstrations"), "{two}");
     // What the runs cost, from their loss logs (4 rows of 900 s: 1 h a run) and evaluation
     // files (4 of 1 s).
     let cost = doc.split("## What the runs cost").nth(1).expect("a cost section");

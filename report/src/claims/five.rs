@@ -103,6 +103,7 @@ pub(super) fn claim_2(
     let both: Vec<&Line> = shown.iter().zip(&rows).flat_map(|(l, g)| [l, g]).collect();
     both.iter().for_each(|l| body.push_str(&line_row(l)));
     body.push_str(&in_words(&both));
+    body.push_str(&thesis_qualifies_claim_2(multi));
     let verdicts: Vec<Verdict> = both.iter().map(|l| l.verdict).collect();
     panels.push(panel("2. multi-task", ("TpTf", "tptf"), ("Transporter", "transporter"), &shown));
     Ok(Claim {
@@ -113,6 +114,25 @@ pub(super) fn claim_2(
         body,
         rows: rows_of(both),
     })
+}
+
+/// Where the thesis qualifies claim 2 itself (its discussion of Table 4.2), and whether the
+/// multi-task settings of `multi` fall where the qualification applies.
+fn thesis_qualifies_claim_2(multi: &[Setting]) -> String {
+    let mut out = String::from(
+        "\nThe thesis qualifies this claim itself (its discussion of Table 4.2): with 1 or 10 \
+         demonstrations the Transporter may do better than TpTf multi-task, a trend it does not \
+         see from 100 demonstrations on.",
+    );
+    if !multi.is_empty() && multi.iter().all(|s| s.demos <= 10) {
+        out.push_str(
+            " Every multi-task setting here has at most 10 demonstrations, where the thesis \
+             allows the Transporter to lead; multi-task cells of 100 demonstrations would test \
+             the claim where the thesis makes it without that reservation.",
+        );
+    }
+    out.push('\n');
+    out
 }
 
 /// Claim 3, "smaller κ is better than larger κ", for every model: the smallest of `kappas`
