@@ -483,6 +483,7 @@ fn a_claim_is_pending_until_its_runs_exist_and_then_decided_by_its_interval() {
         sizes: &sizes,
         previous: None,
         superseded_by: None,
+        plan: None,
     };
     let mut results = Results::new(&root.join("grid"));
     let planned = ["block-insertion", "align-box-corner"].map(|t| ("tptf".into(), t.into()));
@@ -621,6 +622,7 @@ fn a_superseding_grid_says_per_claim_whether_its_verdict_changed_and_from_which_
             sizes: &sizes,
             previous,
             superseded_by,
+            plan: None,
         };
         let mut results = Results::new(&root.join("grid")).with_grid(g.clone());
         let mut ablation = tptf_report::claims::Ablation {
@@ -633,7 +635,54 @@ fn a_superseding_grid_says_per_claim_whether_its_verdict_changed_and_from_which_
     assert!(old.markdown.contains("This grid is superseded by cpu-long"), "{}", old.markdown);
     assert_eq!(old.verdicts[0].verdict, tptf_report::claims::Verdict::Holds);
     let previous = tptf_report::claims::Previous { grid: "cpu", verdicts: &old.verdicts };
-    let new = doc(&long, Some(previous), None).markdown;
+    // A plan of three runs: TpTf's two priced at 1.5 h each, the Transporter's without an
+    // evaluation time.
+    let planned = |model: &str, eval_seconds| tptf_runner::grid::plan::PlannedRun {
+        name: format!("run-{model}"),
+        model: model.into(),
+        trains_on: "block-insertion".into(),
+        demos: 10,
+        iterations: 2000,
+        checkpoints: 8,
+        eval_episodes: 160,
+        train_seconds: Some(3600.0),
+        eval_seconds,
+    };
+    let plan = tptf_runner::grid::plan::Plan {
+        scale: tptf_runner::experiment::Scale::Cpu,
+        tables: vec!["4.1".into()],
+        runs: vec![
+            planned("tptf", Some(1800.0)),
+            planned("tptf", Some(1800.0)),
+            planned("transporter", None),
+        ],
+        iterations: 6000,
+        eval_episodes: 480,
+        hours: None,
+        cost_basis: Vec::new(),
+    };
+    let ctx = tptf_report::claims::Context {
+        scale: &long,
+        thesis: &thesis,
+        sizes: &sizes,
+        previous: Some(previous),
+        superseded_by: None,
+        plan: Some(&plan),
+    };
+    let mut results = Results::new(&root.join("grid")).with_grid(long.clone());
+    let mut ablation = tptf_report::claims::Ablation {
+        results: Results::new(&root.join("ablation/grid")),
+        planned: Vec::new(),
+    };
+    let new =
+        tptf_report::claims::document(&mut results, &mut ablation, &ctx).unwrap().unwrap().markdown;
+    // Spent beside planned, per model: four runs of 4 × 900 s spent, two runs planned.
+    let cost = new.split("## What the runs cost").nth(1).unwrap();
+    let row = |model: &str| cost.lines().find(|l| l.starts_with(&format!("| {model} |"))).unwrap();
+    assert!(row("tptf").ends_with("| 4.00 (4) | 3.00 (2) |"), "{cost}");
+    assert!(row("transporter").ends_with("| 4.00 (4) | - (1) |"), "{cost}");
+    assert!(row("all").ends_with("| 8.01 (8) | - (3) |"), "{cost}");
+    assert!(row("sptptf").ends_with("| 0.00 (0) | - (0) |"), "{cost}");
     // +5 [+0.1, +9.9] holds; -5 [-9.9, -0.1] contains the margin of -5: undecided.
     assert!(
         new.contains(
@@ -744,6 +793,7 @@ fn a_runs_builds_are_those_of_the_training_calls_whose_iterations_it_kept() {
         sizes: &sizes,
         previous: None,
         superseded_by: None,
+        plan: None,
     };
     let mut ablation = tptf_report::claims::Ablation {
         results: Results::new(&root.join("ablation/grid")),

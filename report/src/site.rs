@@ -161,8 +161,24 @@ impl Site {
                 .iter()
                 .find(|g| g.supersedes.as_deref() == Some(spec.grid.as_str()))
                 .map(grid::ScaleSpec::grid_name);
-            let ctx =
-                claims::Context { scale: spec, thesis: &thesis, sizes, previous, superseded_by };
+            // The plan is priced from the measured times the grid's `cost` names.
+            let planned = grid::runs::Grid::load(
+                configs,
+                scale,
+                "all",
+                PathBuf::from("runs"),
+                Path::new("data"),
+                results_dir.join("grid").join(scale),
+            )?;
+            let plan = grid::plan::make_plan(&planned);
+            let ctx = claims::Context {
+                scale: spec,
+                thesis: &thesis,
+                sizes,
+                previous,
+                superseded_by,
+                plan: Some(&plan),
+            };
             let mut ablation = claims::Ablation {
                 results: Results::new(&results_dir.join("ablation").join("head-stages")),
                 planned: planned_ablation(&configs.join(scale).join("ablation/head-stages"))?,

@@ -7,15 +7,37 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 use tptf_runner::error::Result;
 use tptf_runner::experiment::Scale;
+use tptf_runner::grid::plan::Plan;
 use tptf_runner::grid::{Family, RunKey};
 
+/// The hours `plan` prices the runs of `model` at (every run of the grid, exported or not),
+/// if it prices all of them.
+fn planned_hours(plan: &Plan, model: Option<&str>) -> Option<f64> {
+    plan.runs
+        .iter()
+        .filter(|r| model.is_none_or(|m| r.model == m))
+        .map(|r| Some(r.train_seconds? + r.eval_seconds?))
+        .sum::<Option<f64>>()
+        .map(|s| s / 3600.0)
+}
+
 /// What the exported runs cost, per model and setting, in hours of the machine that ran them
-/// ([`crate::paper::RunCost`]), with the CPUs that ran them. Empty when no run is exported.
+/// ([`crate::paper::RunCost`]), with the CPUs that ran them, and beside them the hours `plan`
+/// priced every run of the model at. Empty when no run is exported.
 pub(super) fn cost_section(
     cells: &mut Cells<'_>,
     settings: &[Setting],
+    plan: Option<&Plan>,
     runs: &mut Vec<(String, RunCost)>,
 ) -> Result<String> {
+    let planned = |model: Option<&str>| -> String {
+        let Some(p) = plan else { return String::new() };
+        let n = p.runs.iter().filter(|r| model.is_none_or(|m| r.model == m)).count();
+        match planned_hours(p, model) {
+            Some(h) if n > 0 => format!(" {h:.2} ({n}) |"),
+            _ => format!(" - ({n}) |"),
+        }
+    };
     let mut rows = String::new();
     let mut cpus = std::collections::BTreeSet::new();
     let mut total = (0.0, 0.0, 0usize);
@@ -63,12 +85,13 @@ pub(super) fn cost_section(
         }
         total = (total.0 + sum.0, total.1 + sum.1, total.2 + sum.2);
         rows.push_str(&format!(
-            "| {model} | {} | {:.2} | {:.2} | {:.2} ({}) |\n",
+            "| {model} | {} | {:.2} | {:.2} | {:.2} ({}) |{}\n",
             cols.join(" | "),
             sum.0,
             sum.1,
             sum.0 + sum.1,
-            sum.2
+            sum.2,
+            planned(Some(model))
         ));
     }
     if total.2 == 0 {
@@ -86,13 +109,27 @@ pub(super) fn cost_section(
     } else {
         String::new()
     };
+    let (planned_head, planned_rule, planned_text) = match plan {
+        Some(_) => (
+            " planned h (runs) |",
+            "---|",
+            format!(
+                " Planned: the hours `tptf grid plan --scale {grid}` prices every run of the grid \
+                 at, exported or not, from the measured times that `cost` in \
+                 `configs/grid/{grid}.yaml` names (the plan lists them).",
+                grid = cells.results.grid_name(cells.scale)
+            ),
+        ),
+        None => ("", "", String::new()),
+    };
     Ok(format!(
         "\n## What the runs cost\n\nHours of the machine that ran each run (every run used all \
          of its cores), from the runs' own files: the loss log's per-iteration times of the \
          iterations kept (over every call that trained the run) and every checkpoint \
-         evaluation's time. Per setting: hours (runs exported). CPUs: {}.{stolen}\n\n\
-         | model | {} | training h | evaluation h | total h (runs) |\n|---|{}---|---|---|\n{rows}\
-         | all | {} | {:.2} | {:.2} | {:.2} ({}) |\n",
+         evaluation's time. Per setting: hours (runs exported). CPUs: {}.{stolen}{planned_text}\n\n\
+         | model | {} | training h | evaluation h | total h (runs) |{planned_head}\n\
+         |---|{}---|---|---|{planned_rule}\n{rows}\
+         | all | {} | {:.2} | {:.2} | {:.2} ({}) |{}\n",
         cpus.into_iter().collect::<Vec<_>>().join("; "),
         heads.join(" | "),
         "---|".repeat(settings.len()),
@@ -100,7 +137,8 @@ pub(super) fn cost_section(
         total.0,
         total.1,
         total.0 + total.1,
-        total.2
+        total.2,
+        planned(None)
     ))
 }
 

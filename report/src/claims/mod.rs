@@ -100,6 +100,9 @@ pub struct Context<'a> {
     pub previous: Option<Previous<'a>>,
     /// The grid that supersedes this one, if any (named at the top of the document).
     pub superseded_by: Option<&'a str>,
+    /// The grid's plan (`tptf grid plan`), whose hours per model the cost section sets beside
+    /// the hours spent; None leaves the column out.
+    pub plan: Option<&'a tptf_runner::grid::plan::Plan>,
 }
 
 /// The models the claims name, in the document's order.
@@ -160,7 +163,7 @@ pub fn document(
         head_stages_section(&mut cells, ablation, demos[0])?
     );
     let mut runs = Vec::new();
-    out.push_str(&cost_section(&mut cells, &every, &mut runs)?);
+    out.push_str(&cost_section(&mut cells, &every, ctx.plan, &mut runs)?);
     out.push_str(&ablation_cost(cells.scale, ablation, demos[0], &mut runs)?);
     out.push_str(&builds_section(&runs));
     let _ = write!(
