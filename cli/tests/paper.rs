@@ -270,6 +270,55 @@ fn a_paired_grid_keeps_the_order_unless_a_pair_outside_both_intervals_flips() {
     std::fs::remove_dir_all(&root).unwrap();
 }
 
+/// A copy of the directory tree `from` at `to`.
+fn copy_tree(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for entry in std::fs::read_dir(from).unwrap() {
+        let entry = entry.unwrap();
+        let path = entry.path();
+        if path.is_dir() {
+            copy_tree(&path, &to.join(entry.file_name()));
+        } else {
+            std::fs::copy(&path, to.join(entry.file_name())).unwrap();
+        }
+    }
+}
+
+#[test]
+fn a_paired_grid_gets_its_pairing_and_a_claims_page_only_once_it_supersedes_a_grid() {
+    let root = common::scratch("paper-paired-site");
+    let configs_dir = root.join("configs");
+    copy_tree(&configs(), &configs_dir);
+    let quarter = ScaleSpec::from_yaml_file(&configs().join("grid/cpu-quarter.yaml")).unwrap();
+    let key = RunKey {
+        model: "sptptf".into(),
+        family: Family::SingleTask { task: "block-insertion".into() },
+        demos: 10,
+        seed: 0,
+    };
+    let results = root.join("results");
+    let cps: Vec<(u64, Vec<f64>)> = (5..=8).map(|k| (k * 250, vec![100.0, 50.0])).collect();
+    fake_grid_run(&results, &quarter, &key, &cps, |_| {});
+    let cpu = ScaleSpec::from_yaml_file(&configs().join("grid/cpu.yaml")).unwrap();
+    fake_grid_run(&results, &cpu, &key, &cps, |_| {});
+    let out = root.join("paper");
+    tptf_report::site::render(&configs_dir, &results, &out).unwrap();
+    assert!(out.join("cpu-quarter-pairing.md").exists());
+    assert!(!out.join("cpu-quarter-scale.md").exists(), "a paired run alone decides no claim");
+
+    let file = configs_dir.join("grid/cpu-quarter.yaml");
+    let text = std::fs::read_to_string(&file).unwrap();
+    std::fs::write(&file, format!("{text}\nsupersedes: cpu\n")).unwrap();
+    let out = root.join("paper-superseding");
+    tptf_report::site::render(&configs_dir, &results, &out).unwrap();
+    assert!(out.join("cpu-quarter-pairing.md").exists());
+    let claims = std::fs::read_to_string(out.join("cpu-quarter-scale.md")).unwrap();
+    assert!(claims.contains("| claim | at the cpu grid | at the cpu-quarter scale |"), "{claims}");
+    let index = std::fs::read_to_string(out.join("README.md")).unwrap();
+    assert!(index.contains("[cpu-quarter-scale.md](cpu-quarter-scale.md)"), "{index}");
+    std::fs::remove_dir_all(&root).unwrap();
+}
+
 #[test]
 fn a_per_task_cell_pools_its_checkpoints_and_averages_their_sds() {
     let root = common::scratch("paper-l4");

@@ -139,7 +139,8 @@ impl Site {
         for spec in order.into_iter().filter(|g| g.scale != tptf_runner::experiment::Scale::Smoke) {
             let scale = spec.grid_name();
             if let Some(p) = &spec.pairs_with {
-                // A paired run is read for its pairing, not for claims of its own.
+                // A paired run is read for its pairing, not for claims of its own, unless it
+                // supersedes a grid (below).
                 let other = grids.iter().find(|g| g.grid == p.grid).with_context(|| {
                     format!("grid {scale}: pairs with {:?}, which is not loaded", p.grid)
                 })?;
@@ -150,7 +151,11 @@ impl Site {
                     self.outputs.push((self.out.join(&name), doc.into_bytes()));
                     pairing_docs.push(name);
                 }
-                continue;
+                // A paired run that is also a protocol of its own (it supersedes a grid)
+                // decides the claims too.
+                if spec.supersedes.is_none() {
+                    continue;
+                }
             }
             let mut results = Results::new(&results_dir.join("grid")).with_grid(spec.clone());
             let results = &mut results;
