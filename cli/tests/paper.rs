@@ -54,6 +54,16 @@ fn fake_run_with(
     fake_grid_run(root, &scale, &key, checkpoints, edit);
 }
 
+/// The key of the seed-0 single-task run of `model` on `task` at 10 demos.
+fn single(model: &str, task: &str) -> RunKey {
+    RunKey {
+        model: model.into(),
+        family: Family::SingleTask { task: task.into() },
+        demos: 10,
+        seed: 0,
+    }
+}
+
 /// An exported single-task run `key` of grid `scale` (`grid/<its name>/`), its config changed
 /// by `edit`, whose checkpoints are given as (iteration, episode rewards in percent).
 fn fake_grid_run(
@@ -222,12 +232,7 @@ fn a_paired_grid_keeps_the_order_unless_a_pair_outside_both_intervals_flips() {
     let cpu = ScaleSpec::from_yaml_file(&configs().join("grid/cpu.yaml")).unwrap();
     let quarter = ScaleSpec::from_yaml_file(&configs().join("grid/cpu-quarter.yaml")).unwrap();
     let tables: Vec<TableSpec> = grid::load_tables(&configs().join("tables"), "all").unwrap();
-    let key = |model: &str| RunKey {
-        model: model.into(),
-        family: Family::SingleTask { task: "block-insertion".into() },
-        demos: 10,
-        seed: 0,
-    };
+    let key = |model: &str| single(model, "block-insertion");
     // The last four checkpoints, 20 episodes each of reward 0 or 100, `p` of them 100.
     let cps = |p: usize| -> Vec<(u64, Vec<f64>)> {
         let share: Vec<f64> = (0..20).map(|i| if i < p { 100.0 } else { 0.0 }).collect();
@@ -290,12 +295,7 @@ fn a_paired_grid_gets_its_pairing_and_a_claims_page_only_once_it_supersedes_a_gr
     let configs_dir = root.join("configs");
     copy_tree(&configs(), &configs_dir);
     let quarter = ScaleSpec::from_yaml_file(&configs().join("grid/cpu-quarter.yaml")).unwrap();
-    let key = RunKey {
-        model: "sptptf".into(),
-        family: Family::SingleTask { task: "block-insertion".into() },
-        demos: 10,
-        seed: 0,
-    };
+    let key = single("sptptf", "block-insertion");
     let results = root.join("results");
     let cps: Vec<(u64, Vec<f64>)> = (5..=8).map(|k| (k * 250, vec![100.0, 50.0])).collect();
     fake_grid_run(&results, &quarter, &key, &cps, |_| {});
@@ -651,12 +651,7 @@ fn a_superseding_grid_says_per_claim_whether_its_verdict_changed_and_from_which_
     // against 90 in the new one.
     for task in cpu.tasks.clone().unwrap() {
         for (g, tptf, transporter) in [(&cpu, 18, 17), (&long, 17, 18)] {
-            let key = |model: &str| RunKey {
-                model: model.into(),
-                family: Family::SingleTask { task: task.clone() },
-                demos: 10,
-                seed: 0,
-            };
+            let key = |model: &str| single(model, &task);
             fake_grid_run(&root, g, &key("tptf"), &checkpoints(tptf), |_| {});
             fake_grid_run(&root, g, &key("transporter"), &checkpoints(transporter), |_| {});
         }
@@ -776,12 +771,7 @@ fn a_runs_cost_counts_the_stolen_share_its_loss_log_and_evaluations_record() {
         tptf_runner::loss_log::parse_steal_comment(&steal_comment(3, 4, 0.125)),
         Some((3, 4, 0.125))
     );
-    let key = RunKey {
-        model: "tptf".into(),
-        family: Family::SingleTask { task: "block-insertion".into() },
-        demos: 10,
-        seed: 0,
-    };
+    let key = single("tptf", "block-insertion");
     // The first checkpoint's evaluation (1 s) had a quarter of the machine's time stolen.
     let eval_path = dir.join("eval/iter-000001.json");
     let mut eval: CheckpointEval =
@@ -820,12 +810,7 @@ fn a_runs_builds_are_those_of_the_training_calls_whose_iterations_it_kept() {
         call(2, &b, "Other CPU", 1),
     );
     write_atomic(&dir.join("loss.csv"), loss.as_bytes()).unwrap();
-    let key = RunKey {
-        model: "tptf".into(),
-        family: Family::SingleTask { task: "block-insertion".into() },
-        demos: 10,
-        seed: 0,
-    };
+    let key = single("tptf", "block-insertion");
     let mut results = Results::new(&root.join("grid"));
     let cost = results.cost_at(tptf_runner::experiment::Scale::Cpu, &key).unwrap().unwrap();
     let kept: Vec<(u64, u64, &str)> =
