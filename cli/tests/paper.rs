@@ -526,14 +526,7 @@ fn a_claim_is_pending_until_its_runs_exist_and_then_decided_by_its_interval() {
     let thesis =
         tptf_report::paper::read_all_thesis_csvs(&configs().join("tables/thesis")).unwrap();
     let sizes = std::collections::BTreeMap::new();
-    let ctx = tptf_report::claims::Context {
-        scale: &scale,
-        thesis: &thesis,
-        sizes: &sizes,
-        previous: None,
-        superseded_by: None,
-        plan: None,
-    };
+    let ctx = tptf_report::claims::Context::new(&scale, &thesis, &sizes);
     let mut results = Results::new(&root.join("grid"));
     let planned = ["block-insertion", "align-box-corner"].map(|t| ("tptf".into(), t.into()));
     let mut ablation = tptf_report::claims::Ablation {
@@ -661,12 +654,9 @@ fn a_superseding_grid_says_per_claim_whether_its_verdict_changed_and_from_which_
     let sizes = std::collections::BTreeMap::new();
     let doc = |g: &ScaleSpec, previous, superseded_by| {
         let ctx = tptf_report::claims::Context {
-            scale: g,
-            thesis: &thesis,
-            sizes: &sizes,
             previous,
             superseded_by,
-            plan: None,
+            ..tptf_report::claims::Context::new(g, &thesis, &sizes)
         };
         let mut results = Results::new(&root.join("grid")).with_grid(g.clone());
         let mut ablation = tptf_report::claims::Ablation {
@@ -706,12 +696,9 @@ fn a_superseding_grid_says_per_claim_whether_its_verdict_changed_and_from_which_
         cost_basis: Vec::new(),
     };
     let ctx = tptf_report::claims::Context {
-        scale: &long,
-        thesis: &thesis,
-        sizes: &sizes,
         previous: Some(previous),
-        superseded_by: None,
         plan: Some(&plan),
+        ..tptf_report::claims::Context::new(&long, &thesis, &sizes)
     };
     let mut results = Results::new(&root.join("grid")).with_grid(long.clone());
     let mut ablation = tptf_report::claims::Ablation {
@@ -821,14 +808,7 @@ fn a_runs_builds_are_those_of_the_training_calls_whose_iterations_it_kept() {
     let thesis =
         tptf_report::paper::read_all_thesis_csvs(&configs().join("tables/thesis")).unwrap();
     let sizes = std::collections::BTreeMap::new();
-    let ctx = tptf_report::claims::Context {
-        scale: &scale,
-        thesis: &thesis,
-        sizes: &sizes,
-        previous: None,
-        superseded_by: None,
-        plan: None,
-    };
+    let ctx = tptf_report::claims::Context::new(&scale, &thesis, &sizes);
     let mut ablation = tptf_report::claims::Ablation {
         results: Results::new(&root.join("ablation/grid")),
         planned: Vec::new(),

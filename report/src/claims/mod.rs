@@ -105,6 +105,17 @@ pub struct Context<'a> {
     pub plan: Option<&'a tptf_runner::grid::plan::Plan>,
 }
 
+impl<'a> Context<'a> {
+    /// The context of a grid with no superseded or superseding grid and no plan.
+    pub fn new(
+        scale: &'a ScaleSpec,
+        thesis: &'a BTreeMap<crate::paper::CellKey, ThesisValue>,
+        sizes: &'a BTreeMap<String, ModelSize>,
+    ) -> Self {
+        Self { scale, thesis, sizes, previous: None, superseded_by: None, plan: None }
+    }
+}
+
 /// The models the claims name, in the document's order.
 const MODELS: [&str; 4] = ["tptf", "tptf-xs", "sptptf", "transporter"];
 
