@@ -17,10 +17,9 @@ use tptf_runner::grid::{self, Family, Over, RunKey, ScaleSpec, ScaledTable, Tabl
 /// Where two models stand against each other in one grid.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Order {
-    /// The first model's mean is higher, outside the other's interval or the other's mean
-    /// outside its own.
+    /// Not a tie, and the first model's mean is the higher.
     Above,
-    /// The first model's mean is lower, likewise.
+    /// Not a tie, and the first model's mean is the lower.
     Below,
     /// Each mean inside the other's interval.
     Tie,
