@@ -21,7 +21,7 @@ model:
     logit_scale: none
 train:
   n_demos: 10
-  iterations: 10000
+  iterations: 16000
   interval: 1000
   learning_rate: 0.0001
   seed: 0
