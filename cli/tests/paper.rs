@@ -319,6 +319,39 @@ fn a_paired_grid_gets_its_pairing_and_a_claims_page_only_once_it_supersedes_a_gr
     std::fs::remove_dir_all(&root).unwrap();
 }
 
+/// Every file under `dir`, relative to it.
+fn files_under(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_dir() {
+            out.extend(
+                files_under(&path)
+                    .into_iter()
+                    .map(|p| Path::new(path.file_name().unwrap()).join(p)),
+            );
+        } else {
+            out.push(PathBuf::from(path.file_name().unwrap()));
+        }
+    }
+    out.sort();
+    out
+}
+
+#[test]
+fn the_committed_paper_is_what_tptf_paper_renders_from_the_committed_results() {
+    let out = common::scratch("paper-committed");
+    common::run_ok(common::tptf().args(["paper", "--results", "results", "--out"]).arg(&out));
+    let committed = common::repo().join("paper");
+    let (ours, theirs) = (files_under(&out), files_under(&committed));
+    assert_eq!(ours, theirs, "paper/ has other files than tptf paper writes: run make paper");
+    for f in &ours {
+        let same = std::fs::read(out.join(f)).unwrap() == std::fs::read(committed.join(f)).unwrap();
+        assert!(same, "paper/{} differs from what tptf paper renders: run make paper", f.display());
+    }
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
 #[test]
 fn a_per_task_cell_pools_its_checkpoints_and_averages_their_sds() {
     let root = common::scratch("paper-l4");
