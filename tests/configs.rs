@@ -448,6 +448,12 @@ fn a_superseding_grid_is_read_before_the_one_it_supersedes_and_must_name_one_of_
     std::fs::write(dir.join("cpu-long.yaml"), format!("{cpu}\nsupersedes: smoke\n")).unwrap();
     let err = format!("{:#}", grid::load_grids(&dir).unwrap_err());
     assert!(err.contains("cpu-long.yaml") && err.contains("supersedes"), "{err}");
+    // Two grids superseding each other: neither can be read first.
+    std::fs::write(dir.join("cpu-long.yaml"), format!("{cpu}\nsupersedes: cpu-side\n")).unwrap();
+    std::fs::write(dir.join("cpu-side.yaml"), format!("{cpu}\nsupersedes: cpu-long\n")).unwrap();
+    let err = format!("{:#}", grid::load_grids(&dir).unwrap_err());
+    assert!(err.contains("supersedes") && err.contains("cycle"), "{err}");
+    std::fs::write(dir.join("cpu-side.yaml"), &cpu).unwrap();
     std::fs::write(dir.join("cpu-long.yaml"), format!("{cpu}\nsupersedes: cpu\n")).unwrap();
     let grids = grid::load_grids(&dir).unwrap();
     let order: Vec<&str> = grid::table_order(&grids).iter().map(|g| g.grid_name()).collect();

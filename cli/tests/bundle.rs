@@ -8,7 +8,7 @@
 
 mod common;
 
-use common::{repo, run_ok, scratch, tptf};
+use common::{repo, run_ok, scratch, tptf, walk};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -147,19 +147,4 @@ fn the_bundle_trains_from_an_empty_directory_with_only_torch_and_its_checkpoints
     assert!(!run.status.success());
     assert!(err.contains("2.11.0") && err.contains("2.10.0"), "{err}");
     std::fs::remove_dir_all(&root).unwrap();
-}
-
-/// Every file under `dir`.
-fn walk(dir: &Path) -> Vec<PathBuf> {
-    let mut files = Vec::new();
-    for entry in std::fs::read_dir(dir).unwrap() {
-        let path = entry.unwrap().path();
-        if path.is_dir() {
-            files.extend(walk(&path));
-        } else {
-            files.push(path);
-        }
-    }
-    files.sort();
-    files
 }

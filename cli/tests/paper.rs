@@ -275,25 +275,11 @@ fn a_paired_grid_keeps_the_order_unless_a_pair_outside_both_intervals_flips() {
     std::fs::remove_dir_all(&root).unwrap();
 }
 
-/// A copy of the directory tree `from` at `to`.
-fn copy_tree(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).unwrap();
-    for entry in std::fs::read_dir(from).unwrap() {
-        let entry = entry.unwrap();
-        let path = entry.path();
-        if path.is_dir() {
-            copy_tree(&path, &to.join(entry.file_name()));
-        } else {
-            std::fs::copy(&path, to.join(entry.file_name())).unwrap();
-        }
-    }
-}
-
 #[test]
 fn a_paired_grid_gets_its_pairing_and_a_claims_page_only_once_it_supersedes_a_grid() {
     let root = common::scratch("paper-paired-site");
     let configs_dir = root.join("configs");
-    copy_tree(&configs(), &configs_dir);
+    common::copy_tree(&configs(), &configs_dir);
     let quarter = ScaleSpec::from_yaml_file(&configs().join("grid/cpu-quarter.yaml")).unwrap();
     let key = single("sptptf", "block-insertion");
     let results = root.join("results");
@@ -319,31 +305,15 @@ fn a_paired_grid_gets_its_pairing_and_a_claims_page_only_once_it_supersedes_a_gr
     std::fs::remove_dir_all(&root).unwrap();
 }
 
-/// Every file under `dir`, relative to it.
-fn files_under(dir: &Path) -> Vec<PathBuf> {
-    let mut out = Vec::new();
-    for entry in std::fs::read_dir(dir).unwrap() {
-        let path = entry.unwrap().path();
-        if path.is_dir() {
-            out.extend(
-                files_under(&path)
-                    .into_iter()
-                    .map(|p| Path::new(path.file_name().unwrap()).join(p)),
-            );
-        } else {
-            out.push(PathBuf::from(path.file_name().unwrap()));
-        }
-    }
-    out.sort();
-    out
-}
-
 #[test]
 fn the_committed_paper_is_what_tptf_paper_renders_from_the_committed_results() {
     let out = common::scratch("paper-committed");
     common::run_ok(common::tptf().args(["paper", "--results", "results", "--out"]).arg(&out));
     let committed = common::repo().join("paper");
-    let (ours, theirs) = (files_under(&out), files_under(&committed));
+    let relative = |dir: &Path| -> Vec<PathBuf> {
+        common::walk(dir).iter().map(|f| f.strip_prefix(dir).unwrap().to_path_buf()).collect()
+    };
+    let (ours, theirs) = (relative(&out), relative(&committed));
     assert_eq!(ours, theirs, "paper/ has other files than tptf paper writes: run make paper");
     for f in &ours {
         let same = std::fs::read(out.join(f)).unwrap() == std::fs::read(committed.join(f)).unwrap();

@@ -545,20 +545,6 @@ fn dataset_inspect_counts_the_episodes_and_draws_the_sampled_steps() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// Copies the files of `from` into `to`, recursively.
-fn copy_tree(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).unwrap();
-    for entry in std::fs::read_dir(from).unwrap() {
-        let entry = entry.unwrap();
-        let target = to.join(entry.file_name());
-        if entry.file_type().unwrap().is_dir() {
-            copy_tree(&entry.path(), &target);
-        } else {
-            std::fs::copy(entry.path(), &target).unwrap();
-        }
-    }
-}
-
 #[test]
 fn a_run_trained_on_another_machine_evaluates_here_from_its_copied_directory() {
     // "There": a run trained beside its demonstrations, then copied here and gone there.
@@ -568,7 +554,7 @@ fn a_run_trained_on_another_machine_evaluates_here_from_its_copied_directory() {
     let config = tiny_train_config(&there, "run", TINY_TRANSPORTER, 4, 2);
     run_ok(tptf().args(["train", "--quiet", "--config"]).arg(&config));
     let run = dir.join("here/runs/run");
-    copy_tree(&there.join("runs/run"), &run);
+    common::copy_tree(&there.join("runs/run"), &run);
     std::fs::remove_dir_all(&there).unwrap();
     let trained_log = std::fs::read_to_string(run.join("loss.csv")).unwrap();
     // "Here": the test episodes live under another root than the resolved config names.

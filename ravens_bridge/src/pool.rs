@@ -5,9 +5,9 @@
 //! its loaded assets are paid once per pool rather than once per call; they exit when the
 //! pool is dropped. A job whose worker dies (crash, kill, out of memory) gets a fresh worker
 //! and is run again from the start, up to [`Pool::max_attempts`] times (a worker killed while
-//! it starts counts as a death of the job it was started for); it is never dropped silently. Python exceptions are not
-//! retried: the simulator is deterministic, so they would recur; they are reported as the job's
-//! result.
+//! it starts counts as a death of the job it was started for); it is never dropped silently.
+//! Python exceptions are not retried: the simulator is deterministic, so they would recur;
+//! they are reported as the job's result.
 
 use crate::error::{BridgeError, Episode};
 use crate::worker::{Worker, WorkerConfig};

@@ -65,12 +65,37 @@ pub struct TaskPairing {
     pub task: String,
     /// Per model: its cell in the other grid, then in this one.
     pub cells: Vec<(String, Option<Ours>, Option<Ours>)>,
+    /// Every pair of models (in the order of `cells`) with its order in both grids.
+    pub pairs: Vec<PairOrder>,
     /// The verdict.
     pub verdict: TaskVerdict,
 }
 
-/// The models `grid` plans single-task runs of `task` for at its first demo count, in plan
-/// order, with their run keys.
+/// Two models' order in the other grid and in this one (None: a cell is missing).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct PairOrder {
+    /// The first model.
+    pub a: String,
+    /// The second model.
+    pub b: String,
+    /// `a` against `b` in the other grid.
+    pub before: Option<Order>,
+    /// `a` against `b` in this grid.
+    pub after: Option<Order>,
+}
+
+impl PairOrder {
+    /// Whether the pair is ordered one way in one grid and the other way in the other.
+    pub fn flipped(&self) -> bool {
+        match (self.before, self.after) {
+            (Some(x), Some(y)) => x != Order::Tie && y != Order::Tie && x != y,
+            _ => false,
+        }
+    }
+}
+
+/// The runs `g` plans of `task` alone at its first demo count and seed: one per model, in plan
+/// order.
 fn planned(tables: &[TableSpec], g: &ScaleSpec, task: &str) -> Vec<RunKey> {
     let scaled: Vec<ScaledTable> = tables.iter().map(|t| ScaledTable::new(t.clone(), g)).collect();
     let mut keys: Vec<RunKey> = grid::plan(&scaled, g)
@@ -80,7 +105,6 @@ fn planned(tables: &[TableSpec], g: &ScaleSpec, task: &str) -> Vec<RunKey> {
         .collect();
     let first = keys.iter().map(|k| k.demos).min();
     keys.retain(|k| Some(k.demos) == first);
-    keys.dedup_by(|a, b| a.model == b.model);
     keys
 }
 
@@ -103,33 +127,29 @@ pub fn pair(
             let b = ours.cell_at(g.scale, &key, Some(task), Over::L4)?;
             cells.push((key.model.clone(), a, b));
         }
+        let order = |x: &Option<Ours>, y: &Option<Ours>| Some(Order::of(x.as_ref()?, y.as_ref()?));
+        let mut pairs = Vec::new();
+        for (i, (a, a0, a1)) in cells.iter().enumerate() {
+            for (b, b0, b1) in &cells[i + 1..] {
+                let (before, after) = (order(a0, b0), order(a1, b1));
+                pairs.push(PairOrder { a: a.clone(), b: b.clone(), before, after });
+            }
+        }
         let missing: Vec<String> = cells
             .iter()
             .filter(|(_, a, b)| a.is_none() || b.is_none())
             .map(|(m, _, _)| m.clone())
             .collect();
+        let flipped: Vec<(String, String)> =
+            pairs.iter().filter(|p| p.flipped()).map(|p| (p.a.clone(), p.b.clone())).collect();
         let verdict = if !missing.is_empty() {
             TaskVerdict::Pending(missing)
+        } else if flipped.is_empty() {
+            TaskVerdict::Unchanged
         } else {
-            let mut flipped = Vec::new();
-            for (i, (ma, a0, a1)) in cells.iter().enumerate() {
-                for (mb, b0, b1) in &cells[i + 1..] {
-                    let (Some(a0), Some(a1), Some(b0), Some(b1)) = (a0, a1, b0, b1) else {
-                        continue;
-                    };
-                    let (before, after) = (Order::of(a0, b0), Order::of(a1, b1));
-                    if before != Order::Tie && after != Order::Tie && before != after {
-                        flipped.push((ma.clone(), mb.clone()));
-                    }
-                }
-            }
-            if flipped.is_empty() {
-                TaskVerdict::Unchanged
-            } else {
-                TaskVerdict::Changed(flipped)
-            }
+            TaskVerdict::Changed(flipped)
         };
-        out.push(TaskPairing { task: task.clone(), cells, verdict });
+        out.push(TaskPairing { task: task.clone(), cells, pairs, verdict });
     }
     Ok(Some(out))
 }
@@ -197,21 +217,21 @@ pub fn document(g: &ScaleSpec, other: &ScaleSpec, tasks: &[TaskPairing]) -> Stri
             );
         }
         let _ = write!(md, "\n| pair | {theirs} | {ours} | changed |\n|---|---|---|---|\n");
-        for (i, (ma, a0, a1)) in t.cells.iter().enumerate() {
-            for (mb, b0, b1) in &t.cells[i + 1..] {
-                let order = |x: &Option<Ours>, y: &Option<Ours>| match (x, y) {
-                    (Some(x), Some(y)) => Some(Order::of(x, y)),
-                    _ => None,
-                };
-                let (o0, o1) = (order(a0, b0), order(a1, b1));
-                let text = |o: Option<Order>| o.map_or("-", Order::sign);
-                let changed = match (o0, o1) {
-                    (Some(x), Some(y)) if x != Order::Tie && y != Order::Tie && x != y => "yes",
-                    (Some(_), Some(_)) => "no",
-                    _ => "-",
-                };
-                let _ = writeln!(md, "| {ma} / {mb} | {} | {} | {changed} |", text(o0), text(o1));
-            }
+        for p in &t.pairs {
+            let text = |o: Option<Order>| o.map_or("-", Order::sign);
+            let changed = match (p.before, p.after) {
+                (Some(_), Some(_)) if p.flipped() => "yes",
+                (Some(_), Some(_)) => "no",
+                _ => "-",
+            };
+            let _ = writeln!(
+                md,
+                "| {} / {} | {} | {} | {changed} |",
+                p.a,
+                p.b,
+                text(p.before),
+                text(p.after)
+            );
         }
     }
     md

@@ -52,7 +52,7 @@ pub fn render(configs: &Path, results: &Path, out: &Path) -> Result<usize> {
     for spec in &specs {
         site.table(spec, &tables_dir, &complexity, &sizes, &mut grid_results)?;
     }
-    site.claims(configs, results, &sizes, &grids)?;
+    site.claims(configs, results, &sizes, &grids, &specs)?;
     site.curves(&results.join("grid"), &grids)?;
     site.curve_study(&results.join("curves"))?;
     site.speed(&results.join("bench"))?;
@@ -106,34 +106,24 @@ impl Site {
         Ok(())
     }
 
-    /// The thesis's claims, decided in each grid that has runs (`paper/<grid>-scale.md`),
-    /// the smoke scale's excepted.
+    /// The thesis's claims, decided in each grid that has runs (`paper/<grid>-scale.md`), and
+    /// each paired grid's pairing (`paper/<grid>-pairing.md`), the smoke scale's excepted.
     fn claims(
         &mut self,
         configs: &Path,
         results_dir: &Path,
         sizes: &std::collections::BTreeMap<String, ModelSize>,
         grids: &[grid::ScaleSpec],
+        tables: &[grid::TableSpec],
     ) -> Result<()> {
         let thesis = paper::read_all_thesis_csvs(&configs.join("tables").join("thesis"))?;
         let (mut claim_docs, mut pairing_docs) = (Vec::new(), Vec::new());
-        let tables = grid::load_tables(&configs.join("tables"), "all")?;
-        // A superseded grid's verdicts are read before the document of the grid superseding it.
-        let mut order: Vec<&grid::ScaleSpec> = Vec::new();
-        while order.len() < grids.len() {
-            let before = order.len();
-            for g in grids {
-                let ready = g.supersedes.as_ref().is_none_or(|old| {
-                    order.iter().any(|o| o.grid == *old) || !grids.iter().any(|o| o.grid == *old)
-                });
-                if ready && !order.iter().any(|o| o.grid == g.grid) {
-                    order.push(g);
-                }
-            }
-            if order.len() == before {
-                bail!("{}: grids supersede each other in a cycle", configs.join("grid").display());
-            }
-        }
+        // A superseded grid's verdicts are read before the document of the grid superseding
+        // it: each chain of the tables' order oldest first, then the grids outside any chain.
+        let mut order: Vec<&grid::ScaleSpec> = grid::table_order(grids).into_iter().rev().collect();
+        let rest: Vec<&grid::ScaleSpec> =
+            grids.iter().filter(|g| !order.iter().any(|o| o.grid == g.grid)).collect();
+        order.extend(rest);
         let mut verdicts: std::collections::BTreeMap<String, Vec<claims::ClaimVerdict>> =
             Default::default();
         for spec in order.into_iter().filter(|g| g.scale != tptf_runner::experiment::Scale::Smoke) {
@@ -145,7 +135,7 @@ impl Site {
                     format!("grid {scale}: pairs with {:?}, which is not loaded", p.grid)
                 })?;
                 let root = results_dir.join("grid");
-                if let Some(tasks) = pairing::pair(&root, &tables, spec, other)? {
+                if let Some(tasks) = pairing::pair(&root, tables, spec, other)? {
                     let name = format!("{scale}-pairing.md");
                     let doc = pairing::document(spec, other, &tasks);
                     self.outputs.push((self.out.join(&name), doc.into_bytes()));

@@ -6,7 +6,7 @@
 # Trained in evaluated chunks (scripts/curve.sh: `tptf run --until`), so that a partial curve
 # can be read and committed; the chunks write the checkpoints of one uninterrupted call.
 # 10 000 iterations (the issue's floor for this model); extended if the curve still rises:
-# at 8 000 the plateau rule still read it as rising (+33.8 points), so the run goes on to
+# at 8 000 the plateau rule still read it as rising (paper/curves.md), so the run goes on to
 # 16 000 by rule 2 of results/curves/README.md (a run is extended, never shortened).
 name: curve-transporter-quarter-towers-of-hanoi-10
 task: towers-of-hanoi

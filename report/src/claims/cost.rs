@@ -10,15 +10,13 @@ use tptf_runner::experiment::Scale;
 use tptf_runner::grid::plan::Plan;
 use tptf_runner::grid::{Family, RunKey};
 
-/// The hours `plan` prices the runs of `model` at (every run of the grid, exported or not),
-/// if it prices all of them.
-fn planned_hours(plan: &Plan, model: Option<&str>) -> Option<f64> {
-    plan.runs
-        .iter()
-        .filter(|r| model.is_none_or(|m| r.model == m))
-        .map(|r| Some(r.train_seconds? + r.eval_seconds?))
-        .sum::<Option<f64>>()
-        .map(|s| s / 3600.0)
+/// The runs `plan` has of `model` (every model: None; exported or not) and the hours it prices
+/// them at, if it prices all of them.
+fn planned_hours(plan: &Plan, model: Option<&str>) -> (usize, Option<f64>) {
+    let runs: Vec<_> = plan.runs.iter().filter(|r| model.is_none_or(|m| r.model == m)).collect();
+    let seconds =
+        runs.iter().map(|r| Some(r.train_seconds? + r.eval_seconds?)).sum::<Option<f64>>();
+    (runs.len(), seconds.map(|s| s / 3600.0))
 }
 
 /// What the exported runs cost, per model and setting, in hours of the machine that ran them
@@ -32,10 +30,9 @@ pub(super) fn cost_section(
 ) -> Result<String> {
     let planned = |model: Option<&str>| -> String {
         let Some(p) = plan else { return String::new() };
-        let n = p.runs.iter().filter(|r| model.is_none_or(|m| r.model == m)).count();
         match planned_hours(p, model) {
-            Some(h) if n > 0 => format!(" {h:.2} ({n}) |"),
-            _ => format!(" - ({n}) |"),
+            (n, Some(h)) if n > 0 => format!(" {h:.2} ({n}) |"),
+            (n, _) => format!(" - ({n}) |"),
         }
     };
     let mut rows = String::new();

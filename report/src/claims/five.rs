@@ -18,7 +18,7 @@ pub(super) struct Claim {
     pub(super) rows: Vec<ClaimRow>,
 }
 
-/// The rows of `lines`, each labelled by its setting (or `label` of it).
+/// The rows of `lines`, each labelled by its setting.
 fn rows_of<'a>(lines: impl IntoIterator<Item = &'a Line>) -> Vec<ClaimRow> {
     lines.into_iter().map(Line::summary).collect()
 }
@@ -171,9 +171,7 @@ pub(super) fn claim_3(
                     verdict: v,
                 };
                 body.push_str(&format!("| {model} {}", line_row(&line)));
-                rows.push(
-                    Line { setting: format!("{model}, {d} demos"), ..line.clone() }.summary(),
-                );
+                rows.push(ClaimRow { setting: format!("{model}, {d} demos"), ..line.summary() });
                 shown.push(Line { setting: model.to_string(), ..line });
             }
         }

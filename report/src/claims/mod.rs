@@ -319,16 +319,12 @@ fn changed_table(label: &str, claims: &[Claim], p: Previous<'_>) -> String {
             None => "new",
             Some(_) if c.verdict == Verdict::Pending => "pending",
             Some(b) if b.verdict == c.verdict => "unchanged",
-            Some(_) => "**changed**",
+            Some(_) => "changed",
         };
-        let _ = writeln!(
-            out,
-            "| {}. {} | {} | **{}** | {changed} |",
-            c.id,
-            c.title,
-            before.map_or("-", |b| b.verdict.label()),
-            c.verdict.label()
-        );
+        let (then, now) = (before.map_or("-", |b| b.verdict.label()), c.verdict.label());
+        let mark = if changed == "changed" { "**" } else { "" };
+        let _ =
+            writeln!(out, "| {}. {} | {then} | **{now}** | {mark}{changed}{mark} |", c.id, c.title);
         let row = |r: Option<&ClaimRow>| {
             r.map_or("no such row".to_string(), |r| {
                 format!(
@@ -340,12 +336,8 @@ fn changed_table(label: &str, claims: &[Claim], p: Previous<'_>) -> String {
         };
         let _ = writeln!(
             why,
-            "- **{}. {}**: {} (at the {old} grid), {} here, {}.",
-            c.id,
-            c.title,
-            before.map_or("-", |b| b.verdict.label()),
-            c.verdict.label(),
-            changed.trim_matches('*')
+            "- **{}. {}**: {then} (at the {old} grid), {now} here, {changed}.",
+            c.id, c.title
         );
         for r in &c.rows {
             let then = before.and_then(|b| b.rows.iter().find(|o| o.setting == r.setting));

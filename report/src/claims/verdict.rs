@@ -76,7 +76,6 @@ impl Rule {
 }
 
 /// One comparison row of a claim.
-#[derive(Clone)]
 pub(super) struct Line {
     pub(super) setting: String,
     /// What A and B are, for the sentence ([`Line::sentence`]).

@@ -146,8 +146,8 @@ pub struct ScaleSpec {
     pub supersedes: Option<String>,
     /// Another grid of the same scale that this one is a paired run against: it changes one
     /// thing (a smaller width) to show that the change leaves the order of the models on
-    /// `tasks` as it is, so `tptf paper` renders its pairing (`paper/<grid>-pairing.md`)
-    /// rather than a claims document of its own.
+    /// `tasks` as it is, so `tptf paper` renders its pairing (`paper/<grid>-pairing.md`), and
+    /// a claims document only if the grid also supersedes one (it is then a protocol too).
     #[serde(default)]
     pub pairs_with: Option<Pairing>,
     /// Tasks kept from the tables (default: the tables' own).
@@ -554,6 +554,23 @@ pub fn load_grids(dir: &Path) -> Result<Vec<ScaleSpec>> {
                     g.scale.label()
                 );
             }
+        }
+        // Following `supersedes` from any grid must end: a cycle has no grid to read first.
+        let mut chain = vec![g.grid.as_str()];
+        let mut at = g;
+        while let Some(old) = &at.supersedes {
+            if chain.contains(&old.as_str()) {
+                bail!(
+                    "{}: invalid field `supersedes`: grids supersede each other in a cycle ({} → \
+                     {old})",
+                    dir.join(format!("{}.yaml", g.grid)).display(),
+                    chain.join(" → ")
+                );
+            }
+            chain.push(old);
+            // A grid named but missing is reported when that grid's own field is checked.
+            let Some(next) = grids.iter().find(|o| o.grid == *old) else { break };
+            at = next;
         }
         if let Some(p) = &g.pairs_with {
             let file = dir.join(format!("{}.yaml", g.grid));
